@@ -1,0 +1,1 @@
+"""rkhs-planner: functional gradient motion planning in reproducing kernel Hilbert spaces."""

@@ -1,0 +1,198 @@
+"""The Panda arm: an immutable kinematic model with body spheres, and reusable scratch data.
+
+Pinocchio does the kinematics. The optimizer sees the robot as a set of body points
+(sphere centres, covering the collision meshes) whose positions and positional
+Jacobians are needed for many configurations at once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import example_robot_data
+import numpy as np
+import pinocchio as pin
+import yaml
+
+from .errors import PlanningInputError
+
+ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
+FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
+DEFAULT_FINGER = 0.04
+ROBOTS_DIR = Path(__file__).resolve().parent.parent / "robots"
+DEFAULT_SPHERES = ROBOTS_DIR / "panda_spheres.yaml"
+
+
+@dataclass(frozen=True)
+class BodySpheres:
+    """Spheres attached to pinocchio joints: centres in the joint frame, radii, link names."""
+
+    joint: np.ndarray  # (M,) parent joint index in the pinocchio model
+    center: np.ndarray  # (M, 3) centre in the parent joint frame
+    radius: np.ndarray  # (M,)
+    link: tuple[str, ...]  # (M,) link (body frame) name
+
+    def __len__(self) -> int:
+        return len(self.radius)
+
+
+def load_spheres(model: pin.Model, path: Path = DEFAULT_SPHERES) -> BodySpheres:
+    """Read the sphere file (centres in each link's frame) and express them in joint frames."""
+    try:
+        spec = yaml.safe_load(Path(path).read_text())
+        links = spec["links"]
+    except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
+        raise PlanningInputError(f"cannot read body spheres from {path}: {exc}") from exc
+    joint, center, radius, names = [], [], [], []
+    for link, spheres in links.items():
+        if not model.existFrame(link):
+            raise PlanningInputError(f"sphere file names unknown link {link!r}")
+        frame = model.frames[model.getFrameId(link)]
+        for x, y, z, r in spheres:
+            joint.append(frame.parentJoint)
+            center.append(frame.placement.act(np.array([x, y, z], dtype=float)))
+            radius.append(float(r))
+            names.append(link)
+    return BodySpheres(
+        np.asarray(joint, dtype=int), np.asarray(center), np.asarray(radius), tuple(names)
+    )
+
+
+@dataclass
+class RobotData:
+    """Scratch space for one thread: pinocchio data and geometry data, reused across calls."""
+
+    data: pin.Data
+    geometry_data: pin.GeometryData | None = None
+
+
+@dataclass(frozen=True)
+class Robot:
+    """The Panda with fixed fingers: a 7-DOF arm seen through its body spheres.
+
+    Configurations passed in and out are the seven arm joints; fingers are held at
+    `finger` (MotionBenchMaker uses 0.065, beyond the URDF limit, which pinocchio accepts).
+    """
+
+    model: pin.Model
+    collision_model: pin.GeometryModel
+    visual_model: pin.GeometryModel
+    srdf_path: str
+    spheres: BodySpheres
+    finger: float = DEFAULT_FINGER
+    joint_names: tuple[str, ...] = ARM_JOINTS
+    self_pairs: tuple[tuple[int, int], ...] = field(default=())
+
+    @property
+    def dof(self) -> int:
+        return len(self.joint_names)
+
+    @cached_property
+    def lower(self) -> np.ndarray:
+        return self.model.lowerPositionLimit[: self.dof].copy()
+
+    @cached_property
+    def upper(self) -> np.ndarray:
+        return self.model.upperPositionLimit[: self.dof].copy()
+
+    @cached_property
+    def velocity_limit(self) -> np.ndarray:
+        return self.model.velocityLimit[: self.dof].copy()
+
+    def create_data(self) -> RobotData:
+        return RobotData(self.model.createData(), pin.GeometryData(self.collision_model))
+
+    def full_configuration(self, q: np.ndarray) -> np.ndarray:
+        """Append the two finger joints to arm configurations (..., 7) -> (..., 9)."""
+        q = np.asarray(q, dtype=float)
+        fingers = np.full(q.shape[:-1] + (2,), self.finger)
+        return np.concatenate([q, fingers], axis=-1)
+
+    def joint_placements(self, Q: np.ndarray, data: RobotData) -> tuple[np.ndarray, np.ndarray]:
+        """World rotations (S, nj, 3, 3) and translations (S, nj, 3) of all joints for S configurations."""
+        Qf = self.full_configuration(np.atleast_2d(Q))
+        nj = self.model.njoints
+        H = np.empty((len(Qf), nj, 4, 4))
+        for s, q in enumerate(Qf):
+            pin.forwardKinematics(self.model, data.data, q)
+            H[s] = [m.homogeneous for m in data.data.oMi]
+        return H[:, :, :3, :3], H[:, :, :3, 3]
+
+    def sphere_centers(self, Q: np.ndarray, data: RobotData) -> np.ndarray:
+        """World positions (S, M, 3) of all sphere centres for S arm configurations."""
+        R, p = self.joint_placements(Q, data)
+        j = self.spheres.joint
+        return np.einsum("smij,mj->smi", R[:, j], self.spheres.center) + p[:, j]
+
+    def sphere_jacobians(self, q: np.ndarray, index: np.ndarray, data: RobotData) -> np.ndarray:
+        """Positional Jacobians (k, 3, 7) of spheres `index` at one arm configuration q.
+
+        The Jacobian of a point p fixed to joint j is J_v - [p - o_j]_x J_w with both
+        parts taken in the world-aligned frame at the joint origin o_j.
+        """
+        index = np.atleast_1d(index)
+        qf = self.full_configuration(q)
+        pin.computeJointJacobians(self.model, data.data, qf)
+        out = np.empty((len(index), 3, self.dof))
+        for k, m in enumerate(index):
+            j = int(self.spheres.joint[m])
+            J = pin.getJointJacobian(self.model, data.data, j, pin.LOCAL_WORLD_ALIGNED)
+            oMj = data.data.oMi[j]
+            r = oMj.rotation @ self.spheres.center[m]
+            out[k] = J[:3, : self.dof] - np.cross(r[:, None], J[3:, : self.dof], axis=0)
+        return out
+
+    def inertia(self, q: np.ndarray, data: RobotData | None = None) -> np.ndarray:
+        """Joint-space inertia matrix (7, 7) of the arm at q (fingers fixed)."""
+        data = data or self.create_data()
+        M = pin.crba(self.model, data.data, self.full_configuration(q))
+        M = np.triu(M) + np.triu(M, 1).T
+        return M[: self.dof, : self.dof]
+
+    def check_configuration(self, q: np.ndarray, what: str) -> np.ndarray:
+        """Validate an arm configuration: seven finite values within the joint limits."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.dof,):
+            raise PlanningInputError(f"{what} has {q.size} values, expected {self.dof}")
+        if not np.all(np.isfinite(q)):
+            raise PlanningInputError(f"{what} contains NaN or infinite values")
+        bad = np.flatnonzero((q < self.lower - 1e-9) | (q > self.upper + 1e-9))
+        if bad.size:
+            j = bad[0]
+            raise PlanningInputError(
+                f"{what} is out of joint limits: {self.joint_names[j]} = {q[j]:.4f} "
+                f"not in [{self.lower[j]:.4f}, {self.upper[j]:.4f}]"
+            )
+        return q
+
+
+def _self_collision_pairs(collision_model: pin.GeometryModel, srdf_path: str, model: pin.Model):
+    gm = collision_model.copy()
+    gm.addAllCollisionPairs()
+    pin.removeCollisionPairs(model, gm, srdf_path)
+    pairs = []
+    for cp in gm.collisionPairs:
+        a, b = gm.geometryObjects[cp.first], gm.geometryObjects[cp.second]
+        if a.parentJoint != b.parentJoint:
+            pairs.append((int(cp.first), int(cp.second)))
+    return tuple(pairs)
+
+
+def load_panda(finger: float = DEFAULT_FINGER, spheres_path: Path = DEFAULT_SPHERES) -> Robot:
+    """Load the example-robot-data Panda with its collision meshes, SRDF pairs and body spheres."""
+    if not np.isfinite(finger) or not 0.0 <= finger <= 0.1:
+        raise PlanningInputError(f"finger opening {finger} m is outside [0, 0.1]")
+    loader = example_robot_data.robots_loader.ROBOTS["panda"]()
+    wrapper = loader.robot
+    model = wrapper.model
+    return Robot(
+        model=model,
+        collision_model=wrapper.collision_model,
+        visual_model=wrapper.visual_model,
+        srdf_path=loader.srdf_path,
+        spheres=load_spheres(model, spheres_path),
+        finger=float(finger),
+        self_pairs=_self_collision_pairs(wrapper.collision_model, loader.srdf_path, model),
+    )
