@@ -33,6 +33,7 @@ class BodySpheres:
     center: np.ndarray  # (M, 3) centre in the parent joint frame
     radius: np.ndarray  # (M,)
     link: tuple[str, ...]  # (M,) link (body frame) name
+    padding: float = 0.0  # how far a mesh point may lie outside the spheres (m)
 
     def __len__(self) -> int:
         return len(self.radius)
@@ -56,7 +57,11 @@ def load_spheres(model: pin.Model, path: Path = DEFAULT_SPHERES) -> BodySpheres:
             radius.append(float(r))
             names.append(link)
     return BodySpheres(
-        np.asarray(joint, dtype=int), np.asarray(center), np.asarray(radius), tuple(names)
+        np.asarray(joint, dtype=int),
+        np.asarray(center),
+        np.asarray(radius),
+        tuple(names),
+        float(spec.get("padding", 0.0)),
     )
 
 
@@ -111,7 +116,7 @@ class Robot:
         return np.concatenate([q, fingers], axis=-1)
 
     def joint_placements(self, Q: np.ndarray, data: RobotData) -> tuple[np.ndarray, np.ndarray]:
-        """World rotations (S, nj, 3, 3) and translations (S, nj, 3) of all joints for S configurations."""
+        """World rotations (S, nj, 3, 3) and translations (S, nj, 3) of all joints."""
         Qf = self.full_configuration(np.atleast_2d(Q))
         nj = self.model.njoints
         H = np.empty((len(Qf), nj, 4, 4))

@@ -1,0 +1,265 @@
+"""Functional gradient descent in a vector-valued RKHS with start, goal and joint-limit constraints.
+
+Each iteration evaluates the body spheres at a grid of times, takes the max-cost
+(time, body point) pair of each of N_x sections, and steps
+
+    f <- (1 - beta/lambda) f - (1/lambda) sum_j K(., t_j) J_j^T grad c_j
+
+followed by the minimum-RKHS-norm correction that restores f(0) = f(1) = 0 and pushes
+joint-limit violations back to the limits (the KKT solution of the appendix).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .cost import hinge, max_points
+from .errors import PlanningInputError
+from .kernels import GaussianRBF, MatrixKernel, normalized
+from .problem import Problem
+from .result import PlanResult
+from .trajectory import KernelTrajectory, waypoint_smoothness
+from .validation import CollisionChecker
+
+LIMIT_CHECK_SAMPLES = 200
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    """Settings of the RKHS planner; defaults are tuned on the counter-top problems."""
+
+    width: float = 0.1  # Gaussian kernel width on normalized time
+    coupling: str = "inertia"  # joint coupling B: "inertia" (M(q0)^-1) or "identity"
+    step: float = 8.0  # lambda: larger is a smaller step
+    beta: float = 0.5  # weight of the RKHS norm
+    n_sections: int = 4  # N_x: max-violation points per iteration
+    min_samples: int = 48  # time samples per iteration, at least
+    sample_step: float = 0.05  # and no joint moves more than this between samples (rad)
+    margin: float = 0.04  # epsilon of the hinge (m)
+    endpoint_ramp: float = 0.15  # margin ramps to 0 over this much time near start and goal
+    limit_margin: float = 1e-3  # joint limits are enforced this far inside (rad)
+    max_iterations: int = 200
+    validate_every: int = 1  # run the dense check whenever the spheres are clear
+
+    def __post_init__(self):
+        checks = {
+            "width": self.width > 0,
+            "step": self.step > 0,
+            "beta": 0 <= self.beta < self.step,
+            "n_sections": self.n_sections >= 1,
+            "min_samples": self.min_samples >= 2,
+            "sample_step": self.sample_step > 0,
+            "margin": self.margin > 0,
+            "endpoint_ramp": 0 <= self.endpoint_ramp < 0.5,
+            "limit_margin": self.limit_margin >= 0,
+            "max_iterations": self.max_iterations >= 0,
+        }
+        bad = [k for k, ok in checks.items() if not ok or not np.isfinite(getattr(self, k))]
+        if bad:
+            values = ", ".join(f"{k}={getattr(self, k)!r}" for k in bad)
+            raise PlanningInputError(f"impossible planner settings: {values} (need beta < step)")
+        if self.coupling not in ("inertia", "identity"):
+            raise PlanningInputError(f"unknown coupling {self.coupling!r}")
+
+
+def make_kernel(problem: Problem, options: PlannerOptions) -> MatrixKernel:
+    """The matrix-valued Gaussian kernel k(t, t') B.
+
+    With coupling "inertia", B = M(q_start)^-1 normalized to unit mean diagonal: the RKHS
+    norm of a deformation then weighs joint motion by the arm's kinetic-energy metric, so
+    the light distal joints carry more of an avoidance step than the heavy base joints.
+    """
+    dof = problem.robot.dof
+    if options.coupling == "identity":
+        B = np.eye(dof)
+    else:
+        B = normalized(np.linalg.inv(problem.robot.inertia(problem.start)))
+    return MatrixKernel.separable(GaussianRBF(options.width), B)
+
+
+def project(
+    traj: KernelTrajectory, times: np.ndarray, joints: np.ndarray, targets: np.ndarray
+) -> KernelTrajectory:
+    """Minimum-norm correction sum_c K(., t_c) e_{j_c} mu_c with xi_{j_c}(t_c) = target_c."""
+    residual = targets - traj(times)[np.arange(times.size), joints]
+    n = np.arange(times.size)
+    G = traj.kernel.block(times, times)[n[:, None], n[None, :], joints[:, None], joints[None, :]]
+    mu = np.linalg.lstsq(G, residual, rcond=None)[0]
+    coeffs = np.zeros((times.size, traj.dim))
+    coeffs[np.arange(times.size), joints] = mu
+    return traj.added(times, coeffs)
+
+
+def constrain(traj: KernelTrajectory, lower, upper, margin: float) -> KernelTrajectory:
+    """Restore start and goal exactly and bring joint-limit violations back inside.
+
+    Active set: the worst time of each run of violation per joint is held at the limit
+    (less `margin`) together with the 2 D endpoint equalities; repeated until no sample of
+    a fine grid violates, or a few rounds have passed.
+    """
+    D = traj.dim
+    t_end = np.repeat([0.0, 1.0], D)
+    j_end = np.tile(np.arange(D), 2)
+    v_end = np.concatenate([traj.start, traj.goal])
+    t_act, j_act, v_act = t_end, j_end, v_end
+    grid = np.linspace(0.0, 1.0, LIMIT_CHECK_SAMPLES)
+    for _ in range(6):
+        traj = project(traj, t_act, j_act, v_act)
+        Q = traj(grid)
+        over = Q - (upper - margin)
+        under = (lower + margin) - Q
+        viol = np.maximum(over, under)
+        if viol.max() <= margin * 0.5:
+            break
+        new_t, new_j, new_v = [], [], []
+        for j in np.flatnonzero(viol.max(axis=0) > margin * 0.5):
+            bad = viol[:, j] > 0
+            runs = np.flatnonzero(np.diff(np.concatenate([[0], bad.astype(int), [0]])))
+            for lo, hi in zip(runs[::2], runs[1::2], strict=True):
+                k = lo + int(np.argmax(viol[lo:hi, j]))
+                new_t.append(grid[k])
+                new_j.append(j)
+                new_v.append(upper[j] - margin if over[k, j] > 0 else lower[j] + margin)
+        t_act = np.concatenate([t_act, new_t])
+        j_act = np.concatenate([j_act, np.asarray(new_j, dtype=int)])
+        v_act = np.concatenate([v_act, new_v])
+    return traj
+
+
+class _Clock:
+    """Accumulates wall time per named phase."""
+
+    def __init__(self):
+        self.total: dict[str, float] = {}
+        self._t = time.perf_counter()
+
+    def lap(self, name: str) -> None:
+        now = time.perf_counter()
+        self.total[name] = self.total.get(name, 0.0) + now - self._t
+        self._t = now
+
+
+def plan(
+    problem: Problem,
+    options: PlannerOptions | None = None,
+    callback: Callable[[int, KernelTrajectory, dict], bool | None] | None = None,
+) -> PlanResult:
+    """Plan from problem.start to problem.goal; the result is verified by the dense check.
+
+    `callback(iteration, trajectory, info)` is called after every iteration; returning True
+    stops the optimization (the trajectory is still validated).
+    """
+    options = options or PlannerOptions()
+    t_begin = time.perf_counter()
+    clock = _Clock()
+    robot, scene = problem.robot, problem.scene
+    data = robot.create_data()
+    checker = CollisionChecker(robot, scene)
+    for what, q in (("start", problem.start), ("goal", problem.goal)):
+        free, pair = checker.state_is_free(q)
+        if not free:
+            raise PlanningInputError(f"{what} configuration is in collision ({pair})")
+    clock.lap("setup")
+
+    spheres = robot.spheres
+    kernel = make_kernel(problem, options)
+    traj = KernelTrajectory.straight(problem.start, problem.goal, kernel)
+    # The sphere model over-approximates the meshes; where an endpoint's spheres already
+    # touch the scene, that much penetration is tolerated near that endpoint.
+    d_ends = scene.sphere_distances(
+        robot.sphere_centers(np.stack([problem.start, problem.goal]), data),
+        spheres.radius,
+        options.margin,
+    )[0]
+    tolerated = np.maximum(-d_ends, 0.0)
+    travel = np.abs(problem.goal - problem.start).max()
+    n_samples = max(options.min_samples, int(np.ceil(travel / options.sample_step)))
+    samples = (np.arange(n_samples) + 0.5) / n_samples
+    extra: list[float] = []
+    lam, beta = options.step, options.beta
+    history: dict[str, list] = {"obstacle": [], "smooth": [], "support": []}
+    support_points: list[tuple[float, int]] = []
+    status, message, report, nit = "stopped", "", None, 0
+    clock.lap("setup")
+
+    for it in range(options.max_iterations + 1):
+        nit = it
+        t = np.sort(np.concatenate([samples, extra]))
+        Q = traj(t)
+        C = robot.sphere_centers(Q, data)
+        clock.lap("kinematics")
+        d, normal, _ = scene.sphere_distances(C, spheres.radius, options.margin)
+        clock.lap("distance")
+        ramp = np.clip(np.minimum(t, 1.0 - t) / max(options.endpoint_ramp, 1e-9), 0.0, 1.0)
+        end = np.where(t[:, None] < 0.5, tolerated[0], tolerated[1])
+        d_eff = d + (1.0 - ramp)[:, None] * end
+        eps = np.maximum(ramp * options.margin, 1e-3)[:, None]
+        cost, dcost = hinge(d_eff, eps)
+        history["obstacle"].append(float(cost.max(initial=0.0)))
+        history["smooth"].append(waypoint_smoothness(traj.sample(100)[1]))
+        history["support"].append(traj.support_size)
+
+        if d_eff.min(initial=np.inf) >= 0.0 and it % options.validate_every == 0:
+            report = checker.check(traj)
+            clock.lap("validation")
+            if report.ok:
+                status = "success"
+                break
+            if report.collision_time is None:
+                status, message = "invalid_trajectory", report.reason
+                break
+            extra.append(report.collision_time)
+            message = report.reason
+            continue
+        if it == options.max_iterations:
+            break
+
+        points = max_points(cost, options.n_sections)
+        coeffs = np.empty((points.sample.size, robot.dof))
+        for k, (s, m) in enumerate(zip(points.sample, points.body, strict=True)):
+            J = robot.sphere_jacobians(Q[s], m, data)[0]
+            coeffs[k] = J.T @ (dcost[s, m] * normal[s, m])
+            support_points.append((float(t[s]), int(m)))
+        clock.lap("jacobian")
+        traj = traj.scaled(1.0 - beta / lam).added(t[points.sample], -coeffs / lam)
+        traj = constrain(traj, robot.lower, robot.upper, options.limit_margin)
+        clock.lap("update")
+        if callback is not None and callback(it, traj, {"cost": cost, "points": points}):
+            break
+
+    if status == "stopped":
+        report = checker.check(traj)
+        clock.lap("validation")
+        if report.ok:
+            status = "success"
+        else:
+            status = "collision" if report.collision_time is not None else "invalid_trajectory"
+            message = report.reason
+            if nit >= options.max_iterations:
+                message = f"{report.reason} after {nit} iterations"
+    if status == "success":
+        message = ""
+    return PlanResult(
+        success=status == "success",
+        status=status,
+        message=message,
+        trajectory=traj,
+        joint_names=robot.joint_names,
+        nit=nit,
+        obstacle_cost=history["obstacle"],
+        smoothness=history["smooth"],
+        support_size=history["support"],
+        timings=clock.total,
+        planning_time=time.perf_counter() - t_begin,
+        validation=report,
+        support_points=support_points,
+    )
+
+
+def with_options(options: PlannerOptions | None, **changes) -> PlannerOptions:
+    """A copy of options (or the defaults) with some fields changed."""
+    return replace(options or PlannerOptions(), **changes)

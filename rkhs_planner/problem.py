@@ -1,0 +1,97 @@
+"""A planning problem (robot, scene, start, goal) and the MoveIt motion-plan-request loader."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import PlanningInputError
+from .robot import FINGER_JOINTS, Robot
+from .scene import Scene
+from .yamlio import read_yaml
+
+PACKAGE_ROOT = Path(__file__).resolve().parent.parent
+SCENES_DIR = PACKAGE_ROOT / "scenes"
+DEFAULT_SCENE = SCENES_DIR / "countertop" / "scene.yaml"
+DEFAULT_REQUEST = SCENES_DIR / "countertop" / "request01.yaml"
+
+
+@dataclass(frozen=True)
+class Request:
+    """Start and goal arm configurations named by joint, as a motion-plan request holds them."""
+
+    start: np.ndarray
+    goal: np.ndarray
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Everything a plan needs: robot, scene, start and goal (seven arm joints each)."""
+
+    robot: Robot
+    scene: Scene
+    start: np.ndarray
+    goal: np.ndarray
+    name: str = ""
+
+    def __post_init__(self):
+        object.__setattr__(self, "start", self.robot.check_configuration(self.start, "start"))
+        object.__setattr__(self, "goal", self.robot.check_configuration(self.goal, "goal"))
+
+
+def _joint_values(names, values, what: str, robot: Robot, required: bool) -> np.ndarray:
+    if not isinstance(names, list) or not isinstance(values, list):
+        raise PlanningInputError(f"{what}: joint names and positions must be lists")
+    if len(names) != len(values):
+        raise PlanningInputError(f"{what}: {len(names)} joint names but {len(values)} positions")
+    known = set(robot.joint_names) | set(FINGER_JOINTS)
+    q = np.full(robot.dof, np.nan)
+    for name, value in zip(names, values, strict=True):
+        if name not in known:
+            raise PlanningInputError(f"{what}: unknown joint name {name!r}")
+        try:
+            v = float(value)
+        except (TypeError, ValueError) as exc:
+            raise PlanningInputError(f"{what}: {name} has non-numeric value {value!r}") from exc
+        if not np.isfinite(v):
+            raise PlanningInputError(f"{what}: {name} is {value!r} (NaN or infinite)")
+        if name in robot.joint_names:
+            q[robot.joint_names.index(name)] = v
+    missing = [n for n, v in zip(robot.joint_names, q, strict=True) if np.isnan(v)]
+    if missing and required:
+        raise PlanningInputError(f"{what}: no value for {', '.join(missing)}")
+    return q
+
+
+def parse_request(spec, robot: Robot, name: str = "") -> Request:
+    """Start (start_state.joint_state) and goal (goal_constraints[0].joint_constraints)."""
+    if not isinstance(spec, dict):
+        raise PlanningInputError(f"request {name!r} is not a YAML mapping")
+    try:
+        js = spec["start_state"]["joint_state"]
+        start = _joint_values(js["name"], js["position"], "start_state", robot, True)
+    except (KeyError, TypeError) as exc:
+        raise PlanningInputError(
+            "request lacks start_state.joint_state with name and position lists"
+        ) from exc
+    goals = spec.get("goal_constraints")
+    if not isinstance(goals, list) or not goals or not isinstance(goals[0], dict):
+        raise PlanningInputError("request lacks goal_constraints with joint_constraints")
+    constraints = goals[0].get("joint_constraints")
+    if not isinstance(constraints, list) or not constraints:
+        raise PlanningInputError("request goal_constraints[0] has no joint_constraints")
+    try:
+        names = [c["joint_name"] for c in constraints]
+        values = [c["position"] for c in constraints]
+    except (KeyError, TypeError) as exc:
+        raise PlanningInputError("each joint constraint needs joint_name and position") from exc
+    goal = _joint_values(names, values, "goal_constraints", robot, True)
+    return Request(start, goal, name)
+
+
+def load_request(path: str | Path, robot: Robot) -> Request:
+    """Read a MoveIt motion-plan-request YAML file."""
+    return parse_request(read_yaml(path, "request"), robot, Path(path).stem)

@@ -1,0 +1,220 @@
+"""Scenes from MoveIt planning-scene YAML, as coal shapes, with batched sphere signed distances."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import coal
+import numpy as np
+
+from .errors import PlanningInputError
+from .yamlio import read_yaml
+
+SUPPORTED = ("box", "cylinder", "sphere")
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """One primitive placed in the world: R (3, 3), p (3,) map its local frame to the world."""
+
+    name: str
+    kind: str
+    dimensions: tuple[float, ...]
+    rotation: np.ndarray
+    translation: np.ndarray
+    geometry: coal.ShapeBase
+
+    @property
+    def half_extents(self) -> np.ndarray:
+        """Half sizes of the object's local bounding box."""
+        if self.kind == "box":
+            return 0.5 * np.asarray(self.dimensions)
+        if self.kind == "cylinder":
+            height, radius = self.dimensions
+            return np.array([radius, radius, 0.5 * height])
+        return np.full(3, self.dimensions[0])
+
+    @property
+    def transform(self) -> coal.Transform3s:
+        return coal.Transform3s(self.rotation, self.translation)
+
+
+def _vector(value, names: tuple[str, ...], what: str) -> np.ndarray:
+    if isinstance(value, dict):
+        try:
+            value = [value[n] for n in names]
+        except KeyError as exc:
+            raise PlanningInputError(f"{what} lacks field {exc}") from exc
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise PlanningInputError(f"{what} is not a list of numbers: {value!r}") from exc
+    if v.shape != (len(names),) or not np.all(np.isfinite(v)):
+        raise PlanningInputError(f"{what} must be {len(names)} finite numbers, got {value!r}")
+    return v
+
+
+def _pose(spec, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """A MoveIt pose {position, orientation (x, y, z, w)} as rotation matrix and translation."""
+    if spec is None:
+        return np.eye(3), np.zeros(3)
+    if not isinstance(spec, dict):
+        raise PlanningInputError(f"{what} must be a mapping with position and orientation")
+    p = _vector(spec.get("position", [0, 0, 0]), ("x", "y", "z"), f"{what}.position")
+    q = _vector(spec.get("orientation", [0, 0, 0, 1]), ("x", "y", "z", "w"), f"{what}.orientation")
+    n = np.linalg.norm(q)
+    if n < 1e-9:
+        raise PlanningInputError(f"{what}.orientation is a zero quaternion")
+    x, y, z, w = q / n
+    R = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    return R, p
+
+
+def _shape(kind: str, dims: tuple[float, ...], what: str) -> coal.ShapeBase:
+    expected = {"box": 3, "cylinder": 2, "sphere": 1}
+    if kind not in expected:
+        raise PlanningInputError(
+            f"{what} has unsupported primitive type {kind!r} (supported: {', '.join(SUPPORTED)})"
+        )
+    if len(dims) != expected[kind] or not all(math.isfinite(d) and d > 0 for d in dims):
+        raise PlanningInputError(
+            f"{what}: a {kind} needs {expected[kind]} positive dimensions, got {list(dims)}"
+        )
+    if kind == "box":
+        return coal.Box(*dims)
+    if kind == "cylinder":
+        height, radius = dims
+        return coal.Cylinder(radius, height)
+    return coal.Sphere(dims[0])
+
+
+@dataclass(frozen=True)
+class Scene:
+    """The static world: a tuple of primitives, queried in batches for sphere distances."""
+
+    objects: tuple[SceneObject, ...]
+    name: str = ""
+
+    def __len__(self) -> int:
+        return len(self.objects)
+
+    def sphere_distances(
+        self, centers: np.ndarray, radii: np.ndarray, cutoff: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Signed distance of each sphere to the nearest object, its gradient, and that object.
+
+        centers (..., 3) and radii broadcastable to centers.shape[:-1]. Distances are exact
+        (coal) wherever they are below `cutoff`; elsewhere they are a lower bound that is at
+        least `cutoff`, with zero gradient. Returns (d, grad, object index or -1).
+        """
+        shape = centers.shape[:-1]
+        C = centers.reshape(-1, 3)
+        r = np.broadcast_to(radii, shape).reshape(-1)
+        d = np.full(len(C), np.inf)
+        grad = np.zeros((len(C), 3))
+        owner = np.full(len(C), -1)
+        if not self.objects:
+            return d.reshape(shape), grad.reshape(shape + (3,)), owner.reshape(shape)
+        request = coal.DistanceRequest()
+        request.enable_signed_distance = True
+        result = coal.DistanceResult()
+        probe = coal.Transform3s()
+        spheres: dict[float, coal.Sphere] = {}
+        for k, obj in enumerate(self.objects):
+            local = (C - obj.translation) @ obj.rotation
+            outside = np.maximum(np.abs(local) - obj.half_extents, 0.0)
+            bound = np.linalg.norm(outside, axis=1) - r
+            near = np.flatnonzero(bound < np.minimum(cutoff, d))
+            far = bound >= cutoff
+            d[far] = np.minimum(d[far], bound[far])
+            tf = obj.transform
+            for i in near:
+                sphere = spheres.get(r[i])
+                if sphere is None:
+                    sphere = spheres[r[i]] = coal.Sphere(float(r[i]))
+                probe.setTranslation(C[i])
+                result.clear()
+                dist = coal.distance(sphere, probe, obj.geometry, tf, request, result)
+                if dist < d[i]:
+                    d[i] = dist
+                    grad[i] = _distance_gradient(result, C[i], obj, local[i])
+                    owner[i] = k
+        return d.reshape(shape), grad.reshape(shape + (3,)), owner.reshape(shape)
+
+
+def _distance_gradient(
+    result: coal.DistanceResult, center: np.ndarray, obj: SceneObject, local: np.ndarray
+) -> np.ndarray:
+    """Unit gradient of the signed distance w.r.t. the sphere centre.
+
+    coal's normal points from the sphere towards the object; where it degenerates (a centre
+    on a cylinder axis, say) the direction to the nearest face of the local box is used.
+    """
+    n = -np.asarray(result.normal, dtype=float)
+    norm = np.linalg.norm(n)
+    if norm > 1e-9:
+        return n / norm
+    slack = obj.half_extents - np.abs(local)
+    axis = int(np.argmin(slack))
+    e = np.zeros(3)
+    e[axis] = 1.0 if local[axis] >= 0 else -1.0
+    return obj.rotation @ e
+
+
+def parse_scene(spec, name: str = "") -> Scene:
+    """Build a Scene from a parsed MoveIt planning-scene mapping."""
+    if not isinstance(spec, dict):
+        raise PlanningInputError(f"scene {name!r} is not a YAML mapping")
+    world = spec.get("world", {}) or {}
+    if not isinstance(world, dict):
+        raise PlanningInputError("scene 'world' must be a mapping")
+    entries = world.get("collision_objects", []) or []
+    if not isinstance(entries, list):
+        raise PlanningInputError("scene 'world.collision_objects' must be a list")
+    objects = []
+    for n, entry in enumerate(entries):
+        if not isinstance(entry, dict):
+            raise PlanningInputError(f"collision object #{n} is not a mapping")
+        oid = str(entry.get("id", f"object{n}"))
+        if entry.get("meshes") or entry.get("planes"):
+            raise PlanningInputError(
+                f"collision object {oid!r} uses meshes or planes; only primitives are supported"
+            )
+        if str(entry.get("operation", "add")).lower() in ("remove", "1"):
+            continue
+        R0, p0 = _pose(entry.get("pose"), f"{oid}.pose")
+        prims = entry.get("primitives") or []
+        poses = entry.get("primitive_poses") or []
+        if not isinstance(prims, list) or not isinstance(poses, list):
+            raise PlanningInputError(f"{oid}: primitives and primitive_poses must be lists")
+        if len(prims) != len(poses):
+            raise PlanningInputError(
+                f"{oid}: {len(prims)} primitives but {len(poses)} primitive_poses"
+            )
+        for m, (prim, pose) in enumerate(zip(prims, poses, strict=True)):
+            what = f"{oid}.primitives[{m}]"
+            if not isinstance(prim, dict) or "type" not in prim:
+                raise PlanningInputError(f"{what} lacks a type")
+            kind = str(prim["type"]).lower()
+            try:
+                dims = tuple(float(x) for x in prim.get("dimensions", []))
+            except (TypeError, ValueError) as exc:
+                raise PlanningInputError(f"{what} has non-numeric dimensions") from exc
+            geometry = _shape(kind, dims, what)
+            R1, p1 = _pose(pose, f"{oid}.primitive_poses[{m}]")
+            label = oid if len(prims) == 1 else f"{oid}/{m}"
+            objects.append(SceneObject(label, kind, dims, R0 @ R1, R0 @ p1 + p0, geometry))
+    return Scene(tuple(objects), name)
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read a MoveIt planning-scene YAML file (world.collision_objects of primitives)."""
+    return parse_scene(read_yaml(path, "scene"), Path(path).stem)

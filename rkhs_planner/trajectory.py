@@ -1,0 +1,103 @@
+"""A trajectory in a vector-valued RKHS: xi(t) = seed(t) + sum_i K(t, t_i) a_i on t in [0, 1]."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .kernels import MatrixKernel
+
+MERGE_TOL = 1e-12
+
+
+@dataclass(frozen=True)
+class KernelTrajectory:
+    """Straight-line seed from start to goal plus a kernel expansion.
+
+    `times` (n,) are the support times, `coeffs` (n, D) their coefficients. Support points
+    at the same time share one coefficient, so the support stays as small as the set of
+    distinct times the optimizer touched.
+    """
+
+    start: np.ndarray
+    goal: np.ndarray
+    kernel: MatrixKernel
+    times: np.ndarray
+    coeffs: np.ndarray
+
+    @classmethod
+    def straight(cls, start, goal, kernel: MatrixKernel) -> KernelTrajectory:
+        start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+        return cls(start, goal, kernel, np.empty(0), np.empty((0, start.size)))
+
+    @property
+    def dim(self) -> int:
+        return self.start.size
+
+    @property
+    def support_size(self) -> int:
+        return self.times.size
+
+    def seed(self, t, order: int = 0) -> np.ndarray:
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        if order == 0:
+            return self.start + np.multiply.outer(t, self.goal - self.start)
+        if order == 1:
+            return np.broadcast_to(self.goal - self.start, (t.size, self.dim)).copy()
+        return np.zeros((t.size, self.dim))
+
+    def deformation(self, t, order: int = 0) -> np.ndarray:
+        """f(t) or its time derivatives, (len(t), D)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        if self.times.size == 0:
+            return np.zeros((t.size, self.dim))
+        return self.kernel.apply(t, self.times, self.coeffs, order)
+
+    def __call__(self, t, order: int = 0) -> np.ndarray:
+        """xi(t) (order 0), velocity (1) or acceleration (2) for an array of times, (len(t), D)."""
+        return self.seed(t, order) + self.deformation(t, order)
+
+    def norm2(self) -> float:
+        """Squared RKHS norm of the deformation, sum_ij a_i^T K(t_i, t_j) a_j."""
+        if self.times.size == 0:
+            return 0.0
+        G = self.kernel.gram(self.times, self.times)
+        a = self.coeffs.reshape(-1)
+        return float(a @ G @ a)
+
+    def scaled(self, factor: float) -> KernelTrajectory:
+        return KernelTrajectory(
+            self.start, self.goal, self.kernel, self.times, factor * self.coeffs
+        )
+
+    def added(self, times, coeffs) -> KernelTrajectory:
+        """This trajectory plus sum_j K(., t_j) c_j, merging support times that coincide."""
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        coeffs = np.asarray(coeffs, dtype=float).reshape(times.size, self.dim)
+        all_t = np.concatenate([self.times, times])
+        all_c = np.concatenate([self.coeffs, coeffs])
+        order = np.argsort(all_t, kind="stable")
+        all_t, all_c = all_t[order], all_c[order]
+        new = np.concatenate([[True], np.diff(all_t) > MERGE_TOL])
+        group = np.cumsum(new) - 1
+        merged = np.zeros((group[-1] + 1, self.dim)) if all_t.size else all_c
+        np.add.at(merged, group, all_c)
+        return KernelTrajectory(self.start, self.goal, self.kernel, all_t[new], merged)
+
+    def sample(self, n: int = 100) -> tuple[np.ndarray, np.ndarray]:
+        """n uniform times on [0, 1] and the configurations there."""
+        t = np.linspace(0.0, 1.0, n)
+        return t, self(t)
+
+
+def waypoint_smoothness(Q: np.ndarray) -> float:
+    """The common smoothness metric: 1/2 sum ||finite-difference acceleration||^2 dt.
+
+    Q holds uniform samples of a trajectory on [0, 1] (100 of them by convention); the sum
+    approximates 1/2 of the integral of |xi''(t)|^2, zero for a straight line.
+    """
+    Q = np.asarray(Q, dtype=float)
+    dt = 1.0 / (len(Q) - 1)
+    acc = (Q[2:] - 2.0 * Q[1:-1] + Q[:-2]) / dt**2
+    return 0.5 * float(np.sum(acc * acc) * dt)

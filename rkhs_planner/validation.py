@@ -1,0 +1,205 @@
+"""The dense exact check: robot collision meshes against the scene and against themselves.
+
+A trajectory passes only if every state of a dense grid (joint step at most `max_step` rad
+between neighbours) is collision-free, within limits, and the ends meet start and goal.
+Every grid state is checked. The body spheres cover the collision meshes, so a sphere
+distance (less the stated padding) is a lower bound on the mesh distance of each pair;
+pairs whose bound exceeds `exact_below` are clear, and the rest are measured exactly by
+coal on the meshes. Clearances below `exact_below` are therefore exact.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .robot import Robot
+from .scene import Scene
+
+MAX_STEP = 0.01
+MAX_STATES = 20000
+EXACT_BELOW = 0.02
+LIMIT_TOL = 1e-9
+ENDPOINT_TOL = 1e-6
+
+
+@dataclass(frozen=True)
+class ValidationReport:
+    """Outcome of the dense check; `reason` says why when `ok` is false."""
+
+    ok: bool
+    reason: str
+    min_clearance: float  # smallest robot-scene distance (m): exact below EXACT_BELOW
+    min_self_clearance: float
+    states: int  # grid states checked
+    exact_queries: int  # pair distances computed by coal on the meshes
+    collision_time: float | None = None
+
+
+def _failure(reason: str, states: int = 0, at: float | None = None) -> ValidationReport:
+    return ValidationReport(False, reason, np.nan, np.nan, states, 0, at)
+
+
+class CollisionChecker:
+    """Exact collision and distance queries for one robot in one scene, with scratch data."""
+
+    def __init__(self, robot: Robot, scene: Scene, exact_below: float = EXACT_BELOW):
+        self.robot = robot
+        self.scene = scene
+        self.exact_below = exact_below
+        gm = robot.collision_model.copy()
+        self.n_robot = gm.ngeoms
+        for obj in scene.objects:
+            placement = pin.SE3(obj.rotation, obj.translation)
+            gm.addGeometryObject(
+                pin.GeometryObject(f"scene/{obj.name}", 0, 0, placement, obj.geometry)
+            )
+        gm.removeAllCollisionPairs()
+        pairs = [(g, self.n_robot + o) for g in range(self.n_robot) for o in range(len(scene))]
+        pairs += list(robot.self_pairs)
+        for a, b in pairs:
+            gm.addCollisionPair(pin.CollisionPair(a, b))
+        self.geometry_model = gm
+        self.pair_a = np.array([a for a, _ in pairs], dtype=int)
+        self.pair_b = np.array([b for _, b in pairs], dtype=int)
+        self.is_self = self.pair_b < self.n_robot
+        self.data = robot.model.createData()
+        self.geometry_data = pin.GeometryData(gm)
+        self._link_of_geometry = self._geometry_links()
+
+    def _geometry_links(self) -> np.ndarray:
+        """Index into the robot's sphere links of each robot collision geometry."""
+        model = self.robot.model
+        links = list(dict.fromkeys(self.robot.spheres.link))
+        out = []
+        for geom in self.robot.collision_model.geometryObjects:
+            name = model.frames[geom.parentFrame].name
+            if name not in links:
+                raise ValueError(f"no body spheres cover collision geometry {geom.name}")
+            out.append(links.index(name))
+        return np.array(out, dtype=int)
+
+    def lower_bounds(self, Q: np.ndarray) -> np.ndarray:
+        """Lower bounds (S, P) on every pair's mesh distance at S states, from the spheres."""
+        spheres = self.robot.spheres
+        links = list(dict.fromkeys(spheres.link))
+        sphere_link = np.array([links.index(n) for n in spheres.link])
+        C = self.robot.sphere_centers(Q, self.robot.create_data())  # (S, M, 3)
+        r = spheres.radius
+        S, L = len(C), len(links)
+        # Link-to-object bounds: the object's local box bounds every primitive it holds.
+        scene_bound = np.full((S, L, len(self.scene)), np.inf)
+        for o, obj in enumerate(self.scene.objects):
+            local = (C - obj.translation) @ obj.rotation
+            gap = np.linalg.norm(np.maximum(np.abs(local) - obj.half_extents, 0.0), axis=-1) - r
+            np.minimum.at(scene_bound[:, :, o], (slice(None), sphere_link), gap)
+        # Link-to-link bounds from sphere-sphere distances.
+        gaps = np.linalg.norm(C[:, :, None] - C[:, None, :], axis=-1) - r[:, None] - r[None, :]
+        link_bound = np.full((S, L, L), np.inf)
+        ii, jj = np.meshgrid(sphere_link, sphere_link, indexing="ij")
+        np.minimum.at(link_bound, (slice(None), ii, jj), gaps)
+        la = self._link_of_geometry[self.pair_a]
+        out = np.empty((S, len(self.pair_a)))
+        sc = ~self.is_self
+        out[:, sc] = scene_bound[:, la[sc], self.pair_b[sc] - self.n_robot]
+        lb = self._link_of_geometry[self.pair_b[self.is_self]]
+        out[:, self.is_self] = link_bound[:, la[self.is_self], lb]
+        pad = 2.0 * spheres.padding
+        out[:, sc] -= pad
+        out[:, self.is_self] -= 2.0 * pad
+        return out
+
+    def pair_distances(self, q: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+        """Exact mesh distances of the given collision pairs at arm configuration q."""
+        gm, gd = self.geometry_model, self.geometry_data
+        pin.updateGeometryPlacements(
+            self.robot.model, self.data, gm, gd, self.robot.full_configuration(q)
+        )
+        return np.array([pin.computeDistance(gm, gd, int(p)).min_distance for p in pairs])
+
+    def pair_collides(self, pair: int) -> bool:
+        """Exact collision test of one pair at the configuration of the last pair_distances."""
+        return bool(pin.computeCollision(self.geometry_model, self.geometry_data, int(pair)))
+
+    def clearance(self, q: np.ndarray) -> float:
+        """Smallest exact robot-scene mesh distance at q (inf in an empty scene)."""
+        pairs = np.flatnonzero(~self.is_self)
+        return float(self.pair_distances(q, pairs).min()) if pairs.size else float("inf")
+
+    def state_is_free(self, q: np.ndarray) -> tuple[bool, str]:
+        """Exact check of one state against the scene and itself, with the offending pair."""
+        d = self.pair_distances(q, np.arange(len(self.pair_a)))
+        for p in np.flatnonzero(d <= 0.0):
+            if self.pair_collides(p):
+                return False, self.pair_name(p)
+        return True, ""
+
+    def pair_name(self, p: int) -> str:
+        names = [g.name for g in self.geometry_model.geometryObjects]
+        return f"{names[self.pair_a[p]]} - {names[self.pair_b[p]]}"
+
+    def dense_grid(self, trajectory, max_step: float = MAX_STEP) -> tuple[np.ndarray, np.ndarray]:
+        """Times and states with joint steps of at most max_step, or raise if over MAX_STATES."""
+        n = 256
+        while True:
+            t = np.linspace(0.0, 1.0, n)
+            Q = trajectory(t)
+            step = np.abs(np.diff(Q, axis=0)).max()
+            if not np.isfinite(step) or step <= max_step:
+                return t, Q
+            n = int(np.ceil(n * step / max_step * 1.1)) + 1
+            if n > MAX_STATES:
+                raise OverflowError(
+                    f"trajectory needs more than {MAX_STATES} states at {max_step} rad steps"
+                )
+
+    def check(self, trajectory, max_step: float = MAX_STEP) -> ValidationReport:
+        """Validate a trajectory (callable t -> (len(t), 7), with start and goal) on [0, 1]."""
+        robot = self.robot
+        try:
+            t, Q = self.dense_grid(trajectory, max_step)
+        except OverflowError as exc:
+            return _failure(str(exc))
+        if not np.all(np.isfinite(Q)):
+            return _failure("trajectory has NaN states", len(Q))
+        ends = max(np.abs(Q[0] - trajectory.start).max(), np.abs(Q[-1] - trajectory.goal).max())
+        if ends > ENDPOINT_TOL:
+            return _failure(f"trajectory misses start or goal by {ends:.2e} rad", len(Q))
+        excess = np.maximum(Q - robot.upper, robot.lower - Q)
+        if excess.max() > LIMIT_TOL:
+            k, j = np.unravel_index(np.argmax(excess), excess.shape)
+            return _failure(
+                f"{robot.joint_names[j]} exceeds its limit by {excess[k, j]:.2e} rad "
+                f"at t={t[k]:.3f}",
+                len(Q),
+                float(t[k]),
+            )
+        bound = self.lower_bounds(Q)
+        dist = bound.copy()
+        queries = 0
+        for k in np.flatnonzero((bound <= self.exact_below).any(axis=1)):
+            pairs = np.flatnonzero(bound[k] <= self.exact_below)
+            dist[k, pairs] = self.pair_distances(Q[k], pairs)
+            queries += pairs.size
+            for p in pairs[dist[k, pairs] <= 0.0]:
+                if self.pair_collides(p):
+                    what = "self-collision" if self.is_self[p] else "collision"
+                    return ValidationReport(
+                        False,
+                        f"{what} at t={t[k]:.3f} ({self.pair_name(p)}) under the dense mesh check",
+                        float(dist[:k, ~self.is_self].min(initial=np.inf)),
+                        float(dist[:k, self.is_self].min(initial=np.inf)),
+                        int(k),
+                        queries,
+                        float(t[k]),
+                    )
+        return ValidationReport(
+            True,
+            "",
+            float(dist[:, ~self.is_self].min(initial=np.inf)),
+            float(dist[:, self.is_self].min(initial=np.inf)),
+            len(Q),
+            queries,
+        )
