@@ -1,1 +1,32 @@
-"""rkhs-planner: functional gradient motion planning in reproducing kernel Hilbert spaces."""
+"""rkhs-planner: functional gradient motion planning in reproducing kernel Hilbert spaces.
+
+from rkhs_planner import load_problem, plan
+result = plan(load_problem())          # the default counter-top problem
+result.success, result.planning_time, result.save_json("trajectory.json")
+"""
+
+from .api import load_problem
+from .errors import PlanningInputError
+from .kernels import GaussianRBF, MatrixKernel
+from .optimizer import PlannerOptions, plan
+from .problem import Problem
+from .result import PlanResult
+from .robot import Robot, load_panda
+from .scene import Scene, load_scene
+from .trajectory import KernelTrajectory
+
+__all__ = [
+    "GaussianRBF",
+    "KernelTrajectory",
+    "MatrixKernel",
+    "PlanResult",
+    "PlannerOptions",
+    "PlanningInputError",
+    "Problem",
+    "Robot",
+    "Scene",
+    "load_panda",
+    "load_problem",
+    "load_scene",
+    "plan",
+]

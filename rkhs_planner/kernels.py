@@ -50,10 +50,15 @@ class GaussianRBF(Kernel):
         return np.ones(np.atleast_1d(t).shape)
 
 
-def normalized(B: np.ndarray) -> np.ndarray:
-    """Symmetrize and scale a joint-coupling matrix to unit mean diagonal."""
-    B = 0.5 * (np.asarray(B, dtype=float) + np.asarray(B, dtype=float).T)
-    return B / np.mean(np.diag(B))
+def correlation(B: np.ndarray) -> np.ndarray:
+    """Symmetrize a joint-coupling matrix and scale it to unit diagonal: D^-1/2 B D^-1/2.
+
+    This keeps how joints move together and drops how much each moves alone.
+    """
+    B = np.asarray(B, dtype=float)
+    B = 0.5 * (B + B.T)
+    s = 1.0 / np.sqrt(np.diag(B))
+    return B * s[:, None] * s[None, :]
 
 
 @dataclass(frozen=True)

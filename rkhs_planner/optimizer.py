@@ -19,7 +19,7 @@ import numpy as np
 
 from .cost import hinge, max_points
 from .errors import PlanningInputError
-from .kernels import GaussianRBF, MatrixKernel, normalized
+from .kernels import GaussianRBF, MatrixKernel, correlation
 from .problem import Problem
 from .result import PlanResult
 from .trajectory import KernelTrajectory, waypoint_smoothness
@@ -32,7 +32,7 @@ LIMIT_CHECK_SAMPLES = 200
 class PlannerOptions:
     """Settings of the RKHS planner; defaults are tuned on the counter-top problems."""
 
-    width: float = 0.1  # Gaussian kernel width on normalized time
+    width: float = 0.1  # Gaussian kernel width on correlation time
     coupling: str = "inertia"  # joint coupling B: "inertia" (M(q0)^-1) or "identity"
     step: float = 8.0  # lambda: larger is a smaller step
     beta: float = 0.5  # weight of the RKHS norm
@@ -69,7 +69,7 @@ class PlannerOptions:
 def make_kernel(problem: Problem, options: PlannerOptions) -> MatrixKernel:
     """The matrix-valued Gaussian kernel k(t, t') B.
 
-    With coupling "inertia", B = M(q_start)^-1 normalized to unit mean diagonal: the RKHS
+    With coupling "inertia", B = M(q_start)^-1 correlation to unit mean diagonal: the RKHS
     norm of a deformation then weighs joint motion by the arm's kinetic-energy metric, so
     the light distal joints carry more of an avoidance step than the heavy base joints.
     """
@@ -77,7 +77,7 @@ def make_kernel(problem: Problem, options: PlannerOptions) -> MatrixKernel:
     if options.coupling == "identity":
         B = np.eye(dof)
     else:
-        B = normalized(np.linalg.inv(problem.robot.inertia(problem.start)))
+        B = correlation(np.linalg.inv(problem.robot.inertia(problem.start)))
     return MatrixKernel.separable(GaussianRBF(options.width), B)
 
 
@@ -176,6 +176,7 @@ def plan(
         options.margin,
     )[0]
     tolerated = np.maximum(-d_ends, 0.0)
+    fixed = spheres.joint == 0  # base spheres: no configuration moves them
     travel = np.abs(problem.goal - problem.start).max()
     n_samples = max(options.min_samples, int(np.ceil(travel / options.sample_step)))
     samples = (np.arange(n_samples) + 0.5) / n_samples
@@ -199,11 +200,12 @@ def plan(
         d_eff = d + (1.0 - ramp)[:, None] * end
         eps = np.maximum(ramp * options.margin, 1e-3)[:, None]
         cost, dcost = hinge(d_eff, eps)
+        cost[:, fixed] = 0.0
         history["obstacle"].append(float(cost.max(initial=0.0)))
         history["smooth"].append(waypoint_smoothness(traj.sample(100)[1]))
         history["support"].append(traj.support_size)
 
-        if d_eff.min(initial=np.inf) >= 0.0 and it % options.validate_every == 0:
+        if d_eff[:, ~fixed].min(initial=np.inf) >= 0.0 and it % options.validate_every == 0:
             report = checker.check(traj)
             clock.lap("validation")
             if report.ok:

@@ -1,0 +1,82 @@
+import numpy as np
+import pytest
+
+from rkhs_planner.kernels import GaussianRBF, MatrixKernel, correlation
+from rkhs_planner.trajectory import KernelTrajectory, waypoint_smoothness
+
+RNG = np.random.default_rng(3)
+
+
+@pytest.fixture
+def coupled():
+    A = RNG.normal(size=(7, 7))
+    return MatrixKernel.separable(GaussianRBF(0.15), correlation(A @ A.T + 7 * np.eye(7)))
+
+
+def test_gaussian_gram_is_symmetric_psd():
+    t = RNG.uniform(0, 1, 40)
+    G = GaussianRBF(0.1)(t, t)
+    assert np.allclose(G, G.T)
+    assert np.linalg.eigvalsh(G).min() > -1e-10
+
+
+def test_gaussian_is_exp_minus():
+    k = GaussianRBF(0.2)
+    assert k(0.0, 0.2)[0, 0] == pytest.approx(np.exp(-0.5))
+    assert k(0.3, 0.3)[0, 0] == 1.0
+
+
+@pytest.mark.parametrize(("ds", "dt"), [(1, 0), (0, 1), (1, 1), (2, 0), (2, 1)])
+def test_gaussian_derivatives_match_finite_differences(ds, dt):
+    k = GaussianRBF(0.13)
+    s, t, h = RNG.uniform(0, 1, 5), RNG.uniform(0, 1, 4), 1e-5
+    if ds > 0:
+        fd = (k(s + h, t, ds - 1, dt) - k(s - h, t, ds - 1, dt)) / (2 * h)
+    else:
+        fd = (k(s, t + h, ds, dt - 1) - k(s, t - h, ds, dt - 1)) / (2 * h)
+    assert np.allclose(k(s, t, ds, dt), fd, atol=1e-5 * np.abs(fd).max())
+
+
+def test_matrix_kernel_gram_is_symmetric_psd(coupled):
+    t = RNG.uniform(0, 1, 12)
+    G = coupled.gram(t, t)
+    assert G.shape == (84, 84)
+    assert np.allclose(G, G.T)
+    assert np.linalg.eigvalsh(G).min() > -1e-9
+
+
+def test_reproducing_property(coupled):
+    """<f, K(., t) y>_H = y^T f(t) for f = sum_i K(., t_i) a_i."""
+    ti, a = RNG.uniform(0, 1, 6), RNG.normal(size=(6, 7))
+    t, y = 0.37, RNG.normal(size=7)
+    traj = KernelTrajectory(np.zeros(7), np.zeros(7), coupled, ti, a)
+    both = traj.added([t], [y])
+    # ||f + g||^2 = ||f||^2 + 2 <f, g> + ||g||^2 with g = K(., t) y
+    g_norm2 = y @ coupled.block([t], [t])[0, 0] @ y
+    inner = 0.5 * (both.norm2() - traj.norm2() - g_norm2)
+    assert inner == pytest.approx(y @ traj.deformation([t])[0], rel=1e-9)
+
+
+def test_trajectory_velocity_matches_finite_difference(coupled):
+    traj = KernelTrajectory(
+        RNG.normal(size=7),
+        RNG.normal(size=7),
+        coupled,
+        RNG.uniform(0, 1, 5),
+        RNG.normal(size=(5, 7)),
+    )
+    t, h = np.array([0.1, 0.5, 0.8]), 1e-6
+    assert np.allclose(traj(t, 1), (traj(t + h) - traj(t - h)) / (2 * h), atol=1e-6)
+
+
+def test_added_merges_coincident_support(coupled):
+    traj = KernelTrajectory.straight(np.zeros(7), np.ones(7), coupled)
+    traj = traj.added([0.5, 0.2], np.ones((2, 7))).added([0.5], np.ones((1, 7)))
+    assert traj.support_size == 2
+    assert np.allclose(traj.coeffs[traj.times == 0.5], 2.0)
+
+
+def test_straight_line_has_zero_smoothness_cost():
+    t = np.linspace(0, 1, 100)
+    assert waypoint_smoothness(np.outer(t, np.ones(7))) == pytest.approx(0.0, abs=1e-9)
+    assert waypoint_smoothness(np.outer(np.sin(3 * t), np.ones(7))) > 1.0

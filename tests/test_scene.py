@@ -1,0 +1,151 @@
+import numpy as np
+import pytest
+
+from rkhs_planner.errors import PlanningInputError
+from rkhs_planner.scene import load_scene, parse_scene
+
+RNG = np.random.default_rng(7)
+
+
+def one(kind, dims, position=(0.1, -0.2, 0.3), orientation=(0.1, 0.2, 0.3, 0.9)):
+    return parse_scene(
+        {
+            "world": {
+                "collision_objects": [
+                    {
+                        "id": "o",
+                        "primitives": [{"type": kind, "dimensions": list(dims)}],
+                        "primitive_poses": [{"position": position, "orientation": orientation}],
+                    }
+                ]
+            }
+        }
+    )
+
+
+def local(scene, points):
+    obj = scene.objects[0]
+    return (points - obj.translation) @ obj.rotation
+
+
+def box_sdf(p, half):
+    q = np.abs(p) - half
+    return np.linalg.norm(np.maximum(q, 0), axis=-1) + np.minimum(q.max(axis=-1), 0)
+
+
+def cylinder_sdf(p, height, radius):
+    q = np.stack([np.linalg.norm(p[:, :2], axis=1) - radius, np.abs(p[:, 2]) - height / 2], 1)
+    return np.linalg.norm(np.maximum(q, 0), axis=1) + np.minimum(q.max(axis=1), 0)
+
+
+@pytest.mark.parametrize(
+    ("kind", "dims", "sdf"),
+    [
+        ("box", (0.3, 0.2, 0.4), lambda p: box_sdf(p, np.array([0.15, 0.1, 0.2]))),
+        ("cylinder", (0.4, 0.1), lambda p: cylinder_sdf(p, 0.4, 0.1)),
+        ("sphere", (0.12,), lambda p: np.linalg.norm(p, axis=1) - 0.12),
+    ],
+)
+def test_sphere_distances_match_analytic(kind, dims, sdf):
+    scene = one(kind, dims)
+    centers = scene.objects[0].translation + RNG.uniform(-0.3, 0.3, (400, 3))
+    r = RNG.uniform(0.01, 0.06, 400)
+    d, grad, owner = scene.sphere_distances(centers, r, cutoff=10.0)
+    expected = sdf(local(scene, centers)) - r
+    assert (d < 0).sum() > 20 and (d > 0).sum() > 20  # both sides were exercised
+    # Exact wherever the centre is outside the object. With the centre inside a cylinder,
+    # coal measures the depth to the curved side only, which overstates the penetration
+    # near the caps: conservative, never less than the true depth.
+    outside = expected + r > 0
+    assert np.allclose(d[outside], expected[outside], atol=1e-6)
+    exact = np.isclose(d, expected, atol=1e-6)
+    assert np.all(exact | (d < expected))
+    if kind != "cylinder":
+        assert exact.all()
+    # gradient against central differences, away from the medial set where it jumps
+    h = 1e-6
+    for i in np.flatnonzero(np.abs(expected) > 0.005)[:60]:
+        fd = [
+            (
+                sdf(local(scene, centers[i] + h * e)[None])
+                - sdf(local(scene, centers[i] - h * e)[None])
+            )[0]
+            / (2 * h)
+            for e in np.eye(3)
+        ]
+        if np.linalg.norm(fd) > 0.999:  # skip points where the sdf has a kink
+            assert np.allclose(grad[i], fd, atol=1e-4), (i, grad[i], fd)
+
+
+def test_far_spheres_get_a_lower_bound_above_cutoff():
+    scene = one("box", (0.1, 0.1, 0.1))
+    d, grad, owner = scene.sphere_distances(np.array([[3.0, 0.0, 0.0]]), 0.05, cutoff=0.1)
+    assert d[0] >= 0.1 and owner[0] == -1 and not grad.any()
+
+
+def test_empty_scene_has_no_obstacles():
+    d, grad, owner = parse_scene({"world": {"collision_objects": []}}).sphere_distances(
+        np.zeros((4, 3)), 0.1, 0.05
+    )
+    assert np.all(np.isinf(d))
+
+
+def test_object_pose_composes_with_primitive_pose():
+    spec = {
+        "world": {
+            "collision_objects": [
+                {
+                    "id": "shelf",
+                    "pose": {"position": [1, 0, 0], "orientation": [0, 0, 0.7071068, 0.7071068]},
+                    "primitives": [{"type": "box", "dimensions": [0.1, 0.1, 0.1]}],
+                    "primitive_poses": [{"position": [0.5, 0, 0], "orientation": [0, 0, 0, 1]}],
+                }
+            ]
+        }
+    }
+    obj = parse_scene(spec).objects[0]
+    assert np.allclose(obj.translation, [1.0, 0.5, 0.0])
+
+
+def test_dict_style_poses_are_read():
+    scene = one("box", (1, 1, 1), {"x": 1, "y": 2, "z": 3}, {"x": 0, "y": 0, "z": 0, "w": 1})
+    assert np.allclose(scene.objects[0].translation, [1, 2, 3])
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (
+            "world: {collision_objects: [{id: a, primitives: [{type: cone, dimensions: [1, 1]}],"
+            " primitive_poses: [{position: [0, 0, 0]}]}]}",
+            "unsupported primitive type 'cone'",
+        ),
+        (
+            "world: {collision_objects: [{id: a, primitives: [{type: box, dimensions: [1, 1]}],"
+            " primitive_poses: [{position: [0, 0, 0]}]}]}",
+            "needs 3 positive dimensions",
+        ),
+        (
+            "world: {collision_objects: [{id: a, primitives: [{type: box, dimensions: [1, 1, 1]}],"
+            " primitive_poses: []}]}",
+            "1 primitives but 0 primitive_poses",
+        ),
+        (
+            "world: {collision_objects: [{id: a, primitives: [{type: sphere, dimensions: [1]}],"
+            " primitive_poses: [{position: [0, .nan, 0]}]}]}",
+            "finite numbers",
+        ),
+        ("world: [unclosed", "not valid YAML"),
+        ("- just\n- a list\n", "not a YAML mapping"),
+    ],
+)
+def test_malformed_scenes_are_rejected_with_reason(tmp_path, text, message):
+    path = tmp_path / "scene.yaml"
+    path.write_text(text)
+    with pytest.raises(PlanningInputError, match=message.replace("(", r"\(")):
+        load_scene(path)
+
+
+def test_missing_scene_file_is_a_clear_error(tmp_path):
+    with pytest.raises(PlanningInputError, match="cannot read scene file"):
+        load_scene(tmp_path / "nope.yaml")
