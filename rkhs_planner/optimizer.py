@@ -37,6 +37,7 @@ class PlannerOptions:
     step: float = 8.0  # lambda: larger is a smaller step
     beta: float = 0.5  # weight of the RKHS norm
     n_sections: int = 4  # N_x: max-violation points per iteration
+    body_points: str = "max"  # at each max time: the max body point ("max") or all in cost
     min_samples: int = 48  # time samples per iteration, at least
     sample_step: float = 0.05  # and no joint moves more than this between samples (rad)
     margin: float = 0.04  # epsilon of the hinge (m)
@@ -62,6 +63,8 @@ class PlannerOptions:
         if bad:
             values = ", ".join(f"{k}={getattr(self, k)!r}" for k in bad)
             raise PlanningInputError(f"impossible planner settings: {values} (need beta < step)")
+        if self.body_points not in ("max", "all"):
+            raise PlanningInputError(f"unknown body_points {self.body_points!r}")
         if self.coupling not in ("inertia", "identity"):
             raise PlanningInputError(f"unknown coupling {self.coupling!r}")
 
@@ -197,6 +200,7 @@ def plan(
         clock.lap("distance")
         ramp = np.clip(np.minimum(t, 1.0 - t) / max(options.endpoint_ramp, 1e-9), 0.0, 1.0)
         end = np.where(t[:, None] < 0.5, tolerated[0], tolerated[1])
+        end[np.isin(t, extra)] = 0.0  # where the mesh check failed, no tolerance
         d_eff = d + (1.0 - ramp)[:, None] * end
         eps = np.maximum(ramp * options.margin, 1e-3)[:, None]
         cost, dcost = hinge(d_eff, eps)
@@ -223,8 +227,9 @@ def plan(
         points = max_points(cost, options.n_sections)
         coeffs = np.empty((points.sample.size, robot.dof))
         for k, (s, m) in enumerate(zip(points.sample, points.body, strict=True)):
-            J = robot.sphere_jacobians(Q[s], m, data)[0]
-            coeffs[k] = J.T @ (dcost[s, m] * normal[s, m])
+            bodies = np.flatnonzero(cost[s] > 0.0) if options.body_points == "all" else [m]
+            J = robot.sphere_jacobians(Q[s], bodies, data)
+            coeffs[k] = np.einsum("kij,ki->j", J, dcost[s, bodies, None] * normal[s, bodies])
             support_points.append((float(t[s]), int(m)))
         clock.lap("jacobian")
         traj = traj.scaled(1.0 - beta / lam).added(t[points.sample], -coeffs / lam)

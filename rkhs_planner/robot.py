@@ -115,19 +115,52 @@ class Robot:
         fingers = np.full(q.shape[:-1] + (2,), self.finger)
         return np.concatenate([q, fingers], axis=-1)
 
-    def joint_placements(self, Q: np.ndarray, data: RobotData) -> tuple[np.ndarray, np.ndarray]:
-        """World rotations (S, nj, 3, 3) and translations (S, nj, 3) of all joints."""
+    @cached_property
+    def _joint_motions(self) -> list[tuple[int, np.ndarray, np.ndarray, str, np.ndarray]]:
+        """Per joint: parent, fixed placement (R0, p0), kind ("R"/"P") and unit axis."""
+        out = []
+        for j in range(1, self.model.njoints):
+            joint = self.model.joints[j]
+            name = joint.shortname()
+            if name.endswith(("Unaligned",)):
+                axis = np.asarray(joint.extract().axis, dtype=float)
+            elif name[-1] in "XYZ" and name[-2] in "RP":
+                axis = np.eye(3)["XYZ".index(name[-1])]
+            else:
+                raise NotImplementedError(f"batched kinematics does not handle {name}")
+            kind = "R" if "Revolute" in name or name[-2] == "R" else "P"
+            M = self.model.jointPlacements[j]
+            out.append((self.model.parents[j], M.rotation.copy(), M.translation.copy(), kind, axis))
+        return out
+
+    def joint_placements(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World rotations (S, nj, 3, 3) and translations (S, nj, 3) of all joints.
+
+        The chain oMi[j] = oMi[parent] * jointPlacement[j] * motion(q_j) of pinocchio's
+        model, evaluated for all S configurations at once with numpy (pinocchio has no
+        batched call in Python); tests hold it to pinocchio's forwardKinematics.
+        """
         Qf = self.full_configuration(np.atleast_2d(Q))
-        nj = self.model.njoints
-        H = np.empty((len(Qf), nj, 4, 4))
-        for s, q in enumerate(Qf):
-            pin.forwardKinematics(self.model, data.data, q)
-            H[s] = [m.homogeneous for m in data.data.oMi]
-        return H[:, :, :3, :3], H[:, :, :3, 3]
+        S, nj = len(Qf), self.model.njoints
+        R = np.empty((S, nj, 3, 3))
+        p = np.empty((S, nj, 3))
+        R[:, 0], p[:, 0] = np.eye(3), 0.0
+        for j, (parent, R0, p0, kind, axis) in enumerate(self._joint_motions, start=1):
+            q = Qf[:, self.model.joints[j].idx_q]
+            if kind == "R":
+                K = np.cross(np.eye(3), axis)  # [axis]_x
+                c, s_ = np.cos(q)[:, None, None], np.sin(q)[:, None, None]
+                Rq = np.eye(3) + s_ * K + (1.0 - c) * (K @ K)
+                local_R, local_p = R0 @ Rq, np.broadcast_to(p0, (S, 3))
+            else:
+                local_R, local_p = np.broadcast_to(R0, (S, 3, 3)), p0 + np.outer(q, R0 @ axis)
+            R[:, j] = R[:, parent] @ local_R
+            p[:, j] = np.einsum("sij,sj->si", R[:, parent], local_p) + p[:, parent]
+        return R, p
 
     def sphere_centers(self, Q: np.ndarray, data: RobotData) -> np.ndarray:
         """World positions (S, M, 3) of all sphere centres for S arm configurations."""
-        R, p = self.joint_placements(Q, data)
+        R, p = self.joint_placements(Q)
         j = self.spheres.joint
         return np.einsum("smij,mj->smi", R[:, j], self.spheres.center) + p[:, j]
 
@@ -140,13 +173,14 @@ class Robot:
         index = np.atleast_1d(index)
         qf = self.full_configuration(q)
         pin.computeJointJacobians(self.model, data.data, qf)
+        joints = self.spheres.joint[index]
         out = np.empty((len(index), 3, self.dof))
-        for k, m in enumerate(index):
-            j = int(self.spheres.joint[m])
-            J = pin.getJointJacobian(self.model, data.data, j, pin.LOCAL_WORLD_ALIGNED)
-            oMj = data.data.oMi[j]
-            r = oMj.rotation @ self.spheres.center[m]
-            out[k] = J[:3, : self.dof] - np.cross(r[:, None], J[3:, : self.dof], axis=0)
+        for j in np.unique(joints):
+            J = pin.getJointJacobian(self.model, data.data, int(j), pin.LOCAL_WORLD_ALIGNED)
+            Jv, Jw = J[:3, : self.dof], J[3:, : self.dof]
+            rows = np.flatnonzero(joints == j)
+            r = self.spheres.center[index[rows]] @ data.data.oMi[int(j)].rotation.T  # (k, 3)
+            out[rows] = Jv[None] - np.cross(r[:, :, None], Jw[None], axis=1)
         return out
 
     def inertia(self, q: np.ndarray, data: RobotData | None = None) -> np.ndarray:

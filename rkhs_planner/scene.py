@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import coal
@@ -35,6 +36,16 @@ class SceneObject:
             height, radius = self.dimensions
             return np.array([radius, radius, 0.5 * height])
         return np.full(3, self.dimensions[0])
+
+    def to_local(self, points: np.ndarray) -> np.ndarray:
+        """World points (..., 3) in the object's frame."""
+        return (points - self.translation) @ self.rotation
+
+    def box_distance(self, points: np.ndarray) -> np.ndarray:
+        """Distance from points (..., 3) to the object's bounding box: a lower bound, exact
+        for boxes outside them, zero inside."""
+        outside = np.maximum(np.abs(self.to_local(points)) - self.half_extents, 0.0)
+        return np.linalg.norm(outside, axis=-1)
 
     @property
     def transform(self) -> coal.Transform3s:
@@ -106,6 +117,40 @@ class Scene:
     def __len__(self) -> int:
         return len(self.objects)
 
+    @cached_property
+    def _boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        R = np.stack([o.rotation for o in self.objects])
+        t = np.stack([o.translation for o in self.objects])
+        h = np.stack([o.half_extents for o in self.objects])
+        return R, np.einsum("oi,oij->oj", t, R), h  # translations in each object's frame
+
+    def box_distances(self, points: np.ndarray) -> np.ndarray:
+        """Distances (..., O) from points (..., 3) to every object's bounding box at once."""
+        R, t_local, half = self._boxes
+        shape = points.shape[:-1]
+        P = points.reshape(-1, 3)
+        local = (P @ R.transpose(1, 0, 2).reshape(3, -1)).reshape(len(P), len(R), 3) - t_local
+        gap = np.maximum(np.abs(local) - half, 0.0)
+        return np.sqrt(np.einsum("nok,nok->no", gap, gap)).reshape(shape + (len(R),))
+
+    def _normals_to_gradients(self, C: np.ndarray, grad: np.ndarray, owner: np.ndarray) -> None:
+        """Turn coal's normals (sphere towards object) into unit gradients, in place.
+
+        Where the normal degenerates (a centre on a cylinder's axis, say), the outward
+        normal of the nearest face of the object's bounding box is used instead.
+        """
+        grad *= -1.0
+        norm = np.linalg.norm(grad, axis=1)
+        ok = norm > 1e-9
+        grad[ok] /= norm[ok, None]
+        for i in np.flatnonzero(~ok & (owner >= 0)):
+            obj = self.objects[owner[i]]
+            local = obj.to_local(C[i])
+            axis = int(np.argmin(obj.half_extents - np.abs(local)))
+            e = np.zeros(3)
+            e[axis] = 1.0 if local[axis] >= 0 else -1.0
+            grad[i] = obj.rotation @ e
+
     def sphere_distances(
         self, centers: np.ndarray, radii: np.ndarray, cutoff: float
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -118,55 +163,46 @@ class Scene:
         shape = centers.shape[:-1]
         C = centers.reshape(-1, 3)
         r = np.broadcast_to(radii, shape).reshape(-1)
-        d = np.full(len(C), np.inf)
         grad = np.zeros((len(C), 3))
         owner = np.full(len(C), -1)
         if not self.objects:
+            d = np.full(len(C), np.inf)
             return d.reshape(shape), grad.reshape(shape + (3,)), owner.reshape(shape)
+        bounds = self.box_distances(C) - r[:, None]  # (N, O), lower bounds
+        d = bounds.min(axis=1)
+        far = d >= cutoff
+        d[~far] = np.inf
         request = coal.DistanceRequest()
         request.enable_signed_distance = True
         result = coal.DistanceResult()
         probe = coal.Transform3s()
         spheres: dict[float, coal.Sphere] = {}
-        for k, obj in enumerate(self.objects):
-            local = (C - obj.translation) @ obj.rotation
-            outside = np.maximum(np.abs(local) - obj.half_extents, 0.0)
-            bound = np.linalg.norm(outside, axis=1) - r
-            near = np.flatnonzero(bound < np.minimum(cutoff, d))
-            far = bound >= cutoff
-            d[far] = np.minimum(d[far], bound[far])
-            tf = obj.transform
-            for i in near:
-                sphere = spheres.get(r[i])
-                if sphere is None:
-                    sphere = spheres[r[i]] = coal.Sphere(float(r[i]))
-                probe.setTranslation(C[i])
-                result.clear()
-                dist = coal.distance(sphere, probe, obj.geometry, tf, request, result)
-                if dist < d[i]:
-                    d[i] = dist
-                    grad[i] = _distance_gradient(result, C[i], obj, local[i])
-                    owner[i] = k
+        radius_of = r.tolist()
+        transforms = [obj.transform for obj in self.objects]
+        # First each sphere's object nearest by the bound, then any other object whose bound
+        # is below the distance found: most spheres need a single coal query.
+        nearest = np.argmin(bounds, axis=1)
+        for first in (True, False):
+            for k, obj in enumerate(self.objects):
+                if first:
+                    todo = np.flatnonzero(~far & (nearest == k))
+                else:
+                    todo = np.flatnonzero((bounds[:, k] < np.minimum(d, cutoff)) & (nearest != k))
+                for i in todo:
+                    sphere = spheres.get(radius_of[i])
+                    if sphere is None:
+                        sphere = spheres[radius_of[i]] = coal.Sphere(radius_of[i])
+                    probe.setTranslation(C[i])
+                    result.clear()
+                    dist = coal.distance(
+                        sphere, probe, obj.geometry, transforms[k], request, result
+                    )
+                    if dist < d[i]:
+                        d[i] = dist
+                        grad[i] = result.normal
+                        owner[i] = k
+        self._normals_to_gradients(C, grad, owner)
         return d.reshape(shape), grad.reshape(shape + (3,)), owner.reshape(shape)
-
-
-def _distance_gradient(
-    result: coal.DistanceResult, center: np.ndarray, obj: SceneObject, local: np.ndarray
-) -> np.ndarray:
-    """Unit gradient of the signed distance w.r.t. the sphere centre.
-
-    coal's normal points from the sphere towards the object; where it degenerates (a centre
-    on a cylinder axis, say) the direction to the nearest face of the local box is used.
-    """
-    n = -np.asarray(result.normal, dtype=float)
-    norm = np.linalg.norm(n)
-    if norm > 1e-9:
-        return n / norm
-    slack = obj.half_extents - np.abs(local)
-    axis = int(np.argmin(slack))
-    e = np.zeros(3)
-    e[axis] = 1.0 if local[axis] >= 0 else -1.0
-    return obj.rotation @ e
 
 
 def parse_scene(spec, name: str = "") -> Scene:

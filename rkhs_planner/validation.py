@@ -92,8 +92,7 @@ class CollisionChecker:
         # Link-to-object bounds: the object's local box bounds every primitive it holds.
         scene_bound = np.full((S, L, len(self.scene)), np.inf)
         for o, obj in enumerate(self.scene.objects):
-            local = (C - obj.translation) @ obj.rotation
-            gap = np.linalg.norm(np.maximum(np.abs(local) - obj.half_extents, 0.0), axis=-1) - r
+            gap = obj.box_distance(C) - r
             np.minimum.at(scene_bound[:, :, o], (slice(None), sphere_link), gap)
         # Link-to-link bounds from sphere-sphere distances.
         gaps = np.linalg.norm(C[:, :, None] - C[:, None, :], axis=-1) - r[:, None] - r[None, :]

@@ -1,0 +1,134 @@
+"""Benchmark the RKHS planner on the counter-top problems and print the tables.
+
+    python scripts/bench_countertop.py [--runs 5]
+
+Per problem: median planning time over the runs (all runs side by side in this one
+process), iterations, minimum clearance, smoothness (the waypoint-space acceleration norm),
+and how many states of the straight line collide. Then one plan's time broken down by
+phase, and the time per iteration against what pinocchio's and coal's calls alone take
+for the same samples (forward kinematics of every sample, coal distances for the same
+candidate sphere-object pairs, joint Jacobians at the max points).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from rkhs_planner import PlannerOptions, load_problem, plan
+from rkhs_planner.problem import SCENES_DIR
+from rkhs_planner.trajectory import KernelTrajectory
+from rkhs_planner.validation import CollisionChecker
+
+
+def progress(items, label: str):
+    """A one-line progress bar on stderr."""
+    import sys
+
+    items = list(items)
+    for i, item in enumerate(items):
+        bar = "#" * (20 * i // len(items))
+        print(f"\r{label} [{bar:<20}] {i}/{len(items)}", end="", file=sys.stderr, flush=True)
+        yield item
+    print(f"\r{label} [{'#' * 20}] {len(items)}/{len(items)}", file=sys.stderr)
+
+
+def straight_line_collisions(problem) -> tuple[int, int]:
+    checker = CollisionChecker(problem.robot, problem.scene)
+    line = KernelTrajectory.straight(problem.start, problem.goal, None)
+    _, Q = checker.dense_grid(line)
+    return sum(not checker.state_is_free(q)[0] for q in Q), len(Q)
+
+
+def raw_call_time(problem, result, options: PlannerOptions, repeats: int = 20) -> float:
+    """Seconds per iteration spent inside pinocchio and coal alone, for the same samples."""
+    robot, scene = problem.robot, problem.scene
+    travel = np.abs(problem.goal - problem.start).max()
+    n = max(options.min_samples, int(np.ceil(travel / options.sample_step)))
+    t = (np.arange(n) + 0.5) / n
+    Q = robot.full_configuration(result.trajectory(t))
+    data = robot.create_data()
+    C = robot.sphere_centers(Q[:, : robot.dof], data)
+    r = robot.spheres.radius
+    pairs = []
+    for o, obj in enumerate(scene.objects):
+        local = (C - obj.translation) @ obj.rotation
+        bound = np.linalg.norm(np.maximum(np.abs(local) - obj.half_extents, 0), axis=-1) - r
+        pairs += [(s, m, o) for s, m in zip(*np.nonzero(bound < options.margin), strict=True)]
+    spheres = [coal.Sphere(float(x)) for x in r]
+    tfs = [obj.transform for obj in scene.objects]
+    req, res = coal.DistanceRequest(), coal.DistanceResult()
+    probe = coal.Transform3s()
+    start = time.perf_counter()
+    for _ in range(repeats):
+        for q in Q:
+            pin.forwardKinematics(robot.model, data.data, q)
+        for s, m, o in pairs:
+            probe.setTranslation(C[s, m])
+            coal.distance(spheres[m], probe, scene.objects[o].geometry, tfs[o], req, res)
+        for q in Q[: options.n_sections]:
+            pin.computeJointJacobians(robot.model, data.data, q)
+    return (time.perf_counter() - start) / repeats
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=5)
+    args = parser.parse_args()
+    options = PlannerOptions()
+    paths = sorted((SCENES_DIR / "countertop").glob("request*.yaml"))
+    problems = [load_problem(request=p) for p in paths]
+    runs = {p.name: [] for p in problems}
+    for _, problem in progress([(r, p) for r in range(args.runs) for p in problems], "planning"):
+        runs[problem.name].append(plan(problem, options))
+
+    print("\n## Counter-top problems (median of %d runs)\n" % args.runs)
+    print(
+        "| problem | status | iterations | planning time (ms) | min clearance (mm) "
+        "| smoothness | support | straight line: colliding states |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for problem in problems:
+        rs = runs[problem.name]
+        hit, total = straight_line_collisions(problem)
+        r = rs[0]
+        ok = sum(x.success for x in rs)
+        print(
+            f"| {problem.name} | {ok}/{len(rs)} success | {r.nit} "
+            f"| {1e3 * statistics.median(x.planning_time for x in rs):.1f} "
+            f"| {1e3 * r.min_clearance:.1f} | {r.final_smoothness():.2f} "
+            f"| {r.trajectory.support_size} | {hit} of {total} |"
+        )
+
+    print("\n## Where one plan's time goes (median run, ms)\n")
+    phases = ["setup", "kinematics", "distance", "jacobian", "update", "validation"]
+    print("| problem | " + " | ".join(phases) + " | total |")
+    print("|---" * (len(phases) + 2) + "|")
+    for problem in problems:
+        rs = sorted(runs[problem.name], key=lambda x: x.planning_time)
+        r = rs[len(rs) // 2]
+        cells = " | ".join(f"{1e3 * r.timings.get(k, 0.0):.1f}" for k in phases)
+        print(f"| {problem.name} | {cells} | {1e3 * r.planning_time:.1f} |")
+
+    print("\n## Time per iteration against pinocchio and coal alone (ms)\n")
+    print("| problem | iterations | per iteration | pinocchio + coal calls alone | ratio |")
+    print("|---|---|---|---|---|")
+    for problem in progress(problems, "raw calls"):
+        rs = sorted(runs[problem.name], key=lambda x: x.planning_time)
+        r = rs[len(rs) // 2]
+        loop = sum(r.timings.get(k, 0.0) for k in ("kinematics", "distance", "jacobian", "update"))
+        per_it = loop / max(r.nit, 1)
+        raw = raw_call_time(problem, r, options)
+        print(
+            f"| {problem.name} | {r.nit} | {1e3 * per_it:.2f} | {1e3 * raw:.2f} "
+            f"| {per_it / raw:.2f} |"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,90 @@
+"""Bad input gets a clear reason, from the API and from the CLI, never a traceback."""
+
+import numpy as np
+import pytest
+import yaml
+
+from rkhs_planner import PlannerOptions, PlanningInputError, Problem, load_problem, plan
+from rkhs_planner.cli import main
+from rkhs_planner.problem import DEFAULT_REQUEST, DEFAULT_SCENE, load_request
+
+
+def write_request(tmp_path, start_names=None, start=None, goal=None, goal_names=None):
+    req = yaml.safe_load(DEFAULT_REQUEST.read_text())
+    js = req["start_state"]["joint_state"]
+    if start_names is not None:
+        js["name"] = start_names
+    if start is not None:
+        js["position"] = start
+    if goal is not None:
+        for c, v in zip(req["goal_constraints"][0]["joint_constraints"], goal, strict=False):
+            c["position"] = v
+    if goal_names is not None:
+        for c, n in zip(req["goal_constraints"][0]["joint_constraints"], goal_names, strict=False):
+            c["joint_name"] = n
+    path = tmp_path / "request.yaml"
+    path.write_text(yaml.safe_dump(req))
+    return path
+
+
+def test_unknown_joint_name(tmp_path, robot):
+    path = write_request(tmp_path, goal_names=["elbow_joint"])
+    with pytest.raises(PlanningInputError, match="unknown joint name 'elbow_joint'"):
+        load_request(path, robot)
+
+
+def test_missing_joint(tmp_path, robot):
+    names = [f"panda_joint{i}" for i in range(1, 7)]
+    path = write_request(tmp_path, start_names=names, start=[0.0] * 6)
+    with pytest.raises(PlanningInputError, match="no value for panda_joint7"):
+        load_request(path, robot)
+
+
+def test_nan_in_request(tmp_path, robot):
+    path = write_request(tmp_path, goal=[float("nan")])
+    with pytest.raises(PlanningInputError, match="NaN"):
+        load_request(path, robot)
+
+
+def test_goal_out_of_limits(tmp_path):
+    path = write_request(tmp_path, goal=[3.5])
+    with pytest.raises(PlanningInputError, match="goal is out of joint limits: panda_joint1"):
+        load_problem(DEFAULT_SCENE, path)
+
+
+def test_start_in_collision_is_rejected(robot, countertop):
+    # arm folded down into the counter
+    q = np.array([0.0, 1.2, 0.0, -0.5, 0.0, 1.5, 0.78])
+    problem = Problem(robot, countertop, q, load_problem().goal)
+    with pytest.raises(PlanningInputError, match="start configuration is in collision"):
+        plan(problem)
+
+
+@pytest.mark.parametrize(
+    "options",
+    [dict(step=0.0), dict(beta=5.0, step=2.0), dict(n_sections=0), dict(width=float("nan"))],
+)
+def test_impossible_settings(options):
+    with pytest.raises(PlanningInputError, match="impossible planner settings"):
+        PlannerOptions(**options)
+
+
+def test_cli_reports_bad_input_in_one_line(tmp_path, capsys):
+    bad = tmp_path / "scene.yaml"
+    bad.write_text(
+        "world: {collision_objects: [{id: a, primitives: [{type: cone, dimensions: [1]}],"
+        " primitive_poses: [{position: [0, 0, 0]}]}]}"
+    )
+    code = main(["--scene", str(bad), "--out", str(tmp_path / "t.json")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert err == [
+        "rkhs-plan: error: a.primitives[0] has unsupported primitive type 'cone' "
+        "(supported: box, cylinder, sphere)"
+    ]
+
+
+def test_cli_missing_file(tmp_path, capsys):
+    code = main(["--request", str(tmp_path / "none.yaml"), "--out", str(tmp_path / "t.json")])
+    assert code == 2
+    assert "cannot read request file" in capsys.readouterr().err

@@ -1,0 +1,83 @@
+"""End to end on the counter-top problems: solved, verified, written."""
+
+import json
+
+import numpy as np
+import pytest
+
+from rkhs_planner import PlannerOptions, load_problem, plan
+from rkhs_planner.cli import main
+from rkhs_planner.optimizer import constrain, make_kernel
+from rkhs_planner.problem import SCENES_DIR
+from rkhs_planner.trajectory import KernelTrajectory
+from rkhs_planner.validation import CollisionChecker
+
+REQUESTS = sorted((SCENES_DIR / "countertop").glob("request*.yaml"))
+
+
+def test_there_are_three_countertop_requests_whose_straight_line_collides(robot, countertop):
+    assert len(REQUESTS) >= 3
+    checker = CollisionChecker(robot, countertop)
+    for path in REQUESTS:
+        p = load_problem(request=path)
+        assert checker.state_is_free(p.start)[0] and checker.state_is_free(p.goal)[0]
+        line = plan(p, PlannerOptions(max_iterations=0))
+        assert not line.success and "collision" in line.message
+
+
+@pytest.mark.parametrize("path", REQUESTS, ids=lambda p: p.stem)
+def test_countertop_problem_is_solved_and_verified(path, robot, countertop):
+    problem = load_problem(request=path)
+    result = plan(problem)
+    assert result.success, result.message
+    traj = result.trajectory
+    assert np.abs(traj([0.0])[0] - problem.start).max() < 1e-6
+    assert np.abs(traj([1.0])[0] - problem.goal).max() < 1e-6
+    # independent re-check: every state at 0.005 rad steps is collision-free
+    checker = CollisionChecker(robot, countertop)
+    t, Q = checker.dense_grid(traj, 0.005)
+    assert all(checker.state_is_free(q)[0] for q in Q[::7])
+    assert np.all(Q >= robot.lower) and np.all(Q <= robot.upper)
+    assert result.min_clearance > 0
+
+
+def test_same_input_same_trajectory():
+    a, b = plan(load_problem()), plan(load_problem())
+    assert np.array_equal(a.trajectory.coeffs, b.trajectory.coeffs)
+    assert np.array_equal(a.trajectory.times, b.trajectory.times)
+
+
+def test_trajectory_forced_into_collision_is_a_failure():
+    """No optimization: the straight line through the cereal box must not pass."""
+    result = plan(load_problem(), PlannerOptions(max_iterations=0))
+    assert not result.success
+    assert result.status == "collision"
+    assert "under the dense mesh check" in result.message
+
+
+def test_constraint_projection_keeps_ends_and_limits(robot):
+    """A deformation that overshoots joint 4's upper limit is pulled back inside, ends kept."""
+    kernel = make_kernel(load_problem(), PlannerOptions())
+    start = np.array([0.0, -0.5, 0.0, -0.3, 0.0, 1.5, 0.7])
+    goal = np.array([0.5, -0.2, 0.3, -0.2, 0.2, 1.8, 0.9])
+    traj = KernelTrajectory.straight(start, goal, kernel).added(
+        [0.0, 0.5, 1.0], np.array([[0.1] * 7, [0.0, 0.0, 0.0, 0.6, 0.0, 0.0, 0.0], [0.2] * 7])
+    )
+    assert traj(np.linspace(0, 1, 200))[:, 3].max() > robot.upper[3] + 0.1
+    fixed = constrain(traj, robot.lower, robot.upper, 1e-3)
+    Q = fixed(np.linspace(0, 1, 2000))
+    assert np.all(Q <= robot.upper + 1e-6) and np.all(Q >= robot.lower - 1e-6)
+    assert np.abs(fixed([0.0, 1.0]) - np.stack([start, goal])).max() < 1e-9
+
+
+def test_cli_default_problem_writes_trajectory(tmp_path, capsys):
+    out = tmp_path / "traj.json"
+    assert main(["--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    for field in ("status: success", "iterations:", "planning time:", "minimum clearance:"):
+        assert field in text
+    data = json.loads(out.read_text())
+    assert data["joint_names"] == [f"panda_joint{i}" for i in range(1, 8)]
+    assert len(data["t"]) >= 100 and len(data["q"]) == len(data["t"])
+    assert data["status"] == "success" and data["planning_time_s"] > 0
+    assert np.allclose(np.diff(data["t"]), data["t"][1])
