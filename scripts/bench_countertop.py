@@ -87,7 +87,7 @@ def main() -> None:
     for _, problem in progress([(r, p) for r in range(args.runs) for p in problems], "planning"):
         runs[problem.name].append(plan(problem, options))
 
-    print("\n## Counter-top problems (median of %d runs)\n" % args.runs)
+    print(f"\n## Counter-top problems (median of {args.runs} runs)\n")
     print(
         "| problem | status | iterations | planning time (ms) | min clearance (mm) "
         "| smoothness | support | straight line: colliding states |"
