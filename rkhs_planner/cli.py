@@ -28,6 +28,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--html", type=Path, default=None, help="also write a self-contained HTML playback"
     )
     p.add_argument(
+        "--show", action="store_true", help="play the plan in meshcat (prints its URL) until Ctrl-C"
+    )
+    p.add_argument(
         "--finger", type=float, default=DEFAULT_FINGER, help="finger opening in m (MBM: 0.065)"
     )
     defaults = PlannerOptions()
@@ -70,6 +73,10 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         print(f"rkhs-plan: error: cannot write output: {exc}", file=sys.stderr)
         return 2
+    if args.show:
+        from .visualize import show
+
+        show(problem, result)
     if not result.success:
         print(f"rkhs-plan: planning failed: {result.message}", file=sys.stderr)
         return 1
