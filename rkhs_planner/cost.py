@@ -42,3 +42,84 @@ def max_points(cost: np.ndarray, n_sections: int) -> MaxPoints:
             bodies.append(m)
             values.append(block[s, m])
     return MaxPoints(np.array(samples, dtype=int), np.array(bodies, dtype=int), np.array(values))
+
+
+@dataclass(frozen=True)
+class CostSamples:
+    """The workspace cost of every body term at S sample times.
+
+    Columns are the body spheres against the scene (M of them), then the sphere pairs of
+    links that may collide with each other. Term k measures a signed distance between
+    sphere `first[k]` and the scene (`second[k] == -1`) or sphere `second[k]`;
+    `direction` is the distance's gradient with respect to the first sphere's centre (the
+    second sphere's is its negative).
+    """
+
+    t: np.ndarray  # (S,)
+    distance: np.ndarray  # (S, K) signed distance, endpoint tolerance added
+    cost: np.ndarray  # (S, K)
+    dcost: np.ndarray  # (S, K) dc/dd
+    direction: np.ndarray  # (S, K, 3)
+    first: np.ndarray  # (K,)
+    second: np.ndarray  # (K,)
+
+    @property
+    def clear(self) -> bool:
+        """No sphere penetrates the scene or another link (beyond the endpoint tolerance)."""
+        return bool(self.distance.min(initial=np.inf) >= 0.0)
+
+
+class WorkspaceCost:
+    """c(x(xi(t), u)) for all body terms of one problem: the hinge on sphere distances.
+
+    The margin epsilon ramps down to 1 mm over `ramp` of normalized time near start and
+    goal, so tight goals stay reachable; and where the sphere model (which over-covers the
+    meshes) already penetrates at an endpoint, that much penetration is tolerated there,
+    fading out over the same ramp.
+    """
+
+    def __init__(self, robot, scene, start, goal, margin: float, ramp: float):
+        self.robot, self.scene = robot, scene
+        self.margin, self.ramp = margin, ramp
+        ia, ib, _ = robot.self_sphere_pairs
+        M = len(robot.spheres)
+        self.first = np.concatenate([np.arange(M), ia])
+        self.second = np.concatenate([np.full(M, -1), ib])
+        moving = robot.spheres.joint > 0  # base spheres move with no joint
+        self.active = np.concatenate([moving, np.ones(ia.size, dtype=bool)])
+        d_ends, _ = self._distances(robot.sphere_centers(np.stack([start, goal])))
+        self.tolerated = np.maximum(-d_ends, 0.0)  # (2, K)
+
+    def _distances(self, C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        r = self.robot.spheres.radius
+        d_scene, n_scene, _ = self.scene.sphere_distances(C, r, self.margin)
+        ia, ib, _ = self.robot.self_sphere_pairs
+        diff = C[:, ia] - C[:, ib]
+        length = np.linalg.norm(diff, axis=-1)
+        d_self = length - r[ia] - r[ib]
+        n_self = diff / np.maximum(length, 1e-12)[..., None]
+        return np.concatenate([d_scene, d_self], axis=1), np.concatenate([n_scene, n_self], 1)
+
+    def evaluate(self, t: np.ndarray, C: np.ndarray, strict: np.ndarray) -> CostSamples:
+        """Costs at times t with sphere centres C (S, M, 3); rows in `strict` get no
+        endpoint tolerance."""
+        d, direction = self._distances(C)
+        ramp = np.clip(np.minimum(t, 1.0 - t) / max(self.ramp, 1e-9), 0.0, 1.0)
+        tolerance = np.where(t[:, None] < 0.5, self.tolerated[0], self.tolerated[1])
+        tolerance[strict] = 0.0
+        d = d + (1.0 - ramp)[:, None] * tolerance
+        d[:, ~self.active] = np.inf
+        eps = np.maximum(ramp * self.margin, 1e-3)[:, None]
+        cost, dcost = hinge(d, eps)
+        return CostSamples(t, d, cost, dcost, direction, self.first, self.second)
+
+    def gradient(self, samples: CostSamples, s: int, terms, q: np.ndarray, data) -> np.ndarray:
+        """Joint-space gradient sum_k dc_k J_k^T grad d_k of the terms at sample s."""
+        terms = np.atleast_1d(terms)
+        a, b = samples.first[terms], samples.second[terms]
+        spheres = np.unique(np.concatenate([a, b[b >= 0]]))
+        J = self.robot.sphere_jacobians(q, spheres, data)
+        Ja = J[np.searchsorted(spheres, a)]
+        Jb = np.where((b >= 0)[:, None, None], J[np.searchsorted(spheres, np.maximum(b, 0))], 0.0)
+        w = samples.dcost[s, terms, None] * samples.direction[s, terms]  # (k, 3)
+        return np.einsum("kij,ki->j", Ja - Jb, w)

@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .cost import hinge, max_points
+from .cost import WorkspaceCost, max_points
 from .errors import PlanningInputError
 from .kernels import GaussianRBF, MatrixKernel, correlation
 from .problem import Problem
@@ -34,9 +34,10 @@ class PlannerOptions:
 
     width: float = 0.1  # Gaussian kernel width on correlation time
     coupling: str = "inertia"  # joint coupling B: "inertia" (M(q0)^-1) or "identity"
+    coupling_strength: float = 0.5  # B = (1 - s) I + s corr(M^-1)
     step: float = 8.0  # lambda: larger is a smaller step
     beta: float = 0.5  # weight of the RKHS norm
-    n_sections: int = 4  # N_x: max-violation points per iteration
+    n_sections: int = 8  # N_x: max-violation points per iteration
     body_points: str = "max"  # at each max time: the max body point ("max") or all in cost
     min_samples: int = 48  # time samples per iteration, at least
     sample_step: float = 0.05  # and no joint moves more than this between samples (rad)
@@ -57,6 +58,7 @@ class PlannerOptions:
             "margin": self.margin > 0,
             "endpoint_ramp": 0 <= self.endpoint_ramp < 0.5,
             "limit_margin": self.limit_margin >= 0,
+            "coupling_strength": 0 <= self.coupling_strength <= 1,
             "max_iterations": self.max_iterations >= 0,
         }
         bad = [k for k, ok in checks.items() if not ok or not np.isfinite(getattr(self, k))]
@@ -72,15 +74,22 @@ class PlannerOptions:
 def make_kernel(problem: Problem, options: PlannerOptions) -> MatrixKernel:
     """The matrix-valued Gaussian kernel k(t, t') B.
 
-    With coupling "inertia", B = M(q_start)^-1 correlation to unit mean diagonal: the RKHS
-    norm of a deformation then weighs joint motion by the arm's kinetic-energy metric, so
-    the light distal joints carry more of an avoidance step than the heavy base joints.
+    With coupling "inertia", B = (1 - s) I + s corr(M(q_start)^-1): the correlation matrix
+    of the inverse joint-space inertia (unit diagonal), shrunk towards I by the coupling
+    strength s. An avoidance step on one joint then drags the joints it is dynamically
+    coupled to, as the kinetic-energy metric would, while each joint keeps the step size
+    it has with B = I. Unscaled, M^-1 would let the light wrist joints carry almost every
+    step; at full strength, near-parallel axes (joints 1 and 3 at the home pose, -0.97)
+    make B nearly singular and cancel steps. s = 0.5 planned the counter-top problems in
+    the fewest iterations (scripts/bench_countertop.py).
     """
     dof = problem.robot.dof
     if options.coupling == "identity":
         B = np.eye(dof)
     else:
-        B = correlation(np.linalg.inv(problem.robot.inertia(problem.start)))
+        s = options.coupling_strength
+        C = correlation(np.linalg.inv(problem.robot.inertia(problem.start)))
+        B = (1.0 - s) * np.eye(dof) + s * C
     return MatrixKernel.separable(GaussianRBF(options.width), B)
 
 
@@ -168,22 +177,15 @@ def plan(
             raise PlanningInputError(f"{what} configuration is in collision ({pair})")
     clock.lap("setup")
 
-    spheres = robot.spheres
     kernel = make_kernel(problem, options)
     traj = KernelTrajectory.straight(problem.start, problem.goal, kernel)
-    # The sphere model over-approximates the meshes; where an endpoint's spheres already
-    # touch the scene, that much penetration is tolerated near that endpoint.
-    d_ends = scene.sphere_distances(
-        robot.sphere_centers(np.stack([problem.start, problem.goal]), data),
-        spheres.radius,
-        options.margin,
-    )[0]
-    tolerated = np.maximum(-d_ends, 0.0)
-    fixed = spheres.joint == 0  # base spheres: no configuration moves them
+    workspace = WorkspaceCost(
+        robot, scene, problem.start, problem.goal, options.margin, options.endpoint_ramp
+    )
     travel = np.abs(problem.goal - problem.start).max()
     n_samples = max(options.min_samples, int(np.ceil(travel / options.sample_step)))
     samples = (np.arange(n_samples) + 0.5) / n_samples
-    extra: list[float] = []
+    extra: list[float] = []  # times where the mesh check found a collision
     lam, beta = options.step, options.beta
     history: dict[str, list] = {"obstacle": [], "smooth": [], "support": []}
     support_points: list[tuple[float, int]] = []
@@ -194,22 +196,16 @@ def plan(
         nit = it
         t = np.sort(np.concatenate([samples, extra]))
         Q = traj(t)
-        C = robot.sphere_centers(Q, data)
+        C = robot.sphere_centers(Q)
         clock.lap("kinematics")
-        d, normal, _ = scene.sphere_distances(C, spheres.radius, options.margin)
+        costs = workspace.evaluate(t, C, strict=np.isin(t, extra))
         clock.lap("distance")
-        ramp = np.clip(np.minimum(t, 1.0 - t) / max(options.endpoint_ramp, 1e-9), 0.0, 1.0)
-        end = np.where(t[:, None] < 0.5, tolerated[0], tolerated[1])
-        end[np.isin(t, extra)] = 0.0  # where the mesh check failed, no tolerance
-        d_eff = d + (1.0 - ramp)[:, None] * end
-        eps = np.maximum(ramp * options.margin, 1e-3)[:, None]
-        cost, dcost = hinge(d_eff, eps)
-        cost[:, fixed] = 0.0
-        history["obstacle"].append(float(cost.max(initial=0.0)))
+        points = max_points(costs.cost, options.n_sections)
+        history["obstacle"].append(float(points.cost.sum()))
         history["smooth"].append(waypoint_smoothness(traj.sample(100)[1]))
         history["support"].append(traj.support_size)
 
-        if d_eff[:, ~fixed].min(initial=np.inf) >= 0.0 and it % options.validate_every == 0:
+        if costs.clear and it % options.validate_every == 0:
             report = checker.check(traj)
             clock.lap("validation")
             if report.ok:
@@ -224,18 +220,16 @@ def plan(
         if it == options.max_iterations:
             break
 
-        points = max_points(cost, options.n_sections)
-        coeffs = np.empty((points.sample.size, robot.dof))
+        grads = np.empty((points.sample.size, robot.dof))
         for k, (s, m) in enumerate(zip(points.sample, points.body, strict=True)):
-            bodies = np.flatnonzero(cost[s] > 0.0) if options.body_points == "all" else [m]
-            J = robot.sphere_jacobians(Q[s], bodies, data)
-            coeffs[k] = np.einsum("kij,ki->j", J, dcost[s, bodies, None] * normal[s, bodies])
-            support_points.append((float(t[s]), int(m)))
+            terms = np.flatnonzero(costs.cost[s] > 0.0) if options.body_points == "all" else m
+            grads[k] = workspace.gradient(costs, s, terms, Q[s], data)
+            support_points.append((float(t[s]), int(costs.first[m])))
         clock.lap("jacobian")
-        traj = traj.scaled(1.0 - beta / lam).added(t[points.sample], -coeffs / lam)
+        traj = traj.scaled(1.0 - beta / lam).added(t[points.sample], -grads / lam)
         traj = constrain(traj, robot.lower, robot.upper, options.limit_margin)
         clock.lap("update")
-        if callback is not None and callback(it, traj, {"cost": cost, "points": points}):
+        if callback is not None and callback(it, traj, {"costs": costs, "points": points}):
             break
 
     if status == "stopped":

@@ -158,7 +158,7 @@ class Robot:
             p[:, j] = np.einsum("sij,sj->si", R[:, parent], local_p) + p[:, parent]
         return R, p
 
-    def sphere_centers(self, Q: np.ndarray, data: RobotData) -> np.ndarray:
+    def sphere_centers(self, Q: np.ndarray) -> np.ndarray:
         """World positions (S, M, 3) of all sphere centres for S arm configurations."""
         R, p = self.joint_placements(Q)
         j = self.spheres.joint
@@ -182,6 +182,43 @@ class Robot:
             r = self.spheres.center[index[rows]] @ data.data.oMi[int(j)].rotation.T  # (k, 3)
             out[rows] = Jv[None] - np.cross(r[:, :, None], Jw[None], axis=1)
         return out
+
+    @cached_property
+    def sphere_links(self) -> tuple[tuple[str, ...], np.ndarray]:
+        """The links that carry spheres, and each sphere's index into them."""
+        links = tuple(dict.fromkeys(self.spheres.link))
+        return links, np.array([links.index(n) for n in self.spheres.link], dtype=int)
+
+    @cached_property
+    def geometry_links(self) -> np.ndarray:
+        """For each collision geometry, the index of its link among sphere_links."""
+        links, _ = self.sphere_links
+        out = []
+        for geom in self.collision_model.geometryObjects:
+            name = self.model.frames[geom.parentFrame].name
+            if name not in links:
+                raise ValueError(f"no body spheres cover collision geometry {geom.name}")
+            out.append(links.index(name))
+        return np.array(out, dtype=int)
+
+    @cached_property
+    def self_link_pairs(self) -> tuple[tuple[int, int], ...]:
+        """Link pairs that may collide (SRDF), as indices into sphere_links."""
+        g = self.geometry_links
+        return tuple(sorted({(int(g[a]), int(g[b])) for a, b in self.self_pairs}))
+
+    @cached_property
+    def self_sphere_pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Sphere pairs (ia, ib) between the links of each self_link_pairs entry, grouped
+        per link pair; the third array holds where each group starts."""
+        _, sphere_link = self.sphere_links
+        ia, ib, start = [], [], []
+        for a, b in self.self_link_pairs:
+            sa, sb = np.flatnonzero(sphere_link == a), np.flatnonzero(sphere_link == b)
+            start.append(len(ia))
+            ia.extend(np.repeat(sa, sb.size))
+            ib.extend(np.tile(sb, sa.size))
+        return np.array(ia, dtype=int), np.array(ib, dtype=int), np.array(start, dtype=int)
 
     def inertia(self, q: np.ndarray, data: RobotData | None = None) -> np.ndarray:
         """Joint-space inertia matrix (7, 7) of the arm at q (fingers fixed)."""

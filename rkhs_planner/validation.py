@@ -67,47 +67,44 @@ class CollisionChecker:
         self.is_self = self.pair_b < self.n_robot
         self.data = robot.model.createData()
         self.geometry_data = pin.GeometryData(gm)
-        self._link_of_geometry = self._geometry_links()
+        self._prepare_bounds()
 
-    def _geometry_links(self) -> np.ndarray:
-        """Index into the robot's sphere links of each robot collision geometry."""
-        model = self.robot.model
-        links = list(dict.fromkeys(self.robot.spheres.link))
-        out = []
-        for geom in self.robot.collision_model.geometryObjects:
-            name = model.frames[geom.parentFrame].name
-            if name not in links:
-                raise ValueError(f"no body spheres cover collision geometry {geom.name}")
-            out.append(links.index(name))
-        return np.array(out, dtype=int)
+    def _prepare_bounds(self) -> None:
+        """Index arrays for the sphere lower bounds: links as runs of spheres, and each
+        self-collision pair's group of sphere pairs."""
+        robot = self.robot
+        links, sphere_link = robot.sphere_links
+        if np.any(np.diff(sphere_link) < 0):
+            raise ValueError("body spheres must be grouped by link")
+        self._link_start = np.flatnonzero(np.diff(np.concatenate([[-1], sphere_link])))
+        g = robot.geometry_links
+        groups = robot.self_link_pairs
+        self._self_pair_group = np.array(
+            [
+                groups.index((int(g[a]), int(g[b])))
+                for a, b in zip(self.pair_a[self.is_self], self.pair_b[self.is_self], strict=True)
+            ],
+            dtype=int,
+        )
 
     def lower_bounds(self, Q: np.ndarray) -> np.ndarray:
         """Lower bounds (S, P) on every pair's mesh distance at S states, from the spheres."""
         spheres = self.robot.spheres
-        links = list(dict.fromkeys(spheres.link))
-        sphere_link = np.array([links.index(n) for n in spheres.link])
-        C = self.robot.sphere_centers(Q, self.robot.create_data())  # (S, M, 3)
+        C = self.robot.sphere_centers(Q)  # (S, M, 3)
         r = spheres.radius
-        S, L = len(C), len(links)
-        # Link-to-object bounds: the object's local box bounds every primitive it holds.
-        scene_bound = np.full((S, L, len(self.scene)), np.inf)
-        for o, obj in enumerate(self.scene.objects):
-            gap = obj.box_distance(C) - r
-            np.minimum.at(scene_bound[:, :, o], (slice(None), sphere_link), gap)
-        # Link-to-link bounds from sphere-sphere distances.
-        gaps = np.linalg.norm(C[:, :, None] - C[:, None, :], axis=-1) - r[:, None] - r[None, :]
-        link_bound = np.full((S, L, L), np.inf)
-        ii, jj = np.meshgrid(sphere_link, sphere_link, indexing="ij")
-        np.minimum.at(link_bound, (slice(None), ii, jj), gaps)
-        la = self._link_of_geometry[self.pair_a]
-        out = np.empty((S, len(self.pair_a)))
-        sc = ~self.is_self
-        out[:, sc] = scene_bound[:, la[sc], self.pair_b[sc] - self.n_robot]
-        lb = self._link_of_geometry[self.pair_b[self.is_self]]
-        out[:, self.is_self] = link_bound[:, la[self.is_self], lb]
-        pad = 2.0 * spheres.padding
-        out[:, sc] -= pad
-        out[:, self.is_self] -= 2.0 * pad
+        out = np.empty((len(C), len(self.pair_a)))
+        pad = spheres.padding
+        scene = ~self.is_self
+        if scene.any():
+            gap = self.scene.box_distances(C) - r[:, None]  # (S, M, O)
+            per_link = np.minimum.reduceat(gap, self._link_start, axis=1)  # (S, L, O)
+            la = self.robot.geometry_links[self.pair_a[scene]]
+            out[:, scene] = per_link[:, la, self.pair_b[scene] - self.n_robot] - pad
+        if self.is_self.any():
+            ia, ib, start = self.robot.self_sphere_pairs
+            gap = np.linalg.norm(C[:, ia] - C[:, ib], axis=-1) - r[ia] - r[ib]
+            per_pair = np.minimum.reduceat(gap, start, axis=1)
+            out[:, self.is_self] = per_pair[:, self._self_pair_group] - 2.0 * pad
         return out
 
     def pair_distances(self, q: np.ndarray, pairs: np.ndarray) -> np.ndarray:
