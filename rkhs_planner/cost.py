@@ -48,11 +48,12 @@ def max_points(cost: np.ndarray, n_sections: int) -> MaxPoints:
 class CostSamples:
     """The workspace cost of every body term at S sample times.
 
-    Columns are the body spheres against the scene (M of them), then the sphere pairs of
-    links that may collide with each other. Term k measures a signed distance between
-    sphere `first[k]` and the scene (`second[k] == -1`) or sphere `second[k]`;
-    `direction` is the distance's gradient with respect to the first sphere's centre (the
-    second sphere's is its negative).
+    Columns are the body spheres against the scene (M of them), then one column per pair
+    of links that may collide with each other, holding that pair's closest two spheres
+    (the max reduce only ever needs the closest). Term (s, k) is a signed distance between
+    sphere `first[s, k]` and the scene (`second[s, k] == -1`) or sphere `second[s, k]`;
+    `direction` is its gradient with respect to the first sphere's centre (the second
+    sphere's is the negative).
     """
 
     t: np.ndarray  # (S,)
@@ -60,13 +61,32 @@ class CostSamples:
     cost: np.ndarray  # (S, K)
     dcost: np.ndarray  # (S, K) dc/dd
     direction: np.ndarray  # (S, K, 3)
-    first: np.ndarray  # (K,)
-    second: np.ndarray  # (K,)
+    first: np.ndarray  # (S, K)
+    second: np.ndarray  # (S, K)
 
     @property
     def clear(self) -> bool:
         """No sphere penetrates the scene or another link (beyond the endpoint tolerance)."""
         return bool(self.distance.min(initial=np.inf) >= 0.0)
+
+
+def _closest_sphere_pairs(C, r, ia, ib, start, rows, groups):
+    """For each (sample, link-pair group), the closest sphere pair: distance, direction,
+    sphere indices. Groups are runs of (ia, ib) beginning at `start`."""
+    size = np.diff(np.append(start, ia.size))
+    counts = size[groups]
+    seg = np.repeat(np.arange(rows.size), counts)
+    offset = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    pair = np.repeat(start[groups], counts) + offset
+    s = rows[seg]
+    diff = C[s, ia[pair]] - C[s, ib[pair]]
+    length = np.linalg.norm(diff, axis=-1)
+    gap = length - r[ia[pair]] - r[ib[pair]]
+    first = np.cumsum(counts) - counts
+    low = np.minimum.reduceat(gap, first)
+    hit = np.flatnonzero(gap == low[seg])
+    best = hit[np.unique(seg[hit], return_index=True)[1]]
+    return gap[best], diff[best] / np.maximum(length[best], 1e-12)[:, None], pair[best]
 
 
 class WorkspaceCost:
@@ -81,42 +101,58 @@ class WorkspaceCost:
     def __init__(self, robot, scene, start, goal, margin: float, ramp: float):
         self.robot, self.scene = robot, scene
         self.margin, self.ramp = margin, ramp
-        ia, ib, _ = robot.self_sphere_pairs
-        M = len(robot.spheres)
-        self.first = np.concatenate([np.arange(M), ia])
-        self.second = np.concatenate([np.full(M, -1), ib])
-        moving = robot.spheres.joint > 0  # base spheres move with no joint
-        self.active = np.concatenate([moving, np.ones(ia.size, dtype=bool)])
-        d_ends, _ = self._distances(robot.sphere_centers(np.stack([start, goal])))
+        self.link_pairs = np.array(robot.self_link_pairs, dtype=int).reshape(-1, 2)
+        self.moving = robot.spheres.joint > 0  # base spheres move with no joint
+        ends = np.stack([start, goal])
+        d_ends = self._distances(robot.joint_placements(ends))[0]
         self.tolerated = np.maximum(-d_ends, 0.0)  # (2, K)
 
-    def _distances(self, C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        r = self.robot.spheres.radius
-        d_scene, n_scene, _ = self.scene.sphere_distances(C, r, self.margin)
-        ia, ib, _ = self.robot.self_sphere_pairs
-        diff = C[:, ia] - C[:, ib]
-        length = np.linalg.norm(diff, axis=-1)
-        d_self = length - r[ia] - r[ib]
-        n_self = diff / np.maximum(length, 1e-12)[..., None]
-        return np.concatenate([d_scene, d_self], axis=1), np.concatenate([n_scene, n_self], 1)
+    def _distances(self, placements):
+        """Distances, directions, first and second sphere of every term: (S, K) arrays."""
+        robot, spheres = self.robot, self.robot.spheres
+        C = robot.points(placements, spheres.joint, spheres.center)
+        S, M = C.shape[:2]
+        d_scene, n_scene, _ = self.scene.sphere_distances(C, spheres.radius, self.margin)
+        d_scene[:, ~self.moving] = np.inf
+        P = len(self.link_pairs)
+        d_self = np.full((S, P), np.inf)
+        n_self = np.zeros((S, P, 3))
+        first = np.concatenate([np.broadcast_to(np.arange(M), (S, M)), np.zeros((S, P), int)], 1)
+        second = np.full((S, M + P), -1)
+        if P:
+            joint, centre, radius = robot.link_balls
+            L = robot.points(placements, joint, centre)
+            a, b = self.link_pairs.T
+            bound = np.linalg.norm(L[:, a] - L[:, b], axis=-1) - radius[a] - radius[b]
+            rows, groups = np.nonzero(bound < self.margin)
+            if rows.size:
+                ia, ib, start = robot.self_sphere_pairs
+                gap, direction, pair = _closest_sphere_pairs(
+                    C, spheres.radius, ia, ib, start, rows, groups
+                )
+                d_self[rows, groups] = gap
+                n_self[rows, groups] = direction
+                first[rows, M + groups] = ia[pair]
+                second[rows, M + groups] = ib[pair]
+        d = np.concatenate([d_scene, d_self], axis=1)
+        return d, np.concatenate([n_scene, n_self], axis=1), first, second
 
-    def evaluate(self, t: np.ndarray, C: np.ndarray, strict: np.ndarray) -> CostSamples:
-        """Costs at times t with sphere centres C (S, M, 3); rows in `strict` get no
+    def evaluate(self, t: np.ndarray, placements, strict: np.ndarray) -> CostSamples:
+        """Costs at times t from the joint placements there; rows in `strict` get no
         endpoint tolerance."""
-        d, direction = self._distances(C)
+        d, direction, first, second = self._distances(placements)
         ramp = np.clip(np.minimum(t, 1.0 - t) / max(self.ramp, 1e-9), 0.0, 1.0)
         tolerance = np.where(t[:, None] < 0.5, self.tolerated[0], self.tolerated[1])
         tolerance[strict] = 0.0
         d = d + (1.0 - ramp)[:, None] * tolerance
-        d[:, ~self.active] = np.inf
         eps = np.maximum(ramp * self.margin, 1e-3)[:, None]
         cost, dcost = hinge(d, eps)
-        return CostSamples(t, d, cost, dcost, direction, self.first, self.second)
+        return CostSamples(t, d, cost, dcost, direction, first, second)
 
     def gradient(self, samples: CostSamples, s: int, terms, q: np.ndarray, data) -> np.ndarray:
         """Joint-space gradient sum_k dc_k J_k^T grad d_k of the terms at sample s."""
         terms = np.atleast_1d(terms)
-        a, b = samples.first[terms], samples.second[terms]
+        a, b = samples.first[s, terms], samples.second[s, terms]
         spheres = np.unique(np.concatenate([a, b[b >= 0]]))
         J = self.robot.sphere_jacobians(q, spheres, data)
         Ja = J[np.searchsorted(spheres, a)]

@@ -196,9 +196,9 @@ def plan(
         nit = it
         t = np.sort(np.concatenate([samples, extra]))
         Q = traj(t)
-        C = robot.sphere_centers(Q)
+        placements = robot.joint_placements(Q)
         clock.lap("kinematics")
-        costs = workspace.evaluate(t, C, strict=np.isin(t, extra))
+        costs = workspace.evaluate(t, placements, strict=np.isin(t, extra))
         clock.lap("distance")
         points = max_points(costs.cost, options.n_sections)
         history["obstacle"].append(float(points.cost.sum()))
@@ -224,7 +224,7 @@ def plan(
         for k, (s, m) in enumerate(zip(points.sample, points.body, strict=True)):
             terms = np.flatnonzero(costs.cost[s] > 0.0) if options.body_points == "all" else m
             grads[k] = workspace.gradient(costs, s, terms, Q[s], data)
-            support_points.append((float(t[s]), int(costs.first[m])))
+            support_points.append((float(t[s]), int(costs.first[s, m])))
         clock.lap("jacobian")
         traj = traj.scaled(1.0 - beta / lam).added(t[points.sample], -grads / lam)
         traj = constrain(traj, robot.lower, robot.upper, options.limit_margin)

@@ -158,11 +158,31 @@ class Robot:
             p[:, j] = np.einsum("sij,sj->si", R[:, parent], local_p) + p[:, parent]
         return R, p
 
+    @staticmethod
+    def points(placements, joint: np.ndarray, local: np.ndarray) -> np.ndarray:
+        """World positions (S, k, 3) of points `local` (k, 3) fixed to joints `joint`."""
+        R, p = placements
+        return np.einsum("skij,kj->ski", R[:, joint], local) + p[:, joint]
+
     def sphere_centers(self, Q: np.ndarray) -> np.ndarray:
         """World positions (S, M, 3) of all sphere centres for S arm configurations."""
-        R, p = self.joint_placements(Q)
-        j = self.spheres.joint
-        return np.einsum("smij,mj->smi", R[:, j], self.spheres.center) + p[:, j]
+        return self.points(self.joint_placements(Q), self.spheres.joint, self.spheres.center)
+
+    @cached_property
+    def link_balls(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per sphere link: parent joint, centre in that joint's frame, and the radius of a
+        ball that holds all of the link's spheres (for culling far link pairs)."""
+        _, sphere_link = self.sphere_links
+        joint, centre, radius = [], [], []
+        for k in range(sphere_link.max() + 1):
+            mine = sphere_link == k
+            c = self.spheres.center[mine].mean(axis=0)
+            offset = np.linalg.norm(self.spheres.center[mine] - c, axis=1)
+            reach = offset + self.spheres.radius[mine]
+            joint.append(self.spheres.joint[mine][0])
+            centre.append(c)
+            radius.append(reach.max())
+        return np.array(joint), np.array(centre), np.array(radius)
 
     def sphere_jacobians(self, q: np.ndarray, index: np.ndarray, data: RobotData) -> np.ndarray:
         """Positional Jacobians (k, 3, 7) of spheres `index` at one arm configuration q.

@@ -188,15 +188,14 @@ class Scene:
                     todo = np.flatnonzero(~far & (nearest == k))
                 else:
                     todo = np.flatnonzero((bounds[:, k] < np.minimum(d, cutoff)) & (nearest != k))
-                for i in todo:
+                geometry, tf = obj.geometry, transforms[k]
+                for i, c in zip(todo.tolist(), C[todo], strict=True):
                     sphere = spheres.get(radius_of[i])
                     if sphere is None:
                         sphere = spheres[radius_of[i]] = coal.Sphere(radius_of[i])
-                    probe.setTranslation(C[i])
+                    probe.setTranslation(c)
                     result.clear()
-                    dist = coal.distance(
-                        sphere, probe, obj.geometry, transforms[k], request, result
-                    )
+                    dist = coal.distance(sphere, probe, geometry, tf, request, result)
                     if dist < d[i]:
                         d[i] = dist
                         grad[i] = result.normal

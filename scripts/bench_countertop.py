@@ -45,35 +45,49 @@ def straight_line_collisions(problem) -> tuple[int, int]:
     return sum(not checker.state_is_free(q)[0] for q in Q), len(Q)
 
 
-def raw_call_time(problem, result, options: PlannerOptions, repeats: int = 20) -> float:
-    """Seconds per iteration spent inside pinocchio and coal alone, for the same samples."""
+def raw_call_time(problem, trajectories, options: PlannerOptions, repeats: int = 5) -> float:
+    """Seconds that pinocchio's and coal's calls alone take for the optimizer's samples.
+
+    For each trajectory the optimizer evaluated: pinocchio forward kinematics at every
+    sample, a coal distance query for every sphere-object pair within the margin of the
+    object's bounding box (a superset of what the planner queries), and pinocchio joint
+    Jacobians at N_x samples.
+    """
     robot, scene = problem.robot, problem.scene
     travel = np.abs(problem.goal - problem.start).max()
     n = max(options.min_samples, int(np.ceil(travel / options.sample_step)))
     t = (np.arange(n) + 0.5) / n
-    Q = robot.full_configuration(result.trajectory(t))
     data = robot.create_data()
-    C = robot.sphere_centers(Q[:, : robot.dof], data)
     r = robot.spheres.radius
-    pairs = []
-    for o, obj in enumerate(scene.objects):
-        local = (C - obj.translation) @ obj.rotation
-        bound = np.linalg.norm(np.maximum(np.abs(local) - obj.half_extents, 0), axis=-1) - r
-        pairs += [(s, m, o) for s, m in zip(*np.nonzero(bound < options.margin), strict=True)]
     spheres = [coal.Sphere(float(x)) for x in r]
     tfs = [obj.transform for obj in scene.objects]
     req, res = coal.DistanceRequest(), coal.DistanceResult()
     probe = coal.Transform3s()
+    work = []
+    for traj in trajectories:
+        Q = robot.full_configuration(traj(t))
+        C = robot.sphere_centers(Q[:, : robot.dof])
+        bound = scene.box_distances(C) - r[:, None]
+        work.append((Q, C, list(zip(*np.nonzero(bound < options.margin), strict=True))))
     start = time.perf_counter()
     for _ in range(repeats):
-        for q in Q:
-            pin.forwardKinematics(robot.model, data.data, q)
-        for s, m, o in pairs:
-            probe.setTranslation(C[s, m])
-            coal.distance(spheres[m], probe, scene.objects[o].geometry, tfs[o], req, res)
-        for q in Q[: options.n_sections]:
-            pin.computeJointJacobians(robot.model, data.data, q)
+        for Q, C, pairs in work:
+            for q in Q:
+                pin.forwardKinematics(robot.model, data.data, q)
+            for s, m, o in pairs:
+                probe.setTranslation(C[s, m])
+                res.clear()
+                coal.distance(spheres[m], probe, scene.objects[o].geometry, tfs[o], req, res)
+            for q in Q[: options.n_sections]:
+                pin.computeJointJacobians(robot.model, data.data, q)
     return (time.perf_counter() - start) / repeats
+
+
+def recorded_plan(problem, options):
+    """Plan once, keeping every trajectory the optimizer evaluated."""
+    seen = [KernelTrajectory.straight(problem.start, problem.goal, None)]
+    result = plan(problem, options, callback=lambda it, traj, info: seen.append(traj))
+    return result, seen[: result.nit]
 
 
 def main() -> None:
@@ -119,11 +133,10 @@ def main() -> None:
     print("| problem | iterations | per iteration | pinocchio + coal calls alone | ratio |")
     print("|---|---|---|---|---|")
     for problem in progress(problems, "raw calls"):
-        rs = sorted(runs[problem.name], key=lambda x: x.planning_time)
-        r = rs[len(rs) // 2]
+        r, seen = recorded_plan(problem, options)
         loop = sum(r.timings.get(k, 0.0) for k in ("kinematics", "distance", "jacobian", "update"))
         per_it = loop / max(r.nit, 1)
-        raw = raw_call_time(problem, r, options)
+        raw = raw_call_time(problem, seen, options) / max(len(seen), 1)
         print(
             f"| {problem.name} | {r.nit} | {1e3 * per_it:.2f} | {1e3 * raw:.2f} "
             f"| {per_it / raw:.2f} |"
