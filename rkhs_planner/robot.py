@@ -75,20 +75,26 @@ class RobotData:
 
 @dataclass(frozen=True)
 class Robot:
-    """The Panda with fixed fingers: a 7-DOF arm seen through its body spheres.
+    """An arm seen through its body spheres: a pinocchio model whose first `dof` joints are
+    planned and whose remaining joints are held at `fixed_values`.
 
-    Configurations passed in and out are the seven arm joints; fingers are held at
-    `finger` (MotionBenchMaker uses 0.065, beyond the URDF limit, which pinocchio accepts).
+    For the Panda those are the two fingers (MotionBenchMaker holds them at 0.065, beyond
+    the URDF limit of 0.04, which pinocchio accepts).
     """
 
     model: pin.Model
     collision_model: pin.GeometryModel
     visual_model: pin.GeometryModel
-    srdf_path: str
     spheres: BodySpheres
-    finger: float = DEFAULT_FINGER
-    joint_names: tuple[str, ...] = ARM_JOINTS
+    joint_names: tuple[str, ...]
+    fixed_values: tuple[float, ...] = ()
     self_pairs: tuple[tuple[int, int], ...] = field(default=())
+    name: str = ""
+
+    @property
+    def finger(self) -> float:
+        """The Panda's finger opening (the first held joint)."""
+        return self.fixed_values[0] if self.fixed_values else float("nan")
 
     @property
     def dof(self) -> int:
@@ -110,10 +116,12 @@ class Robot:
         return RobotData(self.model.createData(), pin.GeometryData(self.collision_model))
 
     def full_configuration(self, q: np.ndarray) -> np.ndarray:
-        """Append the two finger joints to arm configurations (..., 7) -> (..., 9)."""
+        """Append the held joints to planned configurations: (..., dof) -> (..., nq)."""
         q = np.asarray(q, dtype=float)
-        fingers = np.full(q.shape[:-1] + (2,), self.finger)
-        return np.concatenate([q, fingers], axis=-1)
+        held = np.broadcast_to(
+            np.asarray(self.fixed_values, dtype=float), q.shape[:-1] + (len(self.fixed_values),)
+        )
+        return np.concatenate([q, held], axis=-1)
 
     @cached_property
     def _joint_motions(self) -> list[tuple[int, np.ndarray, np.ndarray, str, np.ndarray]]:
@@ -287,8 +295,9 @@ def load_panda(finger: float = DEFAULT_FINGER, spheres_path: Path = DEFAULT_SPHE
         model=model,
         collision_model=wrapper.collision_model,
         visual_model=wrapper.visual_model,
-        srdf_path=loader.srdf_path,
         spheres=load_spheres(model, spheres_path),
-        finger=float(finger),
+        joint_names=ARM_JOINTS,
+        fixed_values=(float(finger), float(finger)),
+        name="panda",
         self_pairs=_self_collision_pairs(wrapper.collision_model, loader.srdf_path, model),
     )
