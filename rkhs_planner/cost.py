@@ -159,3 +159,15 @@ class WorkspaceCost:
         Jb = np.where((b >= 0)[:, None, None], J[np.searchsorted(spheres, np.maximum(b, 0))], 0.0)
         w = samples.dcost[s, terms, None] * samples.direction[s, terms]  # (k, 3)
         return np.einsum("kij,ki->j", Ja - Jb, w)
+
+
+def path_cost(workspace: WorkspaceCost, trajectory, n: int = 100) -> float:
+    """The arc-length path integral int_0^1 sum_u c(x(xi(t), u)) |xi'(t)| dt on n uniform
+    samples (trapezoid rule), with the workspace cost's full margin everywhere: the common
+    obstacle metric for comparing parameterizations and cost functionals."""
+    t = np.linspace(0.0, 1.0, n)
+    placements = workspace.robot.joint_placements(trajectory(t))
+    d = workspace._distances(placements)[0]
+    cost, _ = hinge(d, workspace.margin)
+    speed = np.linalg.norm(trajectory(t, 1), axis=1)
+    return float(np.trapezoid(cost.sum(axis=1) * speed, t))
