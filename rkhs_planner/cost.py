@@ -171,3 +171,55 @@ def path_cost(workspace: WorkspaceCost, trajectory, n: int = 100) -> float:
     cost, _ = hinge(d, workspace.margin)
     speed = np.linalg.norm(trajectory(t, 1), axis=1)
     return float(np.trapezoid(cost.sum(axis=1) * speed, t))
+
+
+def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre abscissas and weights mapped from [-1, 1] to [0, 1]."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (x + 1.0), 0.5 * w
+
+
+def chomp_gradient(
+    workspace: WorkspaceCost,
+    samples: CostSamples,
+    rows: np.ndarray,
+    Q: np.ndarray,
+    dQ: np.ndarray,
+    ddX: np.ndarray,
+    weight: float,
+    data,
+) -> np.ndarray:
+    """CHOMP's gradient of the workspace arc-length integral at the waypoints `rows`.
+
+    For a body point with workspace velocity x' = J xi' and acceleration x'' (ddX, per
+    waypoint and sphere), the integrand c(x)|x'| has gradient
+    J^T |x'| [(I - x^ x^T) grad c - c kappa], kappa = (I - x^ x^T) x'' / |x'|^2: the
+    part of the cost gradient along the motion and the curvature term make it independent
+    of how fast the trajectory passes (Zucker et al.). Self-collision terms take the plain
+    gradient weighted by |xi'|. Returns (len(rows), D), each multiplied by `weight` (dt).
+    """
+    M = len(workspace.robot.spheres)
+    out = np.zeros((len(rows), Q.shape[1]))
+    for k, s in enumerate(rows):
+        terms = np.flatnonzero(samples.cost[s] > 0.0)
+        if not terms.size:
+            continue
+        scene_terms = terms[terms < M]
+        self_terms = terms[terms >= M]
+        if scene_terms.size:
+            J = workspace.robot.sphere_jacobians(Q[k], scene_terms, data)  # (n, 3, D)
+            v = J @ dQ[k]
+            speed = np.maximum(np.linalg.norm(v, axis=1), 1e-9)
+            vh = v / speed[:, None]
+            grad_c = samples.dcost[s, scene_terms, None] * samples.direction[s, scene_terms]
+            a = ddX[k, scene_terms]
+
+            def along(x, vh=vh):
+                return x - np.sum(x * vh, axis=1, keepdims=True) * vh
+
+            kappa = along(a) / speed[:, None] ** 2
+            gx = speed[:, None] * (along(grad_c) - samples.cost[s, scene_terms, None] * kappa)
+            out[k] += np.einsum("nij,ni->j", J, gx)
+        if self_terms.size:
+            out[k] += np.linalg.norm(dQ[k]) * workspace.gradient(samples, s, self_terms, Q[k], data)
+    return weight * out

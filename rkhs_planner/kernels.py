@@ -7,9 +7,12 @@ call, `k(S, T)` -> Gram matrix (len(S), len(T)), with time derivatives on either
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
+from math import comb
 
 import numpy as np
 from numpy.polynomial import hermite_e
+from scipy.interpolate import BSpline
 
 
 class Kernel:
@@ -22,6 +25,12 @@ class Kernel:
     def diag(self, t) -> np.ndarray:
         t = np.atleast_1d(np.asarray(t, dtype=float))
         return np.array([self(x, x)[0, 0] for x in t])
+
+    def __add__(self, other: Kernel) -> Kernel:
+        return Sum(self, other)
+
+    def __mul__(self, other: Kernel) -> Kernel:
+        return Product(self, other)
 
 
 @dataclass(frozen=True)
@@ -48,6 +57,151 @@ class GaussianRBF(Kernel):
 
     def diag(self, t) -> np.ndarray:
         return np.ones(np.atleast_1d(t).shape)
+
+
+def _grid(s, t) -> tuple[np.ndarray, np.ndarray]:
+    return np.atleast_1d(np.asarray(s, dtype=float)), np.atleast_1d(np.asarray(t, dtype=float))
+
+
+@dataclass(frozen=True)
+class LaplacianRBF(Kernel):
+    """k(s, t) = exp(-|s - t| / width): continuous but not differentiable on the diagonal
+    (derivatives there are taken as 0, the mean of the one-sided ones)."""
+
+    width: float = 0.12
+
+    def __post_init__(self):
+        if not np.isfinite(self.width) or self.width <= 0:
+            raise ValueError(f"kernel width must be positive, got {self.width}")
+
+    def __call__(self, s, t, ds: int = 0, dt: int = 0) -> np.ndarray:
+        s, t = _grid(s, t)
+        u = np.subtract.outer(s, t)
+        k = np.exp(-np.abs(u) / self.width)
+        if ds + dt == 0:
+            return k
+        sign = np.sign(u) / self.width
+        return (-sign) ** ds * sign**dt * k
+
+    def diag(self, t) -> np.ndarray:
+        return np.ones(np.atleast_1d(t).shape)
+
+
+@dataclass(frozen=True)
+class CubicBSpline(Kernel):
+    """k(s, t) = sum_i phi_i(s) phi_i(t) over n cubic B-splines on uniform clamped knots.
+
+    A finite-dimensional RKHS: f = sum_i c_i phi_i with norm |c|^2, so the basis functions
+    are orthonormal and k(., t) reproduces every f in their span.
+    """
+
+    n_basis: int = 12
+
+    def __post_init__(self):
+        if self.n_basis < 4:
+            raise ValueError("a cubic B-spline kernel needs at least 4 basis functions")
+
+    @cached_property
+    def basis(self) -> BSpline:
+        interior = np.linspace(0.0, 1.0, self.n_basis - 2)
+        knots = np.concatenate([[0.0] * 3, interior, [1.0] * 3])
+        return BSpline(knots, np.eye(self.n_basis), 3, extrapolate=False)
+
+    def features(self, t, order: int = 0) -> np.ndarray:
+        """(len(t), n_basis) values of the basis functions or their derivatives."""
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, 1.0)
+        spline = self.basis.derivative(order) if order else self.basis
+        return np.nan_to_num(spline(t))
+
+    def __call__(self, s, t, ds: int = 0, dt: int = 0) -> np.ndarray:
+        return self.features(s, ds) @ self.features(t, dt).T
+
+
+@dataclass(frozen=True)
+class WaypointMetric(Kernel):
+    """CHOMP's waypoint parameterization as an RKHS: k = A^-1 on n interior waypoints.
+
+    A = K^T K / dt is the finite-difference metric of CHOMP (K: first differences with
+    the ends held at zero), so f^T A f approximates the integral of |f'|^2 and A^-1
+    approximates the Green's function min(s, t)(1 - max(s, t)). Between waypoints the
+    kernel interpolates linearly, so trajectories are piecewise linear.
+    """
+
+    n_waypoints: int = 100
+
+    @cached_property
+    def times(self) -> np.ndarray:
+        n = self.n_waypoints
+        return np.arange(1, n + 1) / (n + 1)
+
+    @cached_property
+    def metric(self) -> np.ndarray:
+        """CHOMP's A (n, n)."""
+        n, dt = self.n_waypoints, 1.0 / (self.n_waypoints + 1)
+        K = np.eye(n + 1, n) - np.eye(n + 1, n, -1)
+        return K.T @ K / dt
+
+    @cached_property
+    def inverse(self) -> np.ndarray:
+        return np.linalg.inv(self.metric)
+
+    def weights(self, t, order: int = 0) -> np.ndarray:
+        """(len(t), n) linear-interpolation weights (or their time derivative) onto the
+        waypoints, the ends being fixed at zero."""
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, 1.0)
+        n = self.n_waypoints
+        x = t * (n + 1)  # 0 and n + 1 are the fixed ends
+        i = np.minimum(np.floor(x).astype(int), n)
+        frac = x - i
+        W = np.zeros((t.size, n + 2))
+        rows = np.arange(t.size)
+        if order == 0:
+            W[rows, i], W[rows, i + 1] = 1.0 - frac, frac
+        elif order == 1:
+            W[rows, i], W[rows, i + 1] = -(n + 1.0), n + 1.0
+        return W[:, 1:-1]
+
+    def __call__(self, s, t, ds: int = 0, dt: int = 0) -> np.ndarray:
+        return self.weights(s, ds) @ self.inverse @ self.weights(t, dt).T
+
+
+@dataclass(frozen=True)
+class Derivative(Kernel):
+    """k^a(s, t) = d^a/ds^a d^a/dt^a k(s, t): the RKHS whose norm is that of the a-th
+    derivative (the derivative reproducing property)."""
+
+    base: Kernel
+    order: int = 1
+
+    def __call__(self, s, t, ds: int = 0, dt: int = 0) -> np.ndarray:
+        return self.base(s, t, ds + self.order, dt + self.order)
+
+
+@dataclass(frozen=True)
+class Sum(Kernel):
+    """k1 + k2."""
+
+    k1: Kernel
+    k2: Kernel
+
+    def __call__(self, s, t, ds: int = 0, dt: int = 0) -> np.ndarray:
+        return self.k1(s, t, ds, dt) + self.k2(s, t, ds, dt)
+
+
+@dataclass(frozen=True)
+class Product(Kernel):
+    """k1 * k2, with derivatives by the Leibniz rule."""
+
+    k1: Kernel
+    k2: Kernel
+
+    def __call__(self, s, t, ds: int = 0, dt: int = 0) -> np.ndarray:
+        total = 0.0
+        for i in range(ds + 1):
+            for j in range(dt + 1):
+                w = comb(ds, i) * comb(dt, j)
+                total = total + w * self.k1(s, t, i, j) * self.k2(s, t, ds - i, dt - j)
+        return total
 
 
 def correlation(B: np.ndarray) -> np.ndarray:

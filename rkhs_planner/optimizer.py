@@ -17,27 +17,40 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .cost import WorkspaceCost, max_points
+from .cost import WorkspaceCost, chomp_gradient, gauss_legendre, max_points
 from .errors import PlanningInputError
-from .kernels import GaussianRBF, MatrixKernel, correlation
+from .kernels import (
+    CubicBSpline,
+    GaussianRBF,
+    LaplacianRBF,
+    MatrixKernel,
+    WaypointMetric,
+    correlation,
+)
 from .problem import Problem
 from .result import PlanResult
 from .trajectory import KernelTrajectory, waypoint_smoothness
 from .validation import CollisionChecker
 
 LIMIT_CHECK_SAMPLES = 200
+KERNELS = ("gaussian", "laplacian", "bspline", "waypoints")
 
 
 @dataclass(frozen=True)
 class PlannerOptions:
     """Settings of the RKHS planner; defaults are tuned on the counter-top problems."""
 
-    width: float = 0.1  # Gaussian kernel width on correlation time
+    kernel: str = "gaussian"  # scalar kernel: gaussian, laplacian, bspline or waypoints
+    width: float = 0.1  # width of the Gaussian and Laplacian kernels on normalized time
+    n_basis: int = 12  # basis size of the B-spline kernel
+    n_waypoints: int = 100  # grid of the waypoint (CHOMP) kernel and of the integral cost
     coupling: str = "inertia"  # joint coupling B: "inertia" (M(q0)^-1) or "identity"
     coupling_strength: float = 0.5  # B = (1 - s) I + s corr(M^-1)
     step: float = 8.0  # lambda: larger is a smaller step
     beta: float = 0.5  # weight of the RKHS norm
+    cost: str = "max"  # reduce: max (N_x sections), quadrature (Gauss-Legendre) or integral
     n_sections: int = 8  # N_x: max-violation points per iteration
+    n_quadrature: int = 20  # Gauss-Legendre points of the quadrature cost
     body_points: str = "max"  # at each max time: the max body point ("max") or all in cost
     min_samples: int = 48  # time samples per iteration, at least
     sample_step: float = 0.05  # and no joint moves more than this between samples (rad)
@@ -46,6 +59,7 @@ class PlannerOptions:
     limit_margin: float = 1e-3  # joint limits are enforced this far inside (rad)
     max_iterations: int = 200
     validate_every: int = 1  # run the dense check whenever the spheres are clear
+    stop_when_clear: bool = True  # False: run max_iterations, validate once (experiments)
 
     def __post_init__(self):
         checks = {
@@ -53,6 +67,9 @@ class PlannerOptions:
             "step": self.step > 0,
             "beta": 0 <= self.beta < self.step,
             "n_sections": self.n_sections >= 1,
+            "n_basis": self.n_basis >= 4,
+            "n_waypoints": self.n_waypoints >= 2,
+            "n_quadrature": self.n_quadrature >= 1,
             "min_samples": self.min_samples >= 2,
             "sample_step": self.sample_step > 0,
             "margin": self.margin > 0,
@@ -65,14 +82,21 @@ class PlannerOptions:
         if bad:
             values = ", ".join(f"{k}={getattr(self, k)!r}" for k in bad)
             raise PlanningInputError(f"impossible planner settings: {values} (need beta < step)")
-        if self.body_points not in ("max", "all"):
-            raise PlanningInputError(f"unknown body_points {self.body_points!r}")
-        if self.coupling not in ("inertia", "identity"):
-            raise PlanningInputError(f"unknown coupling {self.coupling!r}")
+        choices = {
+            "kernel": KERNELS,
+            "cost": ("max", "quadrature", "integral"),
+            "body_points": ("max", "all"),
+            "coupling": ("inertia", "identity"),
+        }
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                raise PlanningInputError(
+                    f"unknown {name} {getattr(self, name)!r} (choose from {', '.join(allowed)})"
+                )
 
 
 def make_kernel(problem: Problem, options: PlannerOptions) -> MatrixKernel:
-    """The matrix-valued Gaussian kernel k(t, t') B.
+    """The matrix-valued kernel k(t, t') B (Gaussian by default).
 
     With coupling "inertia", B = (1 - s) I + s corr(M(q_start)^-1): the correlation matrix
     of the inverse joint-space inertia (unit diagonal), shrunk towards I by the coupling
@@ -90,7 +114,13 @@ def make_kernel(problem: Problem, options: PlannerOptions) -> MatrixKernel:
         s = options.coupling_strength
         C = correlation(np.linalg.inv(problem.robot.inertia(problem.start)))
         B = (1.0 - s) * np.eye(dof) + s * C
-    return MatrixKernel.separable(GaussianRBF(options.width), B)
+    scalar = {
+        "gaussian": lambda: GaussianRBF(options.width),
+        "laplacian": lambda: LaplacianRBF(options.width),
+        "bspline": lambda: CubicBSpline(options.n_basis),
+        "waypoints": lambda: WaypointMetric(options.n_waypoints),
+    }[options.kernel]()
+    return MatrixKernel.separable(scalar, B)
 
 
 def project(
@@ -185,6 +215,13 @@ def plan(
     travel = np.abs(problem.goal - problem.start).max()
     n_samples = max(options.min_samples, int(np.ceil(travel / options.sample_step)))
     samples = (np.arange(n_samples) + 0.5) / n_samples
+    if options.cost == "quadrature":
+        cost_times, cost_weights = gauss_legendre(options.n_quadrature)
+    elif options.cost == "integral":
+        cost_times = np.arange(1, options.n_waypoints + 1) / (options.n_waypoints + 1)
+        cost_weights = np.full(cost_times.size, 1.0 / (options.n_waypoints + 1))
+    else:
+        cost_times, cost_weights = np.empty(0), np.empty(0)
     extra: list[float] = []  # times where the mesh check found a collision
     lam, beta = options.step, options.beta
     history: dict[str, list] = {"obstacle": [], "smooth": [], "support": []}
@@ -194,18 +231,24 @@ def plan(
 
     for it in range(options.max_iterations + 1):
         nit = it
-        t = np.sort(np.concatenate([samples, extra]))
+        t = np.unique(np.concatenate([samples, cost_times, extra]))
         Q = traj(t)
         placements = robot.joint_placements(Q)
         clock.lap("kinematics")
         costs = workspace.evaluate(t, placements, strict=np.isin(t, extra))
         clock.lap("distance")
-        points = max_points(costs.cost, options.n_sections)
-        history["obstacle"].append(float(points.cost.sum()))
+        if options.cost == "max":
+            points = max_points(costs.cost, options.n_sections)
+            value = float(points.cost.sum())
+        else:
+            rows = np.searchsorted(t, cost_times)
+            speed = np.linalg.norm(traj(cost_times, 1), axis=1)
+            value = float(np.sum(cost_weights * speed * costs.cost[rows].sum(axis=1)))
+        history["obstacle"].append(value)
         history["smooth"].append(waypoint_smoothness(traj.sample(100)[1]))
         history["support"].append(traj.support_size)
 
-        if costs.clear and it % options.validate_every == 0:
+        if options.stop_when_clear and costs.clear and it % options.validate_every == 0:
             report = checker.check(traj)
             clock.lap("validation")
             if report.ok:
@@ -220,13 +263,31 @@ def plan(
         if it == options.max_iterations:
             break
 
-        grads = np.empty((points.sample.size, robot.dof))
-        for k, (s, m) in enumerate(zip(points.sample, points.body, strict=True)):
-            terms = np.flatnonzero(costs.cost[s] > 0.0) if options.body_points == "all" else m
-            grads[k] = workspace.gradient(costs, s, terms, Q[s], data)
-            support_points.append((float(t[s]), int(costs.first[s, m])))
+        if options.cost == "max":
+            grad_times = t[points.sample]
+            grads = np.empty((points.sample.size, robot.dof))
+            for k, (s, m) in enumerate(zip(points.sample, points.body, strict=True)):
+                terms = np.flatnonzero(costs.cost[s] > 0) if options.body_points == "all" else m
+                grads[k] = workspace.gradient(costs, s, terms, Q[s], data)
+                support_points.append((float(t[s]), int(costs.first[s, m])))
+        elif options.cost == "quadrature":
+            grad_times = cost_times
+            grads = np.zeros((rows.size, robot.dof))
+            for k, s in enumerate(rows):
+                terms = np.flatnonzero(costs.cost[s] > 0)
+                if terms.size:
+                    g = workspace.gradient(costs, s, terms, Q[s], data)
+                    grads[k] = cost_weights[k] * speed[k] * g
+        else:
+            grad_times = cost_times
+            ends = traj(np.concatenate([[0.0], cost_times, [1.0]]))
+            X = robot.sphere_centers(ends)
+            ddX = (X[2:] - 2.0 * X[1:-1] + X[:-2]) * (options.n_waypoints + 1) ** 2
+            grads = chomp_gradient(
+                workspace, costs, rows, Q[rows], traj(cost_times, 1), ddX, cost_weights[0], data
+            )
         clock.lap("jacobian")
-        traj = traj.scaled(1.0 - beta / lam).added(t[points.sample], -grads / lam)
+        traj = traj.scaled(1.0 - beta / lam).added(grad_times, -grads / lam)
         traj = constrain(traj, robot.lower, robot.upper, options.limit_margin)
         clock.lap("update")
         if callback is not None and callback(it, traj, {"costs": costs, "points": points}):
@@ -259,6 +320,32 @@ def plan(
         validation=report,
         support_points=support_points,
     )
+
+
+def chomp_options(eta: float = 1000.0, smoothness: float = 25.0, **changes) -> PlannerOptions:
+    """CHOMP as an instance of the same optimizer: the waypoint kernel A^-1 on
+    `n_waypoints` waypoints (the covariant update), CHOMP's integral cost over all
+    waypoints, joints uncoupled.
+
+    `eta` and `smoothness` (lambda_s) are in CHOMP's own units (the paper ran CHOMP with
+    eta = 200 on its 7-DOF arm; on our counter-top problems eta = 200 oscillates and leaves
+    the joint limits, eta = 1000 solves them, hence the default), where A = K^T K and the
+    obstacle gradient is not weighted by dt. With the RKHS normalization used here (A / dt,
+    dt-weighted gradients) they become step = eta dt^2 and beta = smoothness dt^2, and the
+    update
+    xi <- (1 - lambda_s/eta) xi - (1/eta) A^-1 grad U_obs is CHOMP's exactly.
+    """
+    n = changes.get("n_waypoints", PlannerOptions.n_waypoints)
+    dt2 = 1.0 / (n + 1) ** 2
+    settings = dict(
+        kernel="waypoints",
+        cost="integral",
+        coupling="identity",
+        step=eta * dt2,
+        beta=smoothness * dt2,
+    )
+    settings.update(changes)
+    return PlannerOptions(**settings)
 
 
 def with_options(options: PlannerOptions | None, **changes) -> PlannerOptions:

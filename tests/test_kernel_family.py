@@ -1,0 +1,104 @@
+"""The kernel family of the paper's comparisons, and the cost functionals' pieces."""
+
+import numpy as np
+import pytest
+
+from rkhs_planner.cost import gauss_legendre
+from rkhs_planner.kernels import (
+    CubicBSpline,
+    Derivative,
+    GaussianRBF,
+    LaplacianRBF,
+    MatrixKernel,
+    WaypointMetric,
+)
+from rkhs_planner.trajectory import KernelTrajectory
+
+RNG = np.random.default_rng(11)
+KERNELS = {
+    "gaussian": GaussianRBF(0.1),
+    "laplacian": LaplacianRBF(0.15),
+    "bspline": CubicBSpline(10),
+    "waypoints": WaypointMetric(40),
+    "velocity": Derivative(GaussianRBF(0.2)),
+    "sum": GaussianRBF(0.1) + LaplacianRBF(0.3),
+    "product": GaussianRBF(0.3) * CubicBSpline(8),
+}
+
+
+@pytest.mark.parametrize("name", KERNELS)
+def test_gram_is_symmetric_psd(name):
+    k = KERNELS[name]
+    t = RNG.uniform(0, 1, 40)
+    G = k(t, t)
+    assert np.allclose(G, G.T, atol=1e-12)
+    assert np.linalg.eigvalsh(G).min() > -1e-9 * np.abs(G).max()
+
+
+@pytest.mark.parametrize("name", KERNELS)
+@pytest.mark.parametrize(("ds", "dt"), [(1, 0), (0, 1)])
+def test_derivatives_match_finite_differences(name, ds, dt):
+    k = KERNELS[name]
+    # away from the diagonal and from waypoints/knots, where these kernels have kinks
+    s, t, h = np.array([0.113, 0.387, 0.731]), np.array([0.262, 0.588, 0.949]), 1e-6
+    if ds:
+        fd = (k(s + h, t) - k(s - h, t)) / (2 * h)
+    else:
+        fd = (k(s, t + h) - k(s, t - h)) / (2 * h)
+    assert np.allclose(k(s, t, ds, dt), fd, rtol=1e-5, atol=1e-6 * (1 + np.abs(fd).max()))
+
+
+def test_laplacian_is_exp_of_absolute_difference():
+    assert LaplacianRBF(0.5)(0.2, 0.7)[0, 0] == pytest.approx(np.exp(-1.0))
+
+
+def test_bspline_kernel_reproduces_its_basis_functions():
+    k = CubicBSpline(9)
+    t = np.linspace(0, 1, 57)
+    phi = k.features(t)
+    assert np.allclose(phi.sum(axis=1), 1.0)  # partition of unity
+    # f = phi_i has coefficient e_i, and <f, k(., t)> = e_i . phi(t) = phi_i(t)
+    for i in (0, 4, 8):
+        c = np.eye(9)[i]
+        assert np.allclose(c @ k.features(t).T, phi[:, i])
+    # a kernel section k(., t0) is the basis combination phi(t0) and lies in the span
+    t0 = 0.31
+    assert np.allclose(k(t, t0)[:, 0], phi @ k.features(t0)[0])
+
+
+def test_waypoint_kernel_is_chomp_covariant_update():
+    """Adding K(., t_j) g_j / lambda at the waypoints is CHOMP's step A^-1 g / eta."""
+    n, D = 12, 3
+    k = WaypointMetric(n)
+    dt = 1.0 / (n + 1)
+    Kd = np.eye(n + 1, n) - np.eye(n + 1, n, -1)
+    A_chomp = Kd.T @ Kd  # CHOMP's finite-difference metric
+    g = RNG.normal(size=(n, D))
+    eta = 50.0
+    kernel = MatrixKernel.separable(k, np.eye(D))
+    traj = KernelTrajectory.straight(np.zeros(D), np.ones(D), kernel)
+    lam = eta * dt**2  # chomp_options' mapping of CHOMP units
+    stepped = traj.added(k.times, -g * dt / lam)  # dt-weighted gradient, as the integral cost
+    expected = traj(k.times) - np.linalg.solve(A_chomp, g) / eta
+    assert np.allclose(stepped(k.times), expected)
+    # ends stay where they were and the trajectory is linear between waypoints
+    assert np.allclose(stepped([0.0, 1.0]), traj([0.0, 1.0]))
+    mid = 0.5 * (k.times[3] + k.times[4])
+    assert np.allclose(stepped([mid])[0], 0.5 * (stepped(k.times[3:5]).sum(axis=0)))
+
+
+def test_waypoint_metric_approximates_greens_function():
+    k = WaypointMetric(199)
+    s, t = np.array([0.25, 0.5]), np.array([0.5, 0.75])
+    green = np.minimum.outer(s, t) * (1 - np.maximum.outer(s, t))
+    assert np.allclose(k(s, t), green, atol=1e-3)
+
+
+@pytest.mark.parametrize("n", [1, 3, 5, 20])
+def test_gauss_legendre_is_exact_up_to_its_degree(n):
+    t, w = gauss_legendre(n)
+    assert np.all((t > 0) & (t < 1)) and w.sum() == pytest.approx(1.0)
+    for degree in range(2 * n):
+        assert np.dot(w, t**degree) == pytest.approx(1.0 / (degree + 1), rel=1e-10)
+    if n <= 5:  # and not beyond: t^(2n) is integrated with a visible error
+        assert abs(np.dot(w, t ** (2 * n)) - 1.0 / (2 * n + 1)) > 1e-8
