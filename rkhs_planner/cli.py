@@ -8,7 +8,7 @@ from pathlib import Path
 
 from .api import load_problem
 from .errors import PlanningInputError
-from .optimizer import PlannerOptions, plan
+from .optimizer import KERNELS, PlannerOptions, chomp_options, plan
 from .problem import DEFAULT_REQUEST, DEFAULT_SCENE
 from .robot import DEFAULT_FINGER
 
@@ -33,29 +33,51 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--finger", type=float, default=DEFAULT_FINGER, help="finger opening in m (MBM: 0.065)"
     )
-    defaults = PlannerOptions()
-    p.add_argument("--max-iterations", type=int, default=defaults.max_iterations)
     p.add_argument(
-        "--step", type=float, default=defaults.step, help="lambda (larger: smaller steps)"
+        "--planner",
+        choices=("rkhs", "chomp"),
+        default="rkhs",
+        help="rkhs (Gaussian kernels, max cost) or the CHOMP baseline (waypoints, integral cost)",
     )
-    p.add_argument("--beta", type=float, default=defaults.beta, help="RKHS norm weight")
-    p.add_argument("--width", type=float, default=defaults.width, help="Gaussian kernel width")
-    p.add_argument("--sections", type=int, default=defaults.n_sections, help="N_x max points")
-    p.add_argument("--coupling", choices=("inertia", "identity"), default=defaults.coupling)
+    p.add_argument("--kernel", choices=KERNELS, help="scalar kernel (default: gaussian)")
+    p.add_argument("--cost", choices=("max", "quadrature", "integral"), help="obstacle reduce")
+    p.add_argument("--max-iterations", type=int, help="iteration budget (default 200)")
+    p.add_argument("--step", type=float, help="lambda: larger is a smaller step")
+    p.add_argument("--beta", type=float, help="weight of the RKHS norm")
+    p.add_argument("--width", type=float, help="Gaussian/Laplacian kernel width")
+    p.add_argument("--sections", type=int, dest="n_sections", help="N_x max points")
+    p.add_argument("--coupling", choices=("inertia", "identity"), help="joint coupling B")
+    p.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
     return p
 
 
+def planner_options(args: argparse.Namespace) -> PlannerOptions:
+    """The chosen planner's defaults with the options given on the command line."""
+    fields = ("kernel", "cost", "max_iterations", "step", "beta", "width", "n_sections")
+    given = {f: getattr(args, f) for f in fields + ("coupling",) if getattr(args, f) is not None}
+    return chomp_options(**given) if args.planner == "chomp" else PlannerOptions(**given)
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; any failure is one line on stderr and a non-zero exit code."""
     args = build_parser().parse_args(argv)
     try:
-        options = PlannerOptions(
-            width=args.width,
-            coupling=args.coupling,
-            step=args.step,
-            beta=args.beta,
-            n_sections=args.sections,
-            max_iterations=args.max_iterations,
+        return _run(args)
+    except BrokenPipeError:  # output piped into a command that stopped reading
+        sys.stderr.close()
+        return 1
+    except Exception as exc:
+        if args.debug:
+            raise
+        print(
+            f"rkhs-plan: internal error: {exc!r} (rerun with --debug for details)", file=sys.stderr
         )
+        return 3
+
+
+def _run(args: argparse.Namespace) -> int:
+    try:
+        options = planner_options(args)
         problem = load_problem(args.scene, args.request, finger=args.finger)
         result = plan(problem, options)
     except PlanningInputError as exc:

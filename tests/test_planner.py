@@ -7,7 +7,7 @@ import pytest
 
 from rkhs_planner import PlannerOptions, load_problem, plan
 from rkhs_planner.cli import main
-from rkhs_planner.optimizer import constrain, make_kernel
+from rkhs_planner.optimizer import chomp_options, constrain, make_kernel
 from rkhs_planner.problem import SCENES_DIR
 from rkhs_planner.trajectory import KernelTrajectory
 from rkhs_planner.validation import CollisionChecker
@@ -81,3 +81,30 @@ def test_cli_default_problem_writes_trajectory(tmp_path, capsys):
     assert len(data["t"]) >= 100 and len(data["q"]) == len(data["t"])
     assert data["status"] == "success" and data["planning_time_s"] > 0
     assert np.allclose(np.diff(data["t"]), data["t"][1])
+
+
+def test_chomp_baseline_runs_on_the_panda_with_the_same_result_object():
+    result = plan(load_problem(), chomp_options())
+    assert result.success, result.message
+    assert result.validation.ok and result.trajectory.kernel.terms[0][0].n_waypoints == 100
+
+
+@pytest.mark.parametrize(
+    ("changes", "request"),
+    [(dict(kernel="bspline"), "request02"), (dict(cost="quadrature"), "request01")],
+)
+def test_other_kernels_and_costs_plan_countertop_problems(changes, request):
+    problem = load_problem(request=SCENES_DIR / "countertop" / f"{request}.yaml")
+    result = plan(problem, PlannerOptions(**changes))
+    assert result.success, result.message
+
+
+def test_experiment_mode_runs_every_iteration_then_validates():
+    result = plan(load_problem(), PlannerOptions(max_iterations=7, stop_when_clear=False))
+    assert result.nit == 7 and len(result.obstacle_cost) == 8
+    assert result.validation is not None
+
+
+def test_cli_chomp_planner(tmp_path, capsys):
+    assert main(["--planner", "chomp", "--out", str(tmp_path / "c.json")]) == 0
+    assert "status: success" in capsys.readouterr().out
