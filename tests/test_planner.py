@@ -90,11 +90,11 @@ def test_chomp_baseline_runs_on_the_panda_with_the_same_result_object():
 
 
 @pytest.mark.parametrize(
-    ("changes", "request"),
+    ("changes", "name"),
     [(dict(kernel="bspline"), "request02"), (dict(cost="quadrature"), "request01")],
 )
-def test_other_kernels_and_costs_plan_countertop_problems(changes, request):
-    problem = load_problem(request=SCENES_DIR / "countertop" / f"{request}.yaml")
+def test_other_kernels_and_costs_plan_countertop_problems(changes, name):
+    problem = load_problem(request=SCENES_DIR / "countertop" / f"{name}.yaml")
     result = plan(problem, PlannerOptions(**changes))
     assert result.success, result.message
 
