@@ -144,28 +144,31 @@ def constrain(traj: KernelTrajectory, lower, upper, margin: float) -> KernelTraj
     a fine grid violates, or a few rounds have passed.
     """
     D = traj.dim
+    # Held `margin` inside the limits, except where start or goal themselves are closer.
+    upper = np.maximum(upper - margin, np.maximum(traj.start, traj.goal))
+    lower = np.minimum(lower + margin, np.minimum(traj.start, traj.goal))
     t_end = np.repeat([0.0, 1.0], D)
     j_end = np.tile(np.arange(D), 2)
     v_end = np.concatenate([traj.start, traj.goal])
     t_act, j_act, v_act = t_end, j_end, v_end
-    grid = np.linspace(0.0, 1.0, LIMIT_CHECK_SAMPLES)
+    grid = np.linspace(0.0, 1.0, LIMIT_CHECK_SAMPLES)[1:-1]  # the ends are equalities
     for _ in range(6):
         traj = project(traj, t_act, j_act, v_act)
         Q = traj(grid)
-        over = Q - (upper - margin)
-        under = (lower + margin) - Q
+        over = Q - upper
+        under = lower - Q
         viol = np.maximum(over, under)
-        if viol.max() <= margin * 0.5:
+        if viol.max() <= 0.5 * margin:
             break
         new_t, new_j, new_v = [], [], []
-        for j in np.flatnonzero(viol.max(axis=0) > margin * 0.5):
+        for j in np.flatnonzero(viol.max(axis=0) > 0.5 * margin):
             bad = viol[:, j] > 0
             runs = np.flatnonzero(np.diff(np.concatenate([[0], bad.astype(int), [0]])))
             for lo, hi in zip(runs[::2], runs[1::2], strict=True):
                 k = lo + int(np.argmax(viol[lo:hi, j]))
                 new_t.append(grid[k])
                 new_j.append(j)
-                new_v.append(upper[j] - margin if over[k, j] > 0 else lower[j] + margin)
+                new_v.append(upper[j] if over[k, j] > 0 else lower[j])
         t_act = np.concatenate([t_act, new_t])
         j_act = np.concatenate([j_act, np.asarray(new_j, dtype=int)])
         v_act = np.concatenate([v_act, new_v])
