@@ -47,6 +47,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--width", type=float, help="Gaussian/Laplacian kernel width")
     p.add_argument("--sections", type=int, dest="n_sections", help="N_x max points")
     p.add_argument("--coupling", choices=("inertia", "identity"), help="joint coupling B")
+    p.add_argument(
+        "--time-parameterize",
+        action="store_true",
+        help="time the plan under the Panda's velocity, acceleration and jerk limits and "
+        'write it in seconds (time_unit "s")',
+    )
     p.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
     return p
 
@@ -85,7 +91,18 @@ def _run(args: argparse.Namespace) -> int:
         return 2
     print(result.summary())
     try:
-        result.save_json(args.out)
+        if args.time_parameterize and result.success:
+            from . import timing
+
+            limits = (timing.PANDA_ACCELERATION_LIMIT, timing.PANDA_JERK_LIMIT)
+            timed = timing.time_parameterize(
+                result.trajectory, problem.robot.velocity_limit, *limits
+            )
+            timing.save_timed_json(args.out, result, timed)
+            v, a, j = timed.peak_ratios()
+            print(f"motion time: {timed.duration:.3f} s (peak v {v:.3f}, a {a:.3f}, j {j:.3f})")
+        else:
+            result.save_json(args.out)
         print(f"trajectory: {args.out}")
         if args.html is not None:
             from .visualize import export_html

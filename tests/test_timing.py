@@ -1,0 +1,175 @@
+"""Time parameterization: every limit on a dense grid, at rest at the ends, on the path."""
+
+import json
+
+import numpy as np
+import pytest
+
+from rkhs_planner import load_problem, plan
+from rkhs_planner.cli import main
+from rkhs_planner.timing import (
+    DEFAULT_DT,
+    DEFAULT_MAX_DEVIATION,
+    LIMIT_TOL,
+    PANDA_ACCELERATION_LIMIT,
+    PANDA_JERK_LIMIT,
+    TimedTrajectory,
+    polyline_distance,
+    time_parameterize,
+)
+
+FINE = 10  # the independent check grid is this many times finer than the returned one
+
+
+@pytest.fixture(scope="module")
+def planned():
+    problem = load_problem()
+    result = plan(problem)
+    assert result.success, result.message
+    return problem, result
+
+
+@pytest.fixture(scope="module")
+def limits(planned):
+    return planned[0].robot.velocity_limit, PANDA_ACCELERATION_LIMIT, PANDA_JERK_LIMIT
+
+
+@pytest.fixture(scope="module")
+def timed(planned, limits):
+    return time_parameterize(planned[1].trajectory, *limits)
+
+
+@pytest.fixture(scope="module")
+def waypoints(planned):
+    return planned[1].trajectory.sample(6)[1]  # a coarse polyline with real corners
+
+
+@pytest.fixture(scope="module")
+def timed_polyline(waypoints, limits):
+    return time_parameterize(waypoints, *limits)
+
+
+def fine_grid(timed: TimedTrajectory):
+    t = np.linspace(0.0, timed.duration, FINE * timed.times.size + 1)
+    return (t, *timed.evaluate(t))
+
+
+def assert_within_limits(timed: TimedTrajectory):
+    assert max(timed.peak_ratios()) <= 1.0 + LIMIT_TOL
+    _, _, _, v, a, j = fine_grid(timed)
+    assert np.abs(v / timed.velocity_limit).max() <= 1.0 + LIMIT_TOL
+    assert np.abs(a / timed.acceleration_limit).max() <= 1.0 + LIMIT_TOL
+    assert np.abs(j / timed.jerk_limit).max() <= 1.0 + LIMIT_TOL
+    # near time-optimal: the velocity or acceleration limit is reached somewhere
+    assert max(timed.peak_ratios()[:2]) > 0.99
+
+
+def assert_rest_to_rest(timed: TimedTrajectory, start, goal):
+    assert np.abs(timed.positions[0] - start).max() < 1e-9
+    assert np.abs(timed.positions[-1] - goal).max() < 1e-9
+    for x in (timed.velocities, timed.accelerations):
+        assert np.abs(x[[0, -1]]).max() < 1e-9
+    assert timed.path_parameter[0] == pytest.approx(0.0, abs=1e-12)
+    assert timed.path_parameter[-1] == pytest.approx(1.0, abs=1e-12)
+    assert np.all(np.diff(timed.path_parameter) >= -1e-12)
+
+
+def assert_consistent_derivatives(timed: TimedTrajectory, h: float = 1e-6):
+    """v, a, j are the time derivatives of q, v, a: second-order one-sided differences at
+    random times. Jerk steps where TOPP-RA's segments meet, so on each side of a step only
+    one of the two one-sided differences applies; the better one must match."""
+    t = np.random.default_rng(0).uniform(3 * h, timed.duration - 3 * h, 3000)
+    at = [timed.evaluate(t + k * h) for k in (-2, -1, 0, 1, 2)]
+    for order in (1, 2, 3):  # q -> v, v -> a, a -> j
+        x = [e[order] for e in at]
+        fwd = (-3 * x[2] + 4 * x[3] - x[4]) / (2 * h)
+        bwd = (3 * x[2] - 4 * x[1] + x[0]) / (2 * h)
+        dx = at[2][order + 1]
+        err = np.minimum(np.abs(fwd - dx).max(axis=1), np.abs(bwd - dx).max(axis=1))
+        assert err.max() < 1e-6 * np.abs(dx).max() + 1e-6
+
+
+def test_panda_limits_are_franka_s():
+    assert PANDA_ACCELERATION_LIMIT.tolist() == [15, 7.5, 10, 12.5, 15, 20, 20]
+    assert PANDA_JERK_LIMIT.tolist() == [7500, 3750, 5000, 6250, 7500, 10000, 10000]
+
+
+def test_planned_trajectory_respects_every_limit(timed):
+    assert_within_limits(timed)
+    assert np.allclose(np.diff(timed.times), np.diff(timed.times)[0])
+    assert np.diff(timed.times).max() <= DEFAULT_DT + 1e-12
+    # jerk handling costs little: the averaging window plus a small uniform stretch
+    assert timed.duration < 1.02 * timed.optimal_duration + 0.02
+
+
+def test_planned_trajectory_is_rest_to_rest_on_the_path(planned, timed):
+    problem, result = planned
+    assert_rest_to_rest(timed, problem.start, problem.goal)
+    assert_consistent_derivatives(timed)
+    _, s, q, *_ = fine_grid(timed)
+    off = np.linalg.norm(q - result.trajectory(s), axis=1).max()
+    assert off <= timed.path_deviation + 1e-9
+    assert timed.path_deviation < 1e-6  # a smooth kernel path is reproduced, not smoothed
+
+
+def test_polyline_respects_every_limit_and_stays_near_it(planned, waypoints, timed_polyline):
+    problem, _ = planned
+    timed = timed_polyline
+    assert_within_limits(timed)
+    assert_rest_to_rest(timed, problem.start, problem.goal)
+    assert_consistent_derivatives(timed)
+    _, _, q, *_ = fine_grid(timed)
+    off = polyline_distance(q, waypoints).max()
+    assert timed.path_deviation <= DEFAULT_MAX_DEVIATION
+    assert off <= DEFAULT_MAX_DEVIATION
+    assert off == pytest.approx(timed.path_deviation, rel=0.05)
+
+
+def test_sharp_corner_is_rounded_within_the_budget(planned, limits):
+    problem, _ = planned
+    corner = np.array([problem.start, 0.5 * (problem.start + problem.goal) + 0.4, problem.goal])
+    timed = time_parameterize(corner, *limits, max_deviation=2e-3)
+    assert_within_limits(timed)
+    _, _, q, *_ = fine_grid(timed)
+    assert polyline_distance(q, corner).max() <= 2e-3
+    assert polyline_distance(corner[1], q).min() > 1e-4  # the corner is cut, not stopped at
+
+
+def test_sample_and_dict(planned, timed):
+    t, q = timed.sample(50)
+    assert t[0] == 0.0 and t[-1] == pytest.approx(timed.duration)
+    assert q.shape == (50, 7) and np.allclose(q[-1], planned[0].goal)
+    d = timed.to_dict(120)
+    assert d["time_unit"] == "s" and len(d["t"]) == 120 and len(d["q"]) == 120
+    assert d["motion_time_s"] == pytest.approx(timed.duration)
+    assert set(d["peak_ratios"]) == {"velocity", "acceleration", "jerk"}
+
+
+def test_a_path_that_stays_put_takes_no_time(planned, limits):
+    q0 = planned[0].start
+    timed = time_parameterize(np.array([q0, q0]), *limits)
+    assert timed.duration == 0.0 and np.allclose(timed.positions, q0)
+    assert max(timed.peak_ratios()) == 0.0
+
+
+def test_bad_limits_are_refused(waypoints, limits):
+    with pytest.raises(ValueError, match="jerk"):
+        time_parameterize(waypoints, limits[0], limits[1], -limits[2])
+    with pytest.raises(ValueError, match="velocity"):
+        time_parameterize(waypoints, limits[0][:3], limits[1], limits[2])
+
+
+def test_cli_writes_a_timed_trajectory(tmp_path, capsys, limits):
+    out = tmp_path / "timed.json"
+    assert main(["--time-parameterize", "--out", str(out)]) == 0
+    assert "motion time" in capsys.readouterr().out
+    d = json.loads(out.read_text())
+    assert d["time_unit"] == "s" and d["status"] == "success"
+    for key in ("joint_names", "t", "q", "planning_time_s", "motion_time_s", "peak_ratios"):
+        assert key in d
+    t, q = np.array(d["t"]), np.array(d["q"])
+    assert len(t) >= 100 and t[0] == 0.0 and np.all(np.diff(t) > 0)
+    assert t[-1] == pytest.approx(d["motion_time_s"]) and q.shape == (len(t), 7)
+    assert max(d["peak_ratios"].values()) <= 1.0 + LIMIT_TOL
+    dq = np.array(d["dq"])
+    assert np.all(np.abs(dq) <= limits[0] * (1.0 + LIMIT_TOL))
