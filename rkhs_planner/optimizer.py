@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .cost import WorkspaceCost, chomp_gradient, gauss_legendre, max_points
+from .cost import WorkspaceCost, chomp_gradient, gauss_legendre, hinge, max_points
 from .errors import PlanningInputError
 from .kernels import (
     CubicBSpline,
@@ -33,6 +33,9 @@ from .trajectory import KernelTrajectory, waypoint_smoothness
 from .validation import CollisionChecker
 
 LIMIT_CHECK_SAMPLES = 200
+WITNESS_MARGIN = 0.005  # hinge width of witness terms from the mesh check (m)
+WITNESS_CLEAR = 0.001  # a witness counts as clear past this hull distance (m)
+WITNESS_RUNS = 8  # colliding runs the mesh check reports per validation
 KERNELS = ("gaussian", "laplacian", "bspline", "waypoints")
 
 
@@ -58,7 +61,8 @@ class PlannerOptions:
     endpoint_ramp: float = 0.15  # margin ramps to 0 over this much time near start and goal
     limit_margin: float = 1e-3  # joint limits are enforced this far inside (rad)
     max_iterations: int = 200
-    validate_every: int = 1  # run the dense check whenever the spheres are clear
+    validate_slack: float = 0.01  # also check the meshes when spheres penetrate less (m)
+    validate_every: int = 3  # and then every this many iterations
     stop_when_clear: bool = True  # False: run max_iterations, validate once (experiments)
 
     def __post_init__(self):
@@ -73,6 +77,8 @@ class PlannerOptions:
             "min_samples": self.min_samples >= 2,
             "sample_step": self.sample_step > 0,
             "margin": self.margin > 0,
+            "validate_slack": self.validate_slack >= 0,
+            "validate_every": self.validate_every >= 1,
             "endpoint_ramp": 0 <= self.endpoint_ramp < 0.5,
             "limit_margin": self.limit_margin >= 0,
             "coupling_strength": 0 <= self.coupling_strength <= 1,
@@ -188,141 +194,196 @@ class _Clock:
         self._t = now
 
 
-def plan(
-    problem: Problem,
-    options: PlannerOptions | None = None,
-    callback: Callable[[int, KernelTrajectory, dict], bool | None] | None = None,
-) -> PlanResult:
-    """Plan from problem.start to problem.goal; the result is verified by the dense check.
+class Planner:
+    """One problem's planner: kernel, workspace cost, collision checker and scratch data,
+    built once and reused by every optimization from a new seed (multi-start)."""
 
-    `callback(iteration, trajectory, info)` is called after every iteration; returning True
-    stops the optimization (the trajectory is still validated).
-    """
-    options = options or PlannerOptions()
-    t_begin = time.perf_counter()
-    clock = _Clock()
-    robot, scene = problem.robot, problem.scene
-    data = robot.create_data()
-    checker = CollisionChecker(robot, scene)
-    for what, q in (("start", problem.start), ("goal", problem.goal)):
-        free, pair = checker.state_is_free(q)
-        if not free:
-            raise PlanningInputError(f"{what} configuration is in collision ({pair})")
-    clock.lap("setup")
-
-    kernel = make_kernel(problem, options)
-    traj = KernelTrajectory.straight(problem.start, problem.goal, kernel)
-    workspace = WorkspaceCost(
-        robot, scene, problem.start, problem.goal, options.margin, options.endpoint_ramp
-    )
-    travel = np.abs(problem.goal - problem.start).max()
-    n_samples = max(options.min_samples, int(np.ceil(travel / options.sample_step)))
-    samples = (np.arange(n_samples) + 0.5) / n_samples
-    if options.cost == "quadrature":
-        cost_times, cost_weights = gauss_legendre(options.n_quadrature)
-    elif options.cost == "integral":
-        cost_times = np.arange(1, options.n_waypoints + 1) / (options.n_waypoints + 1)
-        cost_weights = np.full(cost_times.size, 1.0 / (options.n_waypoints + 1))
-    else:
-        cost_times, cost_weights = np.empty(0), np.empty(0)
-    extra: list[float] = []  # times where the mesh check found a collision
-    lam, beta = options.step, options.beta
-    history: dict[str, list] = {"obstacle": [], "smooth": [], "support": []}
-    support_points: list[tuple[float, int]] = []
-    status, message, report, nit = "stopped", "", None, 0
-    clock.lap("setup")
-
-    for it in range(options.max_iterations + 1):
-        nit = it
-        t = np.unique(np.concatenate([samples, cost_times, extra]))
-        Q = traj(t)
-        placements = robot.joint_placements(Q)
-        clock.lap("kinematics")
-        costs = workspace.evaluate(t, placements, strict=np.isin(t, extra))
-        clock.lap("distance")
-        if options.cost == "max":
-            points = max_points(costs.cost, options.n_sections)
-            value = float(points.cost.sum())
+    def __init__(self, problem: Problem, options: PlannerOptions | None = None):
+        t0 = time.perf_counter()
+        self.problem = problem
+        self.options = options = options or PlannerOptions()
+        robot, scene = problem.robot, problem.scene
+        self.data = robot.create_data()
+        self.checker = CollisionChecker(robot, scene)
+        for what, q in (("start", problem.start), ("goal", problem.goal)):
+            free, pair = self.checker.state_is_free(q)
+            if not free:
+                raise PlanningInputError(f"{what} configuration is in collision ({pair})")
+        self.kernel = make_kernel(problem, options)
+        self.workspace = WorkspaceCost(
+            robot, scene, problem.start, problem.goal, options.margin, options.endpoint_ramp
+        )
+        travel = np.abs(problem.goal - problem.start).max()
+        n_samples = max(options.min_samples, int(np.ceil(travel / options.sample_step)))
+        self.samples = (np.arange(n_samples) + 0.5) / n_samples
+        if options.cost == "quadrature":
+            self.cost_times, self.cost_weights = gauss_legendre(options.n_quadrature)
+        elif options.cost == "integral":
+            self.cost_times = np.arange(1, options.n_waypoints + 1) / (options.n_waypoints + 1)
+            self.cost_weights = np.full(self.cost_times.size, 1.0 / (options.n_waypoints + 1))
         else:
-            rows = np.searchsorted(t, cost_times)
-            speed = np.linalg.norm(traj(cost_times, 1), axis=1)
-            value = float(np.sum(cost_weights * speed * costs.cost[rows].sum(axis=1)))
-        history["obstacle"].append(value)
-        history["smooth"].append(waypoint_smoothness(traj.sample(100)[1]))
-        history["support"].append(traj.support_size)
+            self.cost_times, self.cost_weights = np.empty(0), np.empty(0)
+        self.setup_time = time.perf_counter() - t0
 
-        if options.stop_when_clear and costs.clear and it % options.validate_every == 0:
+    def straight(self) -> KernelTrajectory:
+        """Algorithm 1's seed: the straight line from start to goal."""
+        return KernelTrajectory.straight(self.problem.start, self.problem.goal, self.kernel)
+
+    def _witness(self, traj: KernelTrajectory, t: float, pair: int):
+        """Hull distance of a pair the mesh check found colliding, at time t, and its
+        joint-space gradient: the exact geometry's own correction where spheres are coarse."""
+        robot, checker = self.problem.robot, self.checker
+        q = traj([t])[0]
+        d, p1, p2, n = checker.witness(q, pair)
+        gm = checker.geometry_model
+        j1 = gm.geometryObjects[int(checker.pair_a[pair])].parentJoint
+        grad = -robot.point_jacobian(q, j1, p1, self.data).T @ n
+        if checker.is_self[pair]:
+            j2 = gm.geometryObjects[int(checker.pair_b[pair])].parentJoint
+            grad += robot.point_jacobian(q, j2, p2, self.data).T @ n
+        return t, d, grad
+
+    def optimize(
+        self,
+        seed: KernelTrajectory | None = None,
+        max_iterations: int | None = None,
+        callback: Callable[[int, KernelTrajectory, dict], bool | None] | None = None,
+    ) -> PlanResult:
+        """Optimize from `seed` (default: the straight line); the result is verified by the
+        dense check. `callback(iteration, trajectory, info)` runs after every update;
+        returning True stops the optimization (the trajectory is still validated)."""
+        t_begin = time.perf_counter()
+        options, robot = self.options, self.problem.robot
+        checker, workspace, data = self.checker, self.workspace, self.data
+        samples, cost_times, cost_weights = self.samples, self.cost_times, self.cost_weights
+        n_max = options.max_iterations if max_iterations is None else max_iterations
+        clock = _Clock()
+        traj = seed if seed is not None else self.straight()
+        witnesses: list[tuple[float, int]] = []  # (time, pair) the mesh check found colliding
+        lam, beta = options.step, options.beta
+        history: dict[str, list] = {"obstacle": [], "smooth": [], "support": []}
+        support_points: list[tuple[float, int]] = []
+        status, message, report, nit = "stopped", "", None, 0
+        for it in range(n_max + 1):
+            nit = it
+            t = np.unique(np.concatenate([samples, cost_times, [w for w, _ in witnesses]]))
+            Q = traj(t)
+            placements = robot.joint_placements(Q)
+            clock.lap("kinematics")
+            costs = workspace.evaluate(t, placements, strict=np.zeros(t.size, dtype=bool))
+            wit = [self._witness(traj, tw, pair) for tw, pair in witnesses]
+            clock.lap("distance")
+            if options.cost == "max":
+                points = max_points(costs.cost, options.n_sections)
+                value = float(points.cost.sum())
+            else:
+                rows = np.searchsorted(t, cost_times)
+                speed = np.linalg.norm(traj(cost_times, 1), axis=1)
+                value = float(np.sum(cost_weights * speed * costs.cost[rows].sum(axis=1)))
+            history["obstacle"].append(value)
+            history["smooth"].append(waypoint_smoothness(traj.sample(100)[1]))
+            history["support"].append(traj.support_size)
+
+            # The spheres over-cover the meshes: once they penetrate by less than the slack,
+            # let the mesh check decide (every few iterations; at once when fully clear).
+            worst = costs.distance.min(initial=np.inf)
+            witnessed = all(d >= WITNESS_CLEAR for _, d, _ in wit)
+            due = worst >= 0.0 or (
+                worst >= -options.validate_slack and it % options.validate_every == 0
+            )
+            if options.stop_when_clear and witnessed and due:
+                report = checker.check(traj, collect=WITNESS_RUNS)
+                clock.lap("validation")
+                if report.ok:
+                    status = "success"
+                    break
+                if report.collision_pair is None:
+                    status, message = "invalid_trajectory", report.reason
+                    break
+                witnesses.extend(report.collisions)
+                message = report.reason
+                continue
+            if it == n_max:
+                break
+
+            if options.cost == "max":
+                grad_times = t[points.sample]
+                grads = np.empty((points.sample.size, robot.dof))
+                for k, (s, m) in enumerate(zip(points.sample, points.body, strict=True)):
+                    terms = np.flatnonzero(costs.cost[s] > 0) if options.body_points == "all" else m
+                    grads[k] = workspace.gradient(costs, s, terms, Q[s], data)
+                    support_points.append((float(t[s]), int(costs.first[s, m])))
+            elif options.cost == "quadrature":
+                grad_times = cost_times
+                grads = np.zeros((rows.size, robot.dof))
+                for k, s in enumerate(rows):
+                    terms = np.flatnonzero(costs.cost[s] > 0)
+                    if terms.size:
+                        g = workspace.gradient(costs, s, terms, Q[s], data)
+                        grads[k] = cost_weights[k] * speed[k] * g
+            else:
+                grad_times = cost_times
+                ends = traj(np.concatenate([[0.0], cost_times, [1.0]]))
+                X = robot.sphere_centers(ends)
+                ddX = (X[2:] - 2.0 * X[1:-1] + X[:-2]) * (options.n_waypoints + 1) ** 2
+                grads = chomp_gradient(
+                    workspace, costs, rows, Q[rows], traj(cost_times, 1), ddX, cost_weights[0], data
+                )
+            for tw, d, grad_d in wit:
+                c, dc = hinge(d, WITNESS_MARGIN)
+                if c > 0:
+                    grad_times = np.append(grad_times, tw)
+                    grads = np.vstack([grads, dc * grad_d])
+            clock.lap("jacobian")
+            traj = traj.scaled(1.0 - beta / lam).added(grad_times, -grads / lam)
+            traj = constrain(traj, robot.lower, robot.upper, options.limit_margin)
+            clock.lap("update")
+            if callback is not None and callback(it, traj, {"costs": costs}):
+                break
+
+        if status == "stopped":
             report = checker.check(traj)
             clock.lap("validation")
             if report.ok:
                 status = "success"
-                break
-            if report.collision_time is None:
-                status, message = "invalid_trajectory", report.reason
-                break
-            extra.append(report.collision_time)
-            message = report.reason
-            continue
-        if it == options.max_iterations:
-            break
+            else:
+                status = "collision" if report.collision_pair is not None else "invalid_trajectory"
+                message = report.reason
+                if nit >= n_max:
+                    message = f"{report.reason} after {nit} iterations"
+        if status == "success":
+            message = ""
+        return PlanResult(
+            success=status == "success",
+            status=status,
+            message=message,
+            trajectory=traj,
+            joint_names=robot.joint_names,
+            nit=nit,
+            obstacle_cost=history["obstacle"],
+            smoothness=history["smooth"],
+            support_size=history["support"],
+            timings=clock.total,
+            planning_time=time.perf_counter() - t_begin,
+            validation=report,
+            support_points=support_points,
+        )
 
-        if options.cost == "max":
-            grad_times = t[points.sample]
-            grads = np.empty((points.sample.size, robot.dof))
-            for k, (s, m) in enumerate(zip(points.sample, points.body, strict=True)):
-                terms = np.flatnonzero(costs.cost[s] > 0) if options.body_points == "all" else m
-                grads[k] = workspace.gradient(costs, s, terms, Q[s], data)
-                support_points.append((float(t[s]), int(costs.first[s, m])))
-        elif options.cost == "quadrature":
-            grad_times = cost_times
-            grads = np.zeros((rows.size, robot.dof))
-            for k, s in enumerate(rows):
-                terms = np.flatnonzero(costs.cost[s] > 0)
-                if terms.size:
-                    g = workspace.gradient(costs, s, terms, Q[s], data)
-                    grads[k] = cost_weights[k] * speed[k] * g
-        else:
-            grad_times = cost_times
-            ends = traj(np.concatenate([[0.0], cost_times, [1.0]]))
-            X = robot.sphere_centers(ends)
-            ddX = (X[2:] - 2.0 * X[1:-1] + X[:-2]) * (options.n_waypoints + 1) ** 2
-            grads = chomp_gradient(
-                workspace, costs, rows, Q[rows], traj(cost_times, 1), ddX, cost_weights[0], data
-            )
-        clock.lap("jacobian")
-        traj = traj.scaled(1.0 - beta / lam).added(grad_times, -grads / lam)
-        traj = constrain(traj, robot.lower, robot.upper, options.limit_margin)
-        clock.lap("update")
-        if callback is not None and callback(it, traj, {"costs": costs, "points": points}):
-            break
 
-    if status == "stopped":
-        report = checker.check(traj)
-        clock.lap("validation")
-        if report.ok:
-            status = "success"
-        else:
-            status = "collision" if report.collision_time is not None else "invalid_trajectory"
-            message = report.reason
-            if nit >= options.max_iterations:
-                message = f"{report.reason} after {nit} iterations"
-    if status == "success":
-        message = ""
-    return PlanResult(
-        success=status == "success",
-        status=status,
-        message=message,
-        trajectory=traj,
-        joint_names=robot.joint_names,
-        nit=nit,
-        obstacle_cost=history["obstacle"],
-        smoothness=history["smooth"],
-        support_size=history["support"],
-        timings=clock.total,
-        planning_time=time.perf_counter() - t_begin,
-        validation=report,
-        support_points=support_points,
-    )
+def plan(
+    problem: Problem,
+    options: PlannerOptions | None = None,
+    callback: Callable[[int, KernelTrajectory, dict], bool | None] | None = None,
+    seed: KernelTrajectory | None = None,
+) -> PlanResult:
+    """Plan from problem.start to problem.goal from one seed (default: the straight line);
+    success means the dense exact check passed. The planning time includes the set-up."""
+    t0 = time.perf_counter()
+    planner = Planner(problem, options)
+    result = planner.optimize(seed, callback=callback)
+    result.timings["setup"] = planner.setup_time
+    result.planning_time = time.perf_counter() - t0
+    return result
 
 
 def chomp_options(eta: float = 1000.0, smoothness: float = 25.0, **changes) -> PlannerOptions:

@@ -34,6 +34,8 @@ class PlanResult:
     planning_time: float = 0.0
     validation: ValidationReport | None = None
     support_points: list[tuple[float, int]] = field(default_factory=list)
+    seeds_tried: int = 1
+    seed_kind: str = "straight"
 
     @property
     def min_clearance(self) -> float:
@@ -73,6 +75,8 @@ class PlanResult:
             "smoothness_history": self.smoothness,
             "support_size_history": self.support_size,
             "timings_s": self.timings,
+            "seeds_tried": self.seeds_tried,
+            "seed_kind": self.seed_kind,
             "kernel": {
                 "support_times": traj.times.tolist(),
                 "coefficients": traj.coeffs.tolist(),

@@ -248,6 +248,41 @@ class Robot:
             ib.extend(np.tile(sb, sa.size))
         return np.array(ia, dtype=int), np.array(ib, dtype=int), np.array(start, dtype=int)
 
+    def point_jacobian(
+        self, q: np.ndarray, joint: int, point: np.ndarray, data: RobotData
+    ) -> np.ndarray:
+        """Positional Jacobian (3, dof) of a world point rigidly attached to `joint` at q."""
+        pin.computeJointJacobians(self.model, data.data, self.full_configuration(q))
+        J = pin.getJointJacobian(self.model, data.data, int(joint), pin.LOCAL_WORLD_ALIGNED)
+        r = np.asarray(point) - data.data.oMi[int(joint)].translation
+        return J[:3, : self.dof] - np.cross(r[:, None], J[3:, : self.dof], axis=0)
+
+    def retreat(
+        self, q: np.ndarray, distance: float, frame: str = "panda_hand_tcp", iterations: int = 50
+    ) -> np.ndarray | None:
+        """A configuration with `frame` moved `distance` back along its own z axis (the
+        approach direction of a grasp), orientation kept: damped least squares from q.
+        None if that pose is not reached within the joint limits."""
+        if not self.model.existFrame(frame):
+            return None
+        data = self.model.createData()
+        fid = self.model.getFrameId(frame)
+        qf = self.full_configuration(q)
+        pin.framesForwardKinematics(self.model, data, qf)
+        target = data.oMf[fid] * pin.SE3(np.eye(3), np.array([0.0, 0.0, -distance]))
+        x = np.array(q, dtype=float)
+        for _ in range(iterations):
+            qf = self.full_configuration(x)
+            pin.framesForwardKinematics(self.model, data, qf)
+            err = pin.log6(data.oMf[fid].actInv(target)).vector
+            if np.linalg.norm(err) < 1e-5:
+                return x
+            J = pin.computeFrameJacobian(self.model, data, qf, fid, pin.LOCAL)[:, : self.dof]
+            x = x + J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), err)
+            if np.any(x < self.lower) or np.any(x > self.upper):
+                return None
+        return None
+
     def inertia(self, q: np.ndarray, data: RobotData | None = None) -> np.ndarray:
         """Joint-space inertia matrix (7, 7) of the arm at q (fingers fixed)."""
         data = data or self.create_data()

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import coal
 import numpy as np
 import pinocchio as pin
 
@@ -36,6 +37,8 @@ class ValidationReport:
     states: int  # grid states checked
     exact_queries: int  # pair distances computed by coal on the meshes
     collision_time: float | None = None
+    collision_pair: int | None = None  # index into CollisionChecker's pairs
+    collisions: tuple[tuple[float, int], ...] = ()  # (time, pair) opening each colliding run
 
 
 def _failure(reason: str, states: int = 0, at: float | None = None) -> ValidationReport:
@@ -115,6 +118,40 @@ class CollisionChecker:
         )
         return np.array([pin.computeDistance(gm, gd, int(p)).min_distance for p in pairs])
 
+    def _hull(self, g: int):
+        """A convex stand-in for robot geometry g (the hull of a mesh, a primitive as is):
+        unlike a mesh it has a signed distance with a meaningful direction in contact."""
+        shape = self.geometry_model.geometryObjects[int(g)].geometry
+        if not hasattr(self, "_hulls"):
+            self._hulls = {}
+        if g not in self._hulls:
+            if hasattr(shape, "buildConvexRepresentation"):
+                shape.buildConvexRepresentation(False)
+                self._hulls[g] = shape.convex
+            else:
+                self._hulls[g] = shape
+        return self._hulls[g]
+
+    def witness(self, q: np.ndarray, pair: int) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+        """Signed distance of a pair through convex hulls at q, its witness points on both
+        sides (world) and the unit normal from the first geometry towards the second: moving
+        the first point along -normal (or the second along +normal) separates them."""
+        gm, gd = self.geometry_model, self.geometry_data
+        pin.updateGeometryPlacements(
+            self.robot.model, self.data, gm, gd, self.robot.full_configuration(q)
+        )
+        a, b = int(self.pair_a[pair]), int(self.pair_b[pair])
+        shape_b = self._hull(b) if b < self.n_robot else gm.geometryObjects[b].geometry
+        request = coal.DistanceRequest()
+        request.enable_signed_distance = True
+        result = coal.DistanceResult()
+        ta = coal.Transform3s(gd.oMg[a].rotation, gd.oMg[a].translation)
+        tb = coal.Transform3s(gd.oMg[b].rotation, gd.oMg[b].translation)
+        d = coal.distance(self._hull(a), ta, shape_b, tb, request, result)
+        n = np.asarray(result.normal, dtype=float)
+        n = n / max(np.linalg.norm(n), 1e-12)
+        return float(d), result.getNearestPoint1().copy(), result.getNearestPoint2().copy(), n
+
     def pair_collides(self, pair: int) -> bool:
         """Exact collision test of one pair at the configuration of the last pair_distances."""
         return bool(pin.computeCollision(self.geometry_model, self.geometry_data, int(pair)))
@@ -151,8 +188,11 @@ class CollisionChecker:
                     f"trajectory needs more than {MAX_STATES} states at {max_step} rad steps"
                 )
 
-    def check(self, trajectory, max_step: float = MAX_STEP) -> ValidationReport:
-        """Validate a trajectory (callable t -> (len(t), 7), with start and goal) on [0, 1]."""
+    def check(self, trajectory, max_step: float = MAX_STEP, collect: int = 1) -> ValidationReport:
+        """Validate a trajectory (callable t -> (len(t), 7), with start and goal) on [0, 1].
+
+        On collision, the first state and pair of up to `collect` separate colliding runs
+        are reported (the optimizer turns each into a correction term)."""
         robot = self.robot
         try:
             t, Q = self.dense_grid(trajectory, max_step)
@@ -175,27 +215,39 @@ class CollisionChecker:
         bound = self.lower_bounds(Q)
         dist = bound.copy()
         queries = 0
+        hits: list[tuple[int, int]] = []  # (state, pair) opening each run of colliding states
+        last_hit = -2
         for k in np.flatnonzero((bound <= self.exact_below).any(axis=1)):
             pairs = np.flatnonzero(bound[k] <= self.exact_below)
             dist[k, pairs] = self.pair_distances(Q[k], pairs)
             queries += pairs.size
-            for p in pairs[dist[k, pairs] <= 0.0]:
-                if self.pair_collides(p):
-                    what = "self-collision" if self.is_self[p] else "collision"
-                    return ValidationReport(
-                        False,
-                        f"{what} at t={t[k]:.3f} ({self.pair_name(p)}) under the dense mesh check",
-                        float(dist[:k, ~self.is_self].min(initial=np.inf)),
-                        float(dist[:k, self.is_self].min(initial=np.inf)),
-                        int(k),
-                        queries,
-                        float(t[k]),
-                    )
+            hit = next((p for p in pairs[dist[k, pairs] <= 0.0] if self.pair_collides(p)), None)
+            if hit is not None:
+                if k > last_hit + 1:
+                    hits.append((int(k), int(hit)))
+                last_hit = k
+                if len(hits) >= collect:
+                    break
+        scene, own = ~self.is_self, self.is_self
+        if hits:
+            k, p = hits[0]
+            what = "self-collision" if self.is_self[p] else "collision"
+            return ValidationReport(
+                False,
+                f"{what} at t={t[k]:.3f} ({self.pair_name(p)}) under the dense mesh check",
+                float(dist[:k, scene].min(initial=np.inf)),
+                float(dist[:k, own].min(initial=np.inf)),
+                k,
+                queries,
+                float(t[k]),
+                p,
+                tuple((float(t[i]), j) for i, j in hits),
+            )
         return ValidationReport(
             True,
             "",
-            float(dist[:, ~self.is_self].min(initial=np.inf)),
-            float(dist[:, self.is_self].min(initial=np.inf)),
+            float(dist[:, scene].min(initial=np.inf)),
+            float(dist[:, own].min(initial=np.inf)),
             len(Q),
             queries,
         )
