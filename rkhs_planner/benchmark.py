@@ -1,0 +1,271 @@
+"""Benchmark sweeps: several planners over folders of MoveIt problems, side by side.
+
+Every planner's output is judged by the same dense mesh check (0.01 rad) and timed by the
+same parameterization under the Panda's limits. Sweeps run in this process, over local
+worker processes, or on a Dask cluster; each task is a plain tuple, so records do not
+depend on where they ran.
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+import time
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from .api import load_problem
+from .errors import PlanningInputError
+from .multistart import MultiStartOptions, plan_multistart
+from .optimizer import Planner, chomp_options, plan
+from .trajectory import waypoint_smoothness
+
+PLANNERS = ("rkhs", "chomp", "rrtconnect")
+
+
+@dataclass(frozen=True)
+class Record:
+    """One planner on one problem."""
+
+    problem_class: str
+    problem: str
+    planner: str
+    status: str  # success, failed or rejected
+    reason: str
+    planning_time_s: float = float("nan")
+    iterations: int = 0
+    seeds: int = 0
+    sampling_seed: bool = False  # rkhs needed the RRT-Connect path as a seed
+    path_length: float = float("nan")  # joint-space length (rad)
+    smoothness: float = float("nan")  # waypoint-space acceleration norm, 100 samples
+    motion_time_s: float = float("nan")
+    peak_velocity: float = float("nan")  # largest |v| / v_max after time parameterization
+    peak_acceleration: float = float("nan")
+    peak_jerk: float = float("nan")
+    min_clearance_m: float = float("nan")
+
+
+def find_problems(folders: Iterable[str | Path]) -> list[tuple[str, Path, Path]]:
+    """(class, scene, request) for every requestNNNN.yaml with its sceneNNNN.yaml."""
+    out = []
+    for folder in map(Path, folders):
+        if not folder.is_dir():
+            raise PlanningInputError(f"no such problem folder: {folder}")
+        for request in sorted(folder.glob("request*.yaml")):
+            scene = folder / request.name.replace("request", "scene", 1)
+            if not scene.exists():
+                raise PlanningInputError(f"{request} has no {scene.name} beside it")
+            out.append((folder.name, scene, request))
+    return out
+
+
+def _rrt_seed(planner: Planner, time_limit: float):
+    from .sampling import kernel_seed, rrt_connect
+
+    found = rrt_connect(planner.problem, time_limit=time_limit, checker=planner.checker)
+    return [kernel_seed(planner.problem, found.waypoints, planner.kernel)] if found.solved else []
+
+
+def _solve(name: str, problem, settings: dict):
+    """Run one planner; returns (success, message, trajectory, planning time, iterations,
+    seeds, sampling seed used, min clearance)."""
+    if name == "rkhs":
+        ms = MultiStartOptions(time_budget=settings.get("time_budget", 2.0))
+        budget = settings.get("rrt_time", 2.0)
+        result = plan_multistart(
+            problem, None, ms, extra_seeds=lambda p: _rrt_seed(p, budget) if budget > 0 else []
+        )
+        seeds, used = result.seeds_tried, result.seed_kind == "sampling-planner path"
+    elif name == "chomp":
+        result = plan(problem, chomp_options())
+        seeds, used = 1, False
+    elif name == "rrtconnect":
+        from .sampling import rrt_connect
+
+        found = rrt_connect(problem, time_limit=settings.get("rrt_time", 2.0) * 5)
+        result = found.to_plan_result()
+        seeds, used = 1, False
+    else:
+        raise PlanningInputError(f"unknown planner {name!r} (choose from {', '.join(PLANNERS)})")
+    clearance = result.validation.min_clearance if result.validation else float("nan")
+    return result, seeds, used, clearance
+
+
+def run_task(task: tuple) -> Record:
+    """One (class, scene, request, planner, finger, settings) task; never raises for a
+    problem's own faults: a rejected request or a failed plan is a record with its reason."""
+    klass, scene, request, name, finger, settings = task
+    problem_name = Path(request).stem
+    try:
+        problem = load_problem(scene, request, finger=finger)
+        result, seeds, used, clearance = _solve(name, problem, settings)
+    except PlanningInputError as exc:
+        return Record(klass, problem_name, name, "rejected", str(exc))
+    record = dict(
+        problem_class=klass,
+        problem=problem_name,
+        planner=name,
+        status="success" if result.success else "failed",
+        reason=result.message,
+        planning_time_s=result.planning_time,
+        iterations=result.nit,
+        seeds=seeds,
+        sampling_seed=used,
+        min_clearance_m=clearance,
+    )
+    if result.success:
+        traj = result.trajectory
+        Q = traj(np.linspace(0.0, 1.0, 1000))
+        record["path_length"] = float(np.linalg.norm(np.diff(Q, axis=0), axis=1).sum())
+        record["smoothness"] = waypoint_smoothness(traj.sample(100)[1])
+        record.update(_timing(problem.robot, traj))
+    return Record(**record)
+
+
+def _timing(robot, traj) -> dict:
+    from .sampling import PolylineTrajectory
+    from .timing import PANDA_ACCELERATION_LIMIT, PANDA_JERK_LIMIT, time_parameterize
+
+    timed = time_parameterize(
+        traj.coeffs if isinstance(traj, PolylineTrajectory) else traj,
+        robot.velocity_limit,
+        PANDA_ACCELERATION_LIMIT,
+        PANDA_JERK_LIMIT,
+    )
+    v, a, j = timed.peak_ratios()
+    return dict(motion_time_s=timed.duration, peak_velocity=v, peak_acceleration=a, peak_jerk=j)
+
+
+def progress(items: Sequence, label: str) -> Iterator:
+    """Yield items while drawing a one-line progress bar on stderr."""
+    n = max(len(items), 1)
+    start = time.perf_counter()
+    for i, item in enumerate(items):
+        bar = "#" * (30 * i // n)
+        elapsed = time.perf_counter() - start
+        print(f"\r{label} [{bar:<30}] {i}/{n} {elapsed:5.0f}s", end="", file=sys.stderr)
+        yield item
+    print(f"\r{label} [{'#' * 30}] {n}/{n} {time.perf_counter() - start:5.0f}s", file=sys.stderr)
+
+
+def run(
+    tasks: Sequence[tuple], workers: int = 1, scheduler: str | None = None, bar: bool = True
+) -> list[Record]:
+    """Run tasks here (workers = 1), on local processes, or on a Dask scheduler; records
+    come back in task order whichever way they ran."""
+    done: dict[int, Record] = {}
+    ticks = progress(range(len(tasks)), "sweep") if bar else range(len(tasks))
+    if scheduler is not None:
+        from distributed import Client, as_completed
+
+        with Client(scheduler) as client:
+            futures = client.map(run_task, list(tasks), pure=False)
+            index = {f.key: i for i, f in enumerate(futures)}
+            finished = as_completed(futures)
+            for _ in ticks:
+                future = next(finished)
+                done[index[future.key]] = future.result()
+    elif workers > 1:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = {pool.submit(run_task, t): i for i, t in enumerate(tasks)}
+            finished = as_completed(futures)
+            for _ in ticks:
+                future = next(finished)
+                done[futures[future]] = future.result()
+    else:
+        for i in ticks:
+            done[i] = run_task(tasks[i])
+    return [done[i] for i in range(len(tasks))]
+
+
+def write_csv(records: Sequence[Record], path: str | Path) -> None:
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=[x.name for x in fields(Record)])
+        writer.writeheader()
+        for r in records:
+            writer.writerow(asdict(r))
+
+
+SUMMARY_COLUMNS = (
+    "class",
+    "planner",
+    "success",
+    "rejected",
+    "median time (ms)",
+    "p95 time (ms)",
+    "median iterations",
+    "median seeds",
+    "needed RRT seed",
+    "median path length (rad)",
+    "median smoothness",
+    "median motion time (s)",
+    "median min clearance (mm)",
+)
+
+
+def summary(records: Sequence[Record]) -> str:
+    """A markdown table per class and planner; medians over the successful plans, times
+    over all planned (not rejected) problems."""
+    lines = ["| " + " | ".join(SUMMARY_COLUMNS) + " |", "|---" * len(SUMMARY_COLUMNS) + "|"]
+    keys = sorted({(r.problem_class, r.planner) for r in records}, key=lambda k: (k[0], k[1]))
+    for klass, name in keys:
+        rs = [r for r in records if r.problem_class == klass and r.planner == name]
+        planned = [r for r in rs if r.status != "rejected"]
+        ok = [r for r in planned if r.status == "success"]
+        times = np.array([r.planning_time_s for r in planned]) * 1e3
+
+        def med(attr, scale=1.0, fmt="{:.2f}", ok=ok):
+            vals = [getattr(r, attr) for r in ok]
+            return fmt.format(scale * float(np.median(vals))) if vals else "-"
+
+        rate = f"{len(ok)}/{len(planned)} ({100 * len(ok) / max(len(planned), 1):.0f}%)"
+        cells = [
+            klass,
+            name,
+            rate,
+            str(len(rs) - len(planned)),
+            f"{np.median(times):.0f}" if times.size else "-",
+            f"{np.percentile(times, 95):.0f}" if times.size else "-",
+            med("iterations", fmt="{:.0f}"),
+            med("seeds", fmt="{:.0f}"),
+            str(sum(r.sampling_seed for r in ok)),
+            med("path_length"),
+            med("smoothness", fmt="{:.1f}"),
+            med("motion_time_s"),
+            med("min_clearance_m", 1e3, "{:.1f}"),
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def plot_times(records: Sequence[Record], path: str | Path) -> None:
+    """Success against planning time per planner: the fraction of planned problems solved
+    within each time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    colours = {"rkhs": "tab:orange", "chomp": "tab:blue", "rrtconnect": "tab:green"}
+    for name in sorted({r.planner for r in records}):
+        planned = [r for r in records if r.planner == name and r.status != "rejected"]
+        solved = np.sort([r.planning_time_s for r in planned if r.status == "success"])
+        if not planned:
+            continue
+        frac = np.arange(1, solved.size + 1) / len(planned)
+        ax.step(solved, frac, where="post", label=name, color=colours.get(name))
+    ax.set_xscale("log")
+    ax.set_xlabel("planning time (s)")
+    ax.set_ylabel("fraction of problems solved")
+    ax.set_ylim(0, 1.02)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -1,0 +1,65 @@
+"""MotionBenchMaker sweep: rkhs, chomp and RRT-Connect side by side in one run.
+
+    python scripts/bench_mbm.py ../shared/benchmarks/mbm_panda/* --out docs/mbm
+
+Writes records.csv (one row per planner and problem), summary.md (a table per class and
+planner) and times.png (success against planning time) into --out. Every planner's path
+is judged by the same dense mesh check (0.01 rad) and timed by the same parameterization.
+--workers N runs N local processes; --scheduler ADDRESS runs on a Dask cluster.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from rkhs_planner.benchmark import PLANNERS, find_problems, plot_times, run, summary, write_csv
+from rkhs_planner.errors import PlanningInputError
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("folders", nargs="+", type=Path, help="folders of sceneNNNN/requestNNNN.yaml")
+    p.add_argument("--planners", default=",".join(PLANNERS), help="comma-separated")
+    p.add_argument("--out", type=Path, default=Path("docs/mbm"))
+    p.add_argument("--finger", type=float, default=0.065, help="finger opening (MBM: 0.065)")
+    p.add_argument("--workers", type=int, default=1, help="local worker processes")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address")
+    p.add_argument("--limit", type=int, default=None, help="first N problems per folder")
+    p.add_argument("--time-budget", type=float, default=2.0, help="rkhs multi-start budget (s)")
+    p.add_argument("--rrt-time", type=float, default=2.0, help="RRT-Connect seed budget (s)")
+    args = p.parse_args(argv)
+    planners = [x.strip() for x in args.planners.split(",") if x.strip()]
+    try:
+        unknown = [x for x in planners if x not in PLANNERS]
+        if unknown:
+            raise PlanningInputError(f"unknown planner(s) {', '.join(unknown)}")
+        problems = []
+        for folder in args.folders:
+            found = find_problems([folder])
+            problems += found[: args.limit] if args.limit else found
+    except PlanningInputError as exc:
+        print(f"bench_mbm: error: {exc}", file=sys.stderr)
+        return 2
+    settings = {"time_budget": args.time_budget, "rrt_time": args.rrt_time}
+    tasks = [
+        (klass, str(scene), str(request), name, args.finger, settings)
+        for klass, scene, request in problems
+        for name in planners
+    ]
+    start = time.perf_counter()
+    records = run(tasks, workers=args.workers, scheduler=args.scheduler)
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_csv(records, args.out / "records.csv")
+    table = summary(records)
+    (args.out / "summary.md").write_text(table + "\n")
+    plot_times(records, args.out / "times.png")
+    print(table)
+    print(f"\n{len(tasks)} runs in {time.perf_counter() - start:.0f} s; written to {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
