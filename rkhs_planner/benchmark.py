@@ -49,15 +49,22 @@ class Record:
 
 
 def find_problems(folders: Iterable[str | Path]) -> list[tuple[str, Path, Path]]:
-    """(class, scene, request) for every requestNNNN.yaml with its sceneNNNN.yaml."""
+    """(class, scene, request) for every requestNNNN.yaml with its sceneNNNN.yaml (or the
+    folder's scene.yaml); a folder without requests stands for its class subfolders."""
     out = []
     for folder in map(Path, folders):
         if not folder.is_dir():
             raise PlanningInputError(f"no such problem folder: {folder}")
+        if not any(folder.glob("request*.yaml")):  # a folder of problem classes
+            classes = sorted(p for p in folder.iterdir() if p.is_dir())
+            out += find_problems(classes)
+            continue
         for request in sorted(folder.glob("request*.yaml")):
             scene = folder / request.name.replace("request", "scene", 1)
             if not scene.exists():
-                raise PlanningInputError(f"{request} has no {scene.name} beside it")
+                scene = folder / "scene.yaml"  # one scene shared by all requests
+            if not scene.exists():
+                raise PlanningInputError(f"{request} has no scene file beside it")
             out.append((folder.name, scene, request))
     return out
 

@@ -76,12 +76,14 @@ class KernelTrajectory:
         times = np.atleast_1d(np.asarray(times, dtype=float))
         coeffs = np.asarray(coeffs, dtype=float).reshape(times.size, self.dim)
         all_t = np.concatenate([self.times, times])
+        if not all_t.size:
+            return self
         all_c = np.concatenate([self.coeffs, coeffs])
         order = np.argsort(all_t, kind="stable")
         all_t, all_c = all_t[order], all_c[order]
         new = np.concatenate([[True], np.diff(all_t) > MERGE_TOL])
         group = np.cumsum(new) - 1
-        merged = np.zeros((group[-1] + 1, self.dim)) if all_t.size else all_c
+        merged = np.zeros((group[-1] + 1, self.dim))
         np.add.at(merged, group, all_c)
         return KernelTrajectory(self.start, self.goal, self.kernel, all_t[new], merged)
 

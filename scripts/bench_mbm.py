@@ -1,6 +1,6 @@
 """MotionBenchMaker sweep: rkhs, chomp and RRT-Connect side by side in one run.
 
-    python scripts/bench_mbm.py ../shared/benchmarks/mbm_panda/* --out docs/mbm
+    python scripts/bench_mbm.py ../shared/benchmarks/mbm_panda --workers 2 --out docs/mbm
 
 Writes records.csv (one row per planner and problem), summary.md (a table per class and
 planner) and times.png (success against planning time) into --out. Every planner's path
@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--finger", type=float, default=0.065, help="finger opening (MBM: 0.065)")
     p.add_argument("--workers", type=int, default=1, help="local worker processes")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address")
-    p.add_argument("--limit", type=int, default=None, help="first N problems per folder")
+    p.add_argument("--limit", type=int, default=None, help="first N problems per class")
     p.add_argument("--time-budget", type=float, default=2.0, help="rkhs multi-start budget (s)")
     p.add_argument("--rrt-time", type=float, default=2.0, help="RRT-Connect seed budget (s)")
     args = p.parse_args(argv)
@@ -36,10 +36,13 @@ def main(argv: list[str] | None = None) -> int:
         unknown = [x for x in planners if x not in PLANNERS]
         if unknown:
             raise PlanningInputError(f"unknown planner(s) {', '.join(unknown)}")
-        problems = []
-        for folder in args.folders:
-            found = find_problems([folder])
-            problems += found[: args.limit] if args.limit else found
+        problems = find_problems(args.folders)
+        if args.limit:
+            problems = [
+                p
+                for k in dict.fromkeys(c for c, _, _ in problems)
+                for p in [x for x in problems if x[0] == k][: args.limit]
+            ]
     except PlanningInputError as exc:
         print(f"bench_mbm: error: {exc}", file=sys.stderr)
         return 2

@@ -1,0 +1,69 @@
+"""The benchmark sweep: records, summary, plot, and the same records wherever it runs."""
+
+import csv
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+import pytest
+
+from rkhs_planner.benchmark import SUMMARY_COLUMNS, find_problems, run
+from rkhs_planner.problem import SCENES_DIR
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
+import bench_mbm  # noqa: E402
+
+COUNTER = SCENES_DIR / "countertop"
+TIMING_FIELDS = {"planning_time_s"}
+
+
+def test_benchmark_command_with_all_three_planners(tmp_path, capsys):
+    out = tmp_path / "bench"
+    code = bench_mbm.main(
+        [str(COUNTER), "--limit", "2", "--finger", "0.04", "--out", str(out), "--rrt-time", "1"]
+    )
+    assert code == 0
+    rows = list(csv.DictReader((out / "records.csv").open()))
+    assert len(rows) == 6
+    assert {r["planner"] for r in rows} == {"rkhs", "chomp", "rrtconnect"}
+    for r in rows:
+        assert r["status"] in ("success", "failed", "rejected")
+        if r["status"] == "success":
+            assert float(r["motion_time_s"]) > 0
+            assert (
+                max(float(r[k]) for k in ("peak_velocity", "peak_acceleration", "peak_jerk"))
+                <= 1 + 1e-6
+            )
+    rkhs = [r for r in rows if r["planner"] == "rkhs"]
+    assert all(r["status"] == "success" for r in rkhs)
+    summary = (out / "summary.md").read_text()
+    assert all(c in summary.splitlines()[0] for c in SUMMARY_COLUMNS)
+    assert (out / "times.png").stat().st_size > 1000
+
+
+def test_rejected_requests_are_records_with_reasons(tmp_path):
+    bad = tmp_path / "cls"
+    bad.mkdir()
+    (bad / "scene.yaml").write_text((COUNTER / "scene.yaml").read_text())
+    text = (COUNTER / "request01.yaml").read_text().replace("panda_joint1", "elbow", 1)
+    (bad / "request0001.yaml").write_text(text)
+    (record,) = run(
+        [(t[0], str(t[1]), str(t[2]), "rkhs", 0.04, {}) for t in find_problems([bad])], bar=False
+    )
+    assert record.status == "rejected" and "unknown joint name" in record.reason
+
+
+def test_dask_local_cluster_gives_the_same_records_as_local_workers():
+    distributed = pytest.importorskip("distributed")
+    tasks = [
+        (k, str(s), str(r), "rkhs", 0.04, {"rrt_time": 0.0})
+        for k, s, r in find_problems([COUNTER])[:2]
+    ]
+    local = run(tasks, workers=2, bar=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster:
+        remote = run(tasks, scheduler=cluster.scheduler_address, bar=False)
+
+    def strip(records):
+        return [{k: v for k, v in asdict(r).items() if k not in TIMING_FIELDS} for r in records]
+
+    assert strip(local) == strip(remote)
