@@ -32,7 +32,7 @@ def test_benchmark_command_with_all_three_planners(tmp_path, capsys):
             assert float(r["motion_time_s"]) > 0
             assert (
                 max(float(r[k]) for k in ("peak_velocity", "peak_acceleration", "peak_jerk"))
-                <= 1 + 1e-6
+                <= 1 + 1e-4  # the timing module holds limits to 1e-4 relative
             )
     rkhs = [r for r in rows if r["planner"] == "rkhs"]
     assert all(r["status"] == "success" for r in rkhs)
