@@ -70,7 +70,7 @@ class CostSamples:
         return bool(self.distance.min(initial=np.inf) >= 0.0)
 
 
-def _closest_sphere_pairs(C, r, ia, ib, start, rows, groups):
+def closest_sphere_pairs(C, r, ia, ib, start, rows, groups):
     """For each (sample, link-pair group), the closest sphere pair: distance, direction,
     sphere indices. Groups are runs of (ia, ib) beginning at `start`."""
     size = np.diff(np.append(start, ia.size))
@@ -127,7 +127,7 @@ class WorkspaceCost:
             rows, groups = np.nonzero(bound < self.margin)
             if rows.size:
                 ia, ib, start = robot.self_sphere_pairs
-                gap, direction, pair = _closest_sphere_pairs(
+                gap, direction, pair = closest_sphere_pairs(
                     C, spheres.radius, ia, ib, start, rows, groups
                 )
                 d_self[rows, groups] = gap

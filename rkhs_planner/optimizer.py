@@ -292,7 +292,9 @@ class Planner:
                 worst >= -options.validate_slack and it % options.validate_every == 0
             )
             if options.stop_when_clear and witnessed and due:
-                report = checker.check(traj, collect=WITNESS_RUNS)
+                report = checker.check(traj, collect=WITNESS_RUNS, exact_below=0.0)
+                if report.ok:
+                    report = checker.check(traj)  # again, for exact clearances
                 clock.lap("validation")
                 if report.ok:
                     status = "success"

@@ -16,6 +16,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from .cost import closest_sphere_pairs
 from .robot import Robot
 from .scene import Scene
 
@@ -90,23 +91,38 @@ class CollisionChecker:
             dtype=int,
         )
 
-    def lower_bounds(self, Q: np.ndarray) -> np.ndarray:
-        """Lower bounds (S, P) on every pair's mesh distance at S states, from the spheres."""
-        spheres = self.robot.spheres
-        C = self.robot.sphere_centers(Q)  # (S, M, 3)
+    def lower_bounds(self, Q: np.ndarray, near: float = EXACT_BELOW) -> np.ndarray:
+        """Lower bounds (S, P) on every pair's mesh distance at S states, from the spheres.
+
+        Each link's ball (holding all its spheres) gives a first bound; only where that is
+        below `near` are the link's spheres themselves measured."""
+        robot = self.robot
+        spheres = robot.spheres
+        placements = robot.joint_placements(Q)
+        C = robot.points(placements, spheres.joint, spheres.center)  # (S, M, 3)
+        joint, centre, radius = robot.link_balls
+        L = robot.points(placements, joint, centre)  # (S, links, 3)
         r = spheres.radius
         out = np.empty((len(C), len(self.pair_a)))
         pad = spheres.padding
         scene = ~self.is_self
         if scene.any():
-            gap = self.scene.box_distances(C) - r[:, None]  # (S, M, O)
-            per_link = np.minimum.reduceat(gap, self._link_start, axis=1)  # (S, L, O)
-            la = self.robot.geometry_links[self.pair_a[scene]]
+            per_link = self.scene.box_distances(L) - radius[:, None]  # (S, links, O)
+            bounds = self._link_start.tolist() + [len(r)]
+            for link, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
+                rows = np.flatnonzero((per_link[:, link] < near).any(axis=1))
+                if rows.size:
+                    gap = self.scene.box_distances(C[rows, lo:hi]) - r[lo:hi, None]
+                    per_link[rows, link] = gap.min(axis=1)
+            la = robot.geometry_links[self.pair_a[scene]]
             out[:, scene] = per_link[:, la, self.pair_b[scene] - self.n_robot] - pad
         if self.is_self.any():
-            ia, ib, start = self.robot.self_sphere_pairs
-            gap = np.linalg.norm(C[:, ia] - C[:, ib], axis=-1) - r[ia] - r[ib]
-            per_pair = np.minimum.reduceat(gap, start, axis=1)
+            a, b = np.array(robot.self_link_pairs).T
+            per_pair = np.linalg.norm(L[:, a] - L[:, b], axis=-1) - radius[a] - radius[b]
+            rows, groups = np.nonzero(per_pair < near)
+            if rows.size:
+                ia, ib, start = robot.self_sphere_pairs
+                per_pair[rows, groups] = closest_sphere_pairs(C, r, ia, ib, start, rows, groups)[0]
             out[:, self.is_self] = per_pair[:, self._self_pair_group] - 2.0 * pad
         return out
 
@@ -188,11 +204,20 @@ class CollisionChecker:
                     f"trajectory needs more than {MAX_STATES} states at {max_step} rad steps"
                 )
 
-    def check(self, trajectory, max_step: float = MAX_STEP, collect: int = 1) -> ValidationReport:
+    def check(
+        self,
+        trajectory,
+        max_step: float = MAX_STEP,
+        collect: int = 1,
+        exact_below: float | None = None,
+    ) -> ValidationReport:
         """Validate a trajectory (callable t -> (len(t), 7), with start and goal) on [0, 1].
 
         On collision, the first state and pair of up to `collect` separate colliding runs
-        are reported (the optimizer turns each into a correction term)."""
+        are reported (the optimizer turns each into a correction term). Pairs are measured
+        on the meshes where their sphere bound is below `exact_below` (default: the
+        checker's); 0 decides collisions alone, faster, with clearances as lower bounds."""
+        exact_below = self.exact_below if exact_below is None else exact_below
         robot = self.robot
         try:
             t, Q = self.dense_grid(trajectory, max_step)
@@ -212,13 +237,13 @@ class CollisionChecker:
                 len(Q),
                 float(t[k]),
             )
-        bound = self.lower_bounds(Q)
+        bound = self.lower_bounds(Q, near=exact_below)
         dist = bound.copy()
         queries = 0
         hits: list[tuple[int, int]] = []  # (state, pair) opening each run of colliding states
         last_hit = -2
-        for k in np.flatnonzero((bound <= self.exact_below).any(axis=1)):
-            pairs = np.flatnonzero(bound[k] <= self.exact_below)
+        for k in np.flatnonzero((bound <= exact_below).any(axis=1)):
+            pairs = np.flatnonzero(bound[k] <= exact_below)
             dist[k, pairs] = self.pair_distances(Q[k], pairs)
             queries += pairs.size
             hit = next((p for p in pairs[dist[k, pairs] <= 0.0] if self.pair_collides(p)), None)
