@@ -108,3 +108,12 @@ def test_experiment_mode_runs_every_iteration_then_validates():
 def test_cli_chomp_planner(tmp_path, capsys):
     assert main(["--planner", "chomp", "--out", str(tmp_path / "c.json")]) == 0
     assert "status: success" in capsys.readouterr().out
+
+
+def test_readme_python_example_runs(tmp_path, monkeypatch):
+    readme = (SCENES_DIR.parent / "README.md").read_text()
+    block = readme.split("## Python API", 1)[1].split("```python", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(SCENES_DIR.parent)
+    block = block.replace('"trajectory.json"', repr(str(tmp_path / "t.json")))
+    exec(compile(block, "README.md", "exec"), {})
+    assert json.loads((tmp_path / "t.json").read_text())["status"] == "success"
