@@ -41,7 +41,6 @@ import json  # noqa: E402
 import multiprocessing  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
-import traceback  # noqa: E402
 from collections.abc import Callable, Iterable, Sequence  # noqa: E402
 from concurrent.futures import ProcessPoolExecutor  # noqa: E402
 from dataclasses import asdict, dataclass, field, replace  # noqa: E402
@@ -76,8 +75,7 @@ from rkhs_planner.validation import CollisionChecker  # noqa: E402
 
 NO_STEP_NOTE = (
     "In {}/{} scenes the straight line is clear of the margin at every sample, so every "
-    "method keeps it there (with the max cost the optimizer's empty first update raises in "
-    "KernelTrajectory.added; the script records the straight line for those runs)."
+    "method keeps it there."
 )
 DEFAULT_OUT = Path(__file__).resolve().parent.parent / "docs" / "paper"
 EXPERIMENTS = ("kernels", "large_steps", "max_vs_integral", "countertop")
@@ -229,26 +227,16 @@ def run(
         if it + 1 in keep:
             snapshots[it + 1] = Q
 
-    try:
-        result = plan(problem, options, callback if record else None)
-    except IndexError as exc:
-        # KernelTrajectory.added fails on an empty update of an empty support: the straight
-        # line was clear of the margin at every sample, and stays the straight line.
-        if traceback.extract_tb(exc.__traceback__)[-1].name != "added":
-            raise
-        report = CollisionChecker(problem.robot, problem.scene).check(line)
-        n = 0 if options.stop_when_clear else options.max_iterations
-        obstacle += obstacle[:1] * n
-        smooth += smooth[:1] * n
-        snapshots.update({it: line.sample(100)[1] for it in keep if 0 < it <= n})
-        status = "success" if report.ok else "collision"
-        return Run(line, report.ok, status, n, obstacle, smooth, snapshots, no_step=True)
+    result = plan(problem, options, callback if record else None)
     traj = result.trajectory
     if not record:
         obstacle.append(path_cost(workspace, traj))
         smooth.append(waypoint_smoothness(traj.sample(100)[1]))
         snapshots.update({it: traj.sample(100)[1] for it in keep if it > 0})
-    return Run(traj, result.success, result.status, result.nit, obstacle, smooth, snapshots)
+    no_step = not np.any(traj.coeffs)  # the straight line was never changed
+    return Run(
+        traj, result.success, result.status, result.nit, obstacle, smooth, snapshots, no_step
+    )
 
 
 _ARM = None
