@@ -62,6 +62,7 @@ class PlannerOptions:
     limit_margin: float = 1e-3  # joint limits are enforced this far inside (rad)
     max_iterations: int = 200
     validate_slack: float = 0.01  # also check the meshes when spheres penetrate less (m)
+    slack_after: int = 10  # ... from this iteration on (before, spheres must clear)
     validate_every: int = 3  # and then every this many iterations
     stop_when_clear: bool = True  # False: run max_iterations, validate once (experiments)
 
@@ -79,6 +80,7 @@ class PlannerOptions:
             "margin": self.margin > 0,
             "validate_slack": self.validate_slack >= 0,
             "validate_every": self.validate_every >= 1,
+            "slack_after": self.slack_after >= 0,
             "endpoint_ramp": 0 <= self.endpoint_ramp < 0.5,
             "limit_margin": self.limit_margin >= 0,
             "coupling_strength": 0 <= self.coupling_strength <= 1,
@@ -288,9 +290,8 @@ class Planner:
             # let the mesh check decide (every few iterations; at once when fully clear).
             worst = costs.distance.min(initial=np.inf)
             witnessed = all(d >= WITNESS_CLEAR for _, d, _ in wit)
-            due = worst >= 0.0 or (
-                worst >= -options.validate_slack and it % options.validate_every == 0
-            )
+            slack_ok = it >= options.slack_after and worst >= -options.validate_slack
+            due = worst >= 0.0 or (slack_ok and it % options.validate_every == 0)
             if options.stop_when_clear and witnessed and due:
                 report = checker.check(traj, collect=WITNESS_RUNS, exact_below=0.0)
                 if report.ok:
