@@ -1,0 +1,342 @@
+"""OMPL's RRT-Connect on rkhs-planner's own collision model: a baseline and a seed generator.
+
+States are checked against the same exact meshes as the dense check: the batched body-sphere
+lower bounds clear most pairs, and only the pairs whose bound is not positive are tested
+exactly by coal. Motions are checked by a batched validator at states at most `resolution`
+rad apart (Euclidean, hence also per joint). The path that comes out is judged like every
+other planner's output: `CollisionChecker.check` on its piecewise-linear interpolation.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from .errors import PlanningInputError
+from .kernels import MatrixKernel
+from .optimizer import project
+from .problem import Problem
+from .result import PlanResult
+from .trajectory import KernelTrajectory
+from .validation import ENDPOINT_TOL, CollisionChecker, ValidationReport
+
+RESOLUTION = 0.01  # rad between the checked states of a motion
+CHUNK = 128  # states per batched sphere-bound call (larger batches cost less per state)
+FIRST_CHUNK = 8  # the first batch of a motion: its end and coarsest midpoints
+N_VIA = 16  # kernel seed: via points evenly spaced along the path, ends included
+
+
+class PolylineTrajectory:
+    """A piecewise-linear path on [0, 1], timed by cumulative joint-space length.
+
+    Same call interface as KernelTrajectory: `times` are the vertex times and `coeffs` the
+    vertices (the coefficients of the piecewise-linear hat basis).
+    """
+
+    def __init__(self, waypoints: np.ndarray):
+        W = np.atleast_2d(np.asarray(waypoints, dtype=float))
+        if len(W) < 2:
+            W = np.vstack([W, W])
+        self.coeffs = W
+        self.times = arc_times(W)
+        self.start = W[0].copy()
+        self.goal = W[-1].copy()
+
+    @property
+    def dim(self) -> int:
+        return self.coeffs.shape[1]
+
+    @property
+    def support_size(self) -> int:
+        return self.times.size
+
+    def __call__(self, t, order: int = 0) -> np.ndarray:
+        """Positions (order 0) or the piecewise-constant velocity (1); zero beyond."""
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, 1.0)
+        W, s = self.coeffs, self.times
+        if order == 0:
+            return np.stack([np.interp(t, s, W[:, j]) for j in range(self.dim)], axis=1)
+        if order == 1:
+            dt = np.diff(s)
+            slope = np.diff(W, axis=0) / np.where(dt > 0, dt, 1.0)[:, None]
+            k = np.clip(np.searchsorted(s, t, side="right") - 1, 0, len(dt) - 1)
+            return slope[k]
+        return np.zeros((t.size, self.dim))
+
+    def sample(self, n: int = 100) -> tuple[np.ndarray, np.ndarray]:
+        """n uniform times on [0, 1] and the configurations there."""
+        t = np.linspace(0.0, 1.0, n)
+        return t, self(t)
+
+
+def arc_times(waypoints: np.ndarray) -> np.ndarray:
+    """Times on [0, 1] proportional to cumulative joint-space (Euclidean) length."""
+    W = np.asarray(waypoints, dtype=float)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(W, axis=0), axis=1))])
+    if s[-1] <= 0.0:
+        return np.linspace(0.0, 1.0, len(W))
+    return s / s[-1]
+
+
+@dataclass
+class SamplingResult:
+    """What RRT-Connect returned and the dense check's verdict on it.
+
+    `solved`: OMPL found an exact path; `success`: it also passes the dense mesh check.
+    `status` is "success", "collision", "invalid_trajectory" or "no_path".
+    """
+
+    success: bool
+    solved: bool
+    status: str
+    message: str
+    waypoints: np.ndarray  # (N, 7) the returned (simplified) path
+    raw_waypoints: np.ndarray  # (N0, 7) the path before simplification
+    joint_names: tuple[str, ...]
+    planning_time: float  # setup, search and simplification (s); not the dense check
+    timings: dict[str, float] = field(default_factory=dict)
+    validation: ValidationReport | None = None
+    state_checks: int = 0
+    motion_checks: int = 0
+    seed: int = 0
+
+    @property
+    def trajectory(self) -> PolylineTrajectory:
+        return PolylineTrajectory(self.waypoints)
+
+    @property
+    def length(self) -> float:
+        """Joint-space (Euclidean) length of the path (rad)."""
+        return float(np.linalg.norm(np.diff(self.waypoints, axis=0), axis=1).sum())
+
+    def to_plan_result(self) -> PlanResult:
+        """The same kind of result as the RKHS planner's, with a PolylineTrajectory.
+
+        A search that found nothing becomes status "stopped" on the straight segment.
+        """
+        status = "stopped" if self.status == "no_path" else self.status
+        return PlanResult(
+            success=self.success,
+            status=status,
+            message=self.message,
+            trajectory=self.trajectory,  # type: ignore[arg-type]
+            joint_names=self.joint_names,
+            timings=dict(self.timings),
+            planning_time=self.planning_time,
+            validation=self.validation,
+        )
+
+
+class StateChecker:
+    """Exact mesh validity of states and straight motions, sped up by the sphere bounds."""
+
+    def __init__(self, checker: CollisionChecker, resolution: float = RESOLUTION):
+        self.checker = checker
+        self.resolution = resolution
+        self.states = 0
+        self.motions = 0
+
+    def _exact_free(self, q: np.ndarray, pairs: np.ndarray) -> bool:
+        c = self.checker
+        robot = c.robot
+        pin.updateGeometryPlacements(
+            robot.model, c.data, c.geometry_model, c.geometry_data, robot.full_configuration(q)
+        )
+        return not any(c.pair_collides(p) for p in pairs)
+
+    def batch_free(self, Q: np.ndarray) -> bool:
+        """True if every state of Q is collision-free (stops at the first collision)."""
+        self.states += len(Q)
+        bounds = self.checker.lower_bounds(Q)
+        flagged = bounds <= 0.0
+        rows = np.flatnonzero(flagged.any(axis=1))
+        # the most penetrating bound first: the likeliest collision is found soonest
+        for k in rows[np.argsort(bounds[rows].min(axis=1))]:
+            if not self._exact_free(Q[k], np.flatnonzero(flagged[k])):
+                return False
+        return True
+
+    def state_free(self, q: np.ndarray) -> bool:
+        return self.batch_free(np.asarray(q, dtype=float)[None])
+
+    def motion_free(self, q1: np.ndarray, q2: np.ndarray) -> bool:
+        """States from q1 (excluded) to q2 (included) at most `resolution` apart."""
+        self.motions += 1
+        n = max(1, int(np.ceil(np.linalg.norm(q2 - q1) / self.resolution)))
+        k = np.arange(1, n + 1)
+        # q2 first, then coarse to fine (dyadic order), as OMPL's discrete validator does
+        k = np.concatenate([[n], k[:-1][np.argsort(-(k[:-1] & -k[:-1]), kind="stable")]])
+        Q = q1 + np.multiply.outer(k / n, q2 - q1)
+        # a small first batch: most colliding motions are caught by their coarsest states
+        cuts = [0, *range(FIRST_CHUNK, len(Q), CHUNK), len(Q)]
+        return all(self.batch_free(Q[a:b]) for a, b in zip(cuts[:-1], cuts[1:], strict=True))
+
+
+def _values(state, dim: int) -> np.ndarray:
+    return np.array([state[j] for j in range(dim)])
+
+
+class _MotionValidator(ob.MotionValidator):
+    """OMPL motion validator that hands straight motions to StateChecker.motion_free."""
+
+    def __init__(self, si, states: StateChecker, dim: int):
+        super().__init__(si)
+        self._states = states
+        self._dim = dim
+
+    def checkMotion(self, s1, s2) -> bool:  # noqa: N802 (OMPL's name)
+        return self._states.motion_free(_values(s1, self._dim), _values(s2, self._dim))
+
+
+def _space(problem: Problem) -> ob.RealVectorStateSpace:
+    robot = problem.robot
+    space = ob.RealVectorStateSpace(robot.dof)
+    bounds = ob.RealVectorBounds(robot.dof)
+    for j in range(robot.dof):
+        bounds.setLow(j, float(robot.lower[j]))
+        bounds.setHigh(j, float(robot.upper[j]))
+    space.setBounds(bounds)
+    return space
+
+
+def _state(space: ob.RealVectorStateSpace, q: np.ndarray):
+    s = space.allocState()
+    for j, v in enumerate(q):
+        s[j] = float(v)
+    return s
+
+
+def _path_waypoints(path, dim: int) -> np.ndarray:
+    return np.array([_values(s, dim) for s in path.getStates()])
+
+
+def rrt_connect(
+    problem: Problem,
+    time_limit: float = 10.0,
+    seed: int = 1,
+    simplify: bool = True,
+    resolution: float = RESOLUTION,
+    simplify_time: float = 0.0,
+    checker: CollisionChecker | None = None,
+) -> SamplingResult:
+    """Plan with OMPL's RRT-Connect in joint space, then simplify and run the dense check.
+
+    Deterministic for a given `seed` (> 0) when the search ends before `time_limit` and
+    `simplify_time` is 0 (simplify until OMPL's simplifier stops improving).
+    """
+    if seed <= 0:
+        raise PlanningInputError(f"OMPL seeds must be positive, got {seed}")
+    if not (time_limit > 0 and resolution > 0 and simplify_time >= 0):
+        raise PlanningInputError(
+            f"impossible settings: time_limit={time_limit}, resolution={resolution}, "
+            f"simplify_time={simplify_time}"
+        )
+    t0 = time.perf_counter()
+    robot = problem.robot
+    checker = checker or CollisionChecker(robot, problem.scene)
+    states = StateChecker(checker, resolution)
+    for what, q in (("start", problem.start), ("goal", problem.goal)):
+        free, pair = checker.state_is_free(q)
+        if not free:
+            raise PlanningInputError(f"{what} configuration is in collision ({pair})")
+
+    ou.setLogLevel(ou.LOG_NONE)
+    ou.noOutputHandler()
+    ou.RNG.setSeed(int(seed))  # reseeds every RNG OMPL creates from here on
+    dim = robot.dof
+    space = _space(problem)
+    setup = og.SimpleSetup(space)
+    si = setup.getSpaceInformation()
+    setup.setStateValidityChecker(lambda s: states.state_free(_values(s, dim)))
+    validator = _MotionValidator(si, states, dim)
+    si.setMotionValidator(validator)
+    setup.setStartAndGoalStates(_state(space, problem.start), _state(space, problem.goal))
+    setup.setPlanner(og.RRTConnect(si))
+    setup.setup()
+    timings = {"setup": time.perf_counter() - t0}
+
+    t1 = time.perf_counter()
+    status = setup.solve(float(time_limit))
+    timings["search"] = time.perf_counter() - t1
+    solved = setup.haveExactSolutionPath()
+    raw = waypoints = np.vstack([problem.start, problem.goal])
+    if solved:
+        raw = waypoints = _path_waypoints(setup.getSolutionPath(), dim)
+        if simplify:
+            t2 = time.perf_counter()
+            setup.simplifySolution(float(simplify_time))
+            timings["simplify"] = time.perf_counter() - t2
+            waypoints = _path_waypoints(setup.getSolutionPath(), dim)
+    planning_time = time.perf_counter() - t0
+    del setup, validator, si, space  # OMPL objects before the Python state they call into
+
+    report = None
+    if solved:
+        t3 = time.perf_counter()
+        report = checker.check(PolylineTrajectory(waypoints))
+        timings["validation"] = time.perf_counter() - t3
+        if report.ok:
+            result_status, message = "success", ""
+        elif report.collision_time is not None:
+            result_status, message = "collision", report.reason
+        else:
+            result_status, message = "invalid_trajectory", report.reason
+    else:
+        result_status = "no_path"
+        message = f"RRT-Connect found no path in {time_limit:g} s ({status})"
+    return SamplingResult(
+        success=bool(report is not None and report.ok),
+        solved=bool(solved),
+        status=result_status,
+        message=message,
+        waypoints=waypoints,
+        raw_waypoints=raw,
+        joint_names=robot.joint_names,
+        planning_time=planning_time,
+        timings=timings,
+        validation=report,
+        state_checks=states.states,
+        motion_checks=states.motions,
+        seed=int(seed),
+    )
+
+
+def via_points(waypoints: np.ndarray, n_via: int = N_VIA) -> tuple[np.ndarray, np.ndarray]:
+    """`n_via` times evenly spaced on [0, 1] and the polyline's points there (arc-length
+    timing, so the via points are evenly spaced along the path; ends included)."""
+    t = np.linspace(0.0, 1.0, max(2, n_via))
+    return t, PolylineTrajectory(waypoints)(t)
+
+
+def kernel_seed(
+    problem: Problem, waypoints: np.ndarray, kernel: MatrixKernel, n_via: int = N_VIA
+) -> KernelTrajectory:
+    """The minimum-norm kernel trajectory through a sampling planner's path.
+
+    The path is timed by cumulative joint-space length and resampled at `n_via` evenly
+    spaced via points (`via_points`); the seed is the straight line plus the smallest RKHS
+    correction meeting every via point in every joint (start and goal included). Evenly
+    spaced, not the path's own vertices: a simplified path has 2 to 10 vertices, and between
+    vertices that far apart in time a Gaussian interpolant sags back towards the straight
+    line. It is a seed: it may cut the polyline's corners, and it is neither collision- nor
+    limit-checked here.
+    """
+    W = np.asarray(waypoints, dtype=float)
+    if W.ndim != 2 or W.shape[1] != problem.robot.dof or len(W) < 2:
+        raise PlanningInputError(f"waypoints must be (N >= 2, {problem.robot.dof}), got {W.shape}")
+    ends = max(np.abs(W[0] - problem.start).max(), np.abs(W[-1] - problem.goal).max())
+    if ends > ENDPOINT_TOL:
+        raise PlanningInputError(f"waypoints miss start or goal by {ends:.2e} rad")
+    W = np.vstack([problem.start, W[1:-1], problem.goal])
+    t, V = via_points(W, n_via)
+    dim = W.shape[1]
+    times = np.repeat(t, dim)
+    joints = np.tile(np.arange(dim), t.size)
+    straight = KernelTrajectory.straight(problem.start, problem.goal, kernel)
+    return project(straight, times, joints, V.reshape(-1))
