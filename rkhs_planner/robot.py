@@ -8,7 +8,7 @@ Jacobians are needed for many configurations at once.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 import example_robot_data
@@ -319,8 +319,11 @@ def _self_collision_pairs(collision_model: pin.GeometryModel, srdf_path: str, mo
     return tuple(pairs)
 
 
+@lru_cache(maxsize=8)
 def load_panda(finger: float = DEFAULT_FINGER, spheres_path: Path = DEFAULT_SPHERES) -> Robot:
-    """Load the example-robot-data Panda with its collision meshes, SRDF pairs and body spheres."""
+    """Load the example-robot-data Panda with its collision meshes, SRDF pairs and body spheres.
+
+    Cached: a Robot is immutable, and loading the meshes takes about half a second."""
     if not np.isfinite(finger) or not 0.0 <= finger <= 0.1:
         raise PlanningInputError(f"finger opening {finger} m is outside [0, 0.1]")
     loader = example_robot_data.robots_loader.ROBOTS["panda"]()

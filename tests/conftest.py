@@ -13,3 +13,21 @@ def robot():
 @pytest.fixture(scope="session")
 def countertop():
     return load_scene(DEFAULT_SCENE)
+
+
+def mbm_samples_dir():
+    """The MotionBenchMaker sample: MBM_PANDA_DIR, or shared/ beside the project."""
+    import os
+    from pathlib import Path
+
+    if os.environ.get("MBM_PANDA_DIR"):
+        return Path(os.environ["MBM_PANDA_DIR"])
+    return Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "mbm_panda"
+
+
+@pytest.fixture(scope="session")
+def mbm_dir():
+    path = mbm_samples_dir()
+    if not path.is_dir():
+        pytest.skip(f"MotionBenchMaker samples not found at {path}")
+    return path

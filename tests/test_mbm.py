@@ -1,0 +1,45 @@
+"""The MotionBenchMaker sample as users run it: every file loads, bad requests are
+rejected with the reason, and multi-start is deterministic."""
+
+import numpy as np
+import pytest
+
+from rkhs_planner import PlanningInputError, load_problem
+from rkhs_planner.multistart import MultiStartOptions, plan_multistart
+
+CLASSES = ("bookshelf_small", "bookshelf_tall", "box", "table_pick", "table_under_pick")
+
+
+def test_every_sample_file_loads_or_is_rejected_with_its_reason(mbm_dir):
+    loaded, rejected = 0, []
+    for cls in CLASSES:
+        for request in sorted((mbm_dir / cls).glob("request*.yaml")):
+            scene = mbm_dir / cls / request.name.replace("request", "scene")
+            try:
+                problem = load_problem(scene, request, finger=0.065)
+            except PlanningInputError as exc:
+                rejected.append((cls, request.stem, str(exc)))
+                continue
+            assert 7 <= len(problem.scene) <= 21
+            loaded += 1
+    assert loaded == 99
+    assert rejected == [
+        (
+            "table_under_pick",
+            "request0003",
+            "goal is out of joint limits: panda_joint4 = -0.0428 not in [-3.0718, -0.0698]",
+        )
+    ]
+
+
+@pytest.mark.parametrize("cls", ["bookshelf_small"])
+def test_multistart_is_deterministic(mbm_dir, cls):
+    scene, request = mbm_dir / cls / "scene0001.yaml", mbm_dir / cls / "request0001.yaml"
+    problem = load_problem(scene, request, finger=0.065)
+    ms = MultiStartOptions(time_budget=60.0, rng_seed=3)
+    a, b = plan_multistart(problem, None, ms), plan_multistart(problem, None, ms)
+    assert a.success and a.seeds_tried > 1  # the straight line alone does not solve it
+    assert a.seeds_tried == b.seeds_tried and a.seed_kind == b.seed_kind
+    assert np.array_equal(a.trajectory.coeffs, b.trajectory.coeffs)
+    other = plan_multistart(problem, None, MultiStartOptions(time_budget=60.0, rng_seed=4))
+    assert not np.array_equal(other.trajectory.coeffs, a.trajectory.coeffs)
