@@ -1,11 +1,7 @@
 """RRT-Connect (OMPL) on the planner's collision model, and kernel seeds from its paths.
 
-The MotionBenchMaker samples are read from the directory named by MBM_PANDA_DIR (holding
-<class>/sceneNNNN.yaml and requestNNNN.yaml); those tests are skipped without it.
+The MotionBenchMaker samples come from conftest's `mbm_dir` (skipped where they are absent).
 """
-
-import os
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,17 +19,13 @@ from rkhs_planner.sampling import (
 )
 from rkhs_planner.validation import CollisionChecker
 
-MBM = Path(os.environ.get("MBM_PANDA_DIR", "")) if os.environ.get("MBM_PANDA_DIR") else None
 MBM_SAMPLES = [("table_pick", 1), ("bookshelf_small", 1)]
 MBM_FINGER = 0.065
 
 
-def mbm_problem(cls: str, i: int):
-    if MBM is None or not (MBM / cls).is_dir():
-        pytest.skip("set MBM_PANDA_DIR to the MotionBenchMaker Panda samples")
-    return load_problem(
-        MBM / cls / f"scene{i:04d}.yaml", MBM / cls / f"request{i:04d}.yaml", MBM_FINGER
-    )
+def mbm_problem(mbm_dir, cls: str, i: int):
+    folder = mbm_dir / cls
+    return load_problem(folder / f"scene{i:04d}.yaml", folder / f"request{i:04d}.yaml", MBM_FINGER)
 
 
 def assert_sound(problem, result):
@@ -70,8 +62,8 @@ def test_rrt_connect_is_deterministic_for_a_seed(countertop_runs):
 
 
 @pytest.mark.parametrize("cls,i", MBM_SAMPLES, ids=lambda v: str(v))
-def test_rrt_connect_solves_mbm_samples(cls, i):
-    problem = mbm_problem(cls, i)
+def test_rrt_connect_solves_mbm_samples(mbm_dir, cls, i):
+    problem = mbm_problem(mbm_dir, cls, i)
     a = rrt_connect(problem, seed=1)
     assert_sound(problem, a)
     assert a.success, a.message
