@@ -128,7 +128,10 @@ def run_task(task: tuple) -> Record:
         Q = traj(np.linspace(0.0, 1.0, 1000))
         record["path_length"] = float(np.linalg.norm(np.diff(Q, axis=0), axis=1).sum())
         record["smoothness"] = waypoint_smoothness(traj.sample(100)[1])
-        record.update(_timing(problem.robot, traj))
+        try:
+            record.update(_timing(problem.robot, traj))
+        except (RuntimeError, ValueError) as exc:  # a failed timing is recorded, not fatal
+            record["reason"] = f"time parameterization failed: {exc}"
     return Record(**record)
 
 

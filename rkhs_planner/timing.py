@@ -495,16 +495,19 @@ def time_parameterize(
         if best is None or k * t[-1] < best[0] * best[1]:
             best = (k, t[-1], w, evaluate)
     k, end, w, evaluate = best
-    final = _stretched(evaluate, k)
-    times = _uniform(k * end, dt)
-    s, q, v, a, j = final(times)
-    timed = TimedTrajectory(
-        times, q, v, a, j, s, vlim, alim, jlim, deviation, scaling.duration, w, k, final
-    )
-    ratios = timed.peak_ratios()
-    if max(ratios) > 1.0 + LIMIT_TOL:
-        raise RuntimeError(f"time parameterization exceeds a limit: {ratios}")
-    return timed
+    for _ in range(5):  # the output grid may still see a peak the check grid missed
+        final = _stretched(evaluate, k)
+        times = _uniform(k * end, dt)
+        s, q, v, a, j = final(times)
+        timed = TimedTrajectory(
+            times, q, v, a, j, s, vlim, alim, jlim, deviation, scaling.duration, w, k, final
+        )
+        ratios = timed.peak_ratios()
+        if max(ratios) <= 1.0 + LIMIT_TOL:
+            return timed
+        v_r, a_r, j_r = ratios
+        k *= max(v_r, a_r**0.5, j_r ** (1.0 / 3.0)) * (1.0 + LIMIT_TOL)
+    raise RuntimeError(f"time parameterization exceeds a limit: {ratios}")
 
 
 def timed_result_dict(result: PlanResult, timed: TimedTrajectory, n: int | None = None) -> dict:
