@@ -5,8 +5,6 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-import pytest
-
 from rkhs_planner.benchmark import SUMMARY_COLUMNS, find_problems, run
 from rkhs_planner.problem import SCENES_DIR
 
@@ -54,7 +52,7 @@ def test_rejected_requests_are_records_with_reasons(tmp_path):
 
 
 def test_dask_local_cluster_gives_the_same_records_as_local_workers():
-    distributed = pytest.importorskip("distributed")
+    import distributed
     tasks = [
         (k, str(s), str(r), "rkhs", 0.04, {"rrt_time": 0.0})
         for k, s, r in find_problems([COUNTER])[:2]
