@@ -29,7 +29,7 @@ class MultiStartOptions:
     via_times: tuple[float, ...] = (0.25, 0.5, 0.75)
     spread: float = 0.7  # standard deviation of via-configurations about the line (rad)
     first_iterations: int = 60  # budget of the straight-line seed
-    seed_iterations: int = 30  # budget of each further seed
+    seed_iterations: int = 60  # budget of each further seed
     time_budget: float = 2.0  # seconds for the whole multi-start (checked between seeds)
     score_samples: int = 24
     rng_seed: int = 0
