@@ -32,6 +32,7 @@ class MultiStartOptions:
     seed_iterations: int = 60  # budget of each further seed
     time_budget: float = 2.0  # seconds for the whole multi-start (checked between seeds)
     score_samples: int = 24
+    sampling_after: int = 8  # via-point seeds tried before the sampling planner's seed
     rng_seed: int = 0
 
     def __post_init__(self):
@@ -42,6 +43,7 @@ class MultiStartOptions:
             and self.seed_iterations >= 0
             and self.time_budget > 0
             and self.score_samples >= 2
+            and self.sampling_after >= 0
             and all(0 < t < 1 for t in self.via_times)
         )
         if not ok:
@@ -108,8 +110,9 @@ def plan_multistart(
     extra_seeds: Callable[[Planner], Sequence[KernelTrajectory]] | None = None,
 ) -> PlanResult:
     """Optimize the straight line, then random via-point seeds from the least penetrating
-    on, then `extra_seeds(planner)` (a last resort such as a sampling planner's path),
-    until one passes the dense check or the time budget is spent.
+    on, with `extra_seeds(planner)` (a sampling planner's path, say) after the first
+    `sampling_after` of them, until one passes the dense check or the time budget is spent
+    (the extra seeds run even past the budget: they are the last resort).
 
     Deterministic for a given `multistart.rng_seed` (the time budget aside: a slower
     machine may stop earlier). On failure the result is the last seed's, with the count.
@@ -119,22 +122,26 @@ def plan_multistart(
     planner = Planner(problem, options)
     result = planner.optimize(max_iterations=multistart.first_iterations)
     tried, kind = 1, "straight"
+    queue: list[tuple[str, KernelTrajectory]] = []
     if not result.success and multistart.n_seeds:
         seeds = approach_seeds(planner) + random_seeds(planner, multistart)
         scores = [seed_score(planner, s, multistart.score_samples) for s in seeds]
-        for k in np.argsort(scores, kind="stable"):
-            if time.perf_counter() - t0 > multistart.time_budget:
-                break
-            result = planner.optimize(seeds[k], max_iterations=multistart.seed_iterations)
-            tried, kind = tried + 1, f"via-points #{k}"
-            if result.success:
-                break
-    if not result.success and extra_seeds is not None:
-        for traj in extra_seeds(planner):
-            result = planner.optimize(traj, max_iterations=multistart.seed_iterations)
-            tried, kind = tried + 1, "sampling-planner path"
-            if result.success:
-                break
+        queue = [(f"via-points #{k}", seeds[k]) for k in np.argsort(scores, kind="stable")]
+    at = min(multistart.sampling_after, len(queue))
+    extra = [] if extra_seeds is None else [("sampling", None)]
+    queue = queue[:at] + extra + queue[at:]
+    for label, seed in queue:
+        if result.success:
+            break
+        if label == "sampling":  # runs even past the budget: the last resort
+            for traj in extra_seeds(planner):
+                result = planner.optimize(traj, max_iterations=multistart.seed_iterations)
+                tried, kind = tried + 1, "sampling-planner path"
+                if result.success:
+                    break
+        elif time.perf_counter() - t0 <= multistart.time_budget:
+            result = planner.optimize(seed, max_iterations=multistart.seed_iterations)
+            tried, kind = tried + 1, label
     result.seeds_tried, result.seed_kind = tried, kind
     if not result.success:
         result.message = f"no seed passed the dense check ({tried} tried); last: {result.message}"
