@@ -137,13 +137,11 @@ class WorkspaceCost:
         d = np.concatenate([d_scene, d_self], axis=1)
         return d, np.concatenate([n_scene, n_self], axis=1), first, second
 
-    def evaluate(self, t: np.ndarray, placements, strict: np.ndarray) -> CostSamples:
-        """Costs at times t from the joint placements there; rows in `strict` get no
-        endpoint tolerance."""
+    def evaluate(self, t: np.ndarray, placements) -> CostSamples:
+        """Costs at times t from the joint placements there."""
         d, direction, first, second = self._distances(placements)
         ramp = np.clip(np.minimum(t, 1.0 - t) / max(self.ramp, 1e-9), 0.0, 1.0)
         tolerance = np.where(t[:, None] < 0.5, self.tolerated[0], self.tolerated[1])
-        tolerance[strict] = 0.0
         d = d + (1.0 - ramp)[:, None] * tolerance
         eps = np.maximum(ramp * self.margin, 1e-3)[:, None]
         cost, dcost = hinge(d, eps)

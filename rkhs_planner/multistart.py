@@ -99,7 +99,7 @@ def seed_score(planner: Planner, traj: KernelTrajectory, n: int) -> float:
     """Total workspace cost on a coarse grid: how deep a seed starts in collision."""
     t = (np.arange(n) + 0.5) / n
     placements = planner.problem.robot.joint_placements(traj(t))
-    costs = planner.workspace.evaluate(t, placements, strict=np.zeros(n, dtype=bool))
+    costs = planner.workspace.evaluate(t, placements)
     return float(costs.cost.sum())
 
 

@@ -272,7 +272,7 @@ class Planner:
             Q = traj(t)
             placements = robot.joint_placements(Q)
             clock.lap("kinematics")
-            costs = workspace.evaluate(t, placements, strict=np.zeros(t.size, dtype=bool))
+            costs = workspace.evaluate(t, placements)
             wit = [self._witness(traj, tw, pair) for tw, pair in witnesses]
             clock.lap("distance")
             if options.cost == "max":
