@@ -9,9 +9,7 @@ depend on where they ran.
 from __future__ import annotations
 
 import csv
-import sys
-import time
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -21,6 +19,7 @@ from .api import load_problem
 from .errors import PlanningInputError
 from .multistart import MultiStartOptions, plan_multistart
 from .optimizer import Planner, chomp_options, plan
+from .progress import progress
 from .trajectory import waypoint_smoothness
 
 PLANNERS = ("rkhs", "chomp", "rrtconnect")
@@ -147,18 +146,6 @@ def _timing(robot, traj) -> dict:
     )
     v, a, j = timed.peak_ratios()
     return dict(motion_time_s=timed.duration, peak_velocity=v, peak_acceleration=a, peak_jerk=j)
-
-
-def progress(items: Sequence, label: str) -> Iterator:
-    """Yield items while drawing a one-line progress bar on stderr."""
-    n = max(len(items), 1)
-    start = time.perf_counter()
-    for i, item in enumerate(items):
-        bar = "#" * (30 * i // n)
-        elapsed = time.perf_counter() - start
-        print(f"\r{label} [{bar:<30}] {i}/{n} {elapsed:5.0f}s", end="", file=sys.stderr)
-        yield item
-    print(f"\r{label} [{'#' * 30}] {n}/{n} {time.perf_counter() - start:5.0f}s", file=sys.stderr)
 
 
 def run(

@@ -41,12 +41,6 @@ class SceneObject:
         """World points (..., 3) in the object's frame."""
         return (points - self.translation) @ self.rotation
 
-    def box_distance(self, points: np.ndarray) -> np.ndarray:
-        """Distance from points (..., 3) to the object's bounding box: a lower bound, exact
-        for boxes outside them, zero inside."""
-        outside = np.maximum(np.abs(self.to_local(points)) - self.half_extents, 0.0)
-        return np.linalg.norm(outside, axis=-1)
-
     @property
     def transform(self) -> coal.Transform3s:
         return coal.Transform3s(self.rotation, self.translation)

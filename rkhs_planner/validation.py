@@ -71,13 +71,14 @@ class CollisionChecker:
         self.is_self = self.pair_b < self.n_robot
         self.data = robot.model.createData()
         self.geometry_data = pin.GeometryData(gm)
+        self._hulls: dict[int, object] = {}
         self._prepare_bounds()
 
     def _prepare_bounds(self) -> None:
         """Index arrays for the sphere lower bounds: links as runs of spheres, and each
         self-collision pair's group of sphere pairs."""
         robot = self.robot
-        links, sphere_link = robot.sphere_links
+        _, sphere_link = robot.sphere_links
         if np.any(np.diff(sphere_link) < 0):
             raise ValueError("body spheres must be grouped by link")
         self._link_start = np.flatnonzero(np.diff(np.concatenate([[-1], sphere_link])))
@@ -138,8 +139,6 @@ class CollisionChecker:
         """A convex stand-in for robot geometry g (the hull of a mesh, a primitive as is):
         unlike a mesh it has a signed distance with a meaningful direction in contact."""
         shape = self.geometry_model.geometryObjects[int(g)].geometry
-        if not hasattr(self, "_hulls"):
-            self._hulls = {}
         if g not in self._hulls:
             if hasattr(shape, "buildConvexRepresentation"):
                 shape.buildConvexRepresentation(False)

@@ -22,20 +22,9 @@ import pinocchio as pin
 
 from rkhs_planner import PlannerOptions, load_problem, plan
 from rkhs_planner.problem import SCENES_DIR
+from rkhs_planner.progress import progress
 from rkhs_planner.trajectory import KernelTrajectory
 from rkhs_planner.validation import CollisionChecker
-
-
-def progress(items, label: str):
-    """A one-line progress bar on stderr."""
-    import sys
-
-    items = list(items)
-    for i, item in enumerate(items):
-        bar = "#" * (20 * i // len(items))
-        print(f"\r{label} [{bar:<20}] {i}/{len(items)}", end="", file=sys.stderr, flush=True)
-        yield item
-    print(f"\r{label} [{'#' * 20}] {len(items)}/{len(items)}", file=sys.stderr)
 
 
 def straight_line_collisions(problem) -> tuple[int, int]:

@@ -70,6 +70,7 @@ from rkhs_planner.planar import (  # noqa: E402
     random_scene,
 )
 from rkhs_planner.problem import Problem  # noqa: E402
+from rkhs_planner.progress import Progress  # noqa: E402
 from rkhs_planner.trajectory import KernelTrajectory, waypoint_smoothness  # noqa: E402
 from rkhs_planner.validation import CollisionChecker  # noqa: E402
 
@@ -127,27 +128,6 @@ class Scale:
 
 
 # ----------------------------------------------------------------------------- running
-
-
-class Progress:
-    """A one-line progress bar on stderr."""
-
-    def __init__(self, total: int, label: str):
-        self.total, self.label, self.done = max(total, 1), label, 0
-        self.start = time.perf_counter()
-        self._draw()
-
-    def _draw(self) -> None:
-        bar = "#" * (24 * self.done // self.total)
-        elapsed = time.perf_counter() - self.start
-        line = f"\r{self.label} [{bar:<24}] {self.done}/{self.total} {elapsed:4.0f} s"
-        print(line, end="", file=sys.stderr, flush=True)
-
-    def step(self) -> None:
-        self.done += 1
-        self._draw()
-        if self.done >= self.total:
-            print(file=sys.stderr, flush=True)
 
 
 def parallel_map(fn: Callable, items: Sequence, workers: int, label: str) -> list:
