@@ -53,6 +53,7 @@ def test_rejected_requests_are_records_with_reasons(tmp_path):
 
 def test_dask_local_cluster_gives_the_same_records_as_local_workers():
     import distributed
+
     tasks = [
         (k, str(s), str(r), "rkhs", 0.04, {"rrt_time": 0.0})
         for k, s, r in find_problems([COUNTER])[:2]
