@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -413,8 +413,3 @@ def chomp_options(eta: float = 1000.0, smoothness: float = 25.0, **changes) -> P
     )
     settings.update(changes)
     return PlannerOptions(**settings)
-
-
-def with_options(options: PlannerOptions | None, **changes) -> PlannerOptions:
-    """A copy of options (or the defaults) with some fields changed."""
-    return replace(options or PlannerOptions(), **changes)

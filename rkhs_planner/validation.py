@@ -171,11 +171,6 @@ class CollisionChecker:
         """Exact collision test of one pair at the configuration of the last pair_distances."""
         return bool(pin.computeCollision(self.geometry_model, self.geometry_data, int(pair)))
 
-    def clearance(self, q: np.ndarray) -> float:
-        """Smallest exact robot-scene mesh distance at q (inf in an empty scene)."""
-        pairs = np.flatnonzero(~self.is_self)
-        return float(self.pair_distances(q, pairs).min()) if pairs.size else float("inf")
-
     def state_is_free(self, q: np.ndarray) -> tuple[bool, str]:
         """Exact check of one state against the scene and itself, with the offending pair."""
         d = self.pair_distances(q, np.arange(len(self.pair_a)))
