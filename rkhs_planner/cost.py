@@ -89,6 +89,25 @@ def closest_sphere_pairs(C, r, ia, ib, start, rows, groups):
     return gap[best], diff[best] / np.maximum(length[best], 1e-12)[:, None], pair[best]
 
 
+def near_scene_pairs(robot, scene, placements, cutoff: float, spheres: np.ndarray | None = None):
+    """(sphere, object) pairs, spheres indexed into the flattened (S, M) sphere array, whose
+    link's ball is within `cutoff` of the object's bounding box: every pair that can be
+    closer than `cutoff`, found with one (S, links, objects) test. `spheres` (M,) bool
+    keeps only those spheres."""
+    joint, centre, radius = robot.link_balls
+    L = robot.points(placements, joint, centre)  # (S, links, 3)
+    s, link, obj = np.nonzero(scene.box_distances(L) - radius[:, None] < cutoff)
+    start, size = robot.sphere_runs
+    counts = size[link]
+    offset = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    sphere = np.repeat(start[link], counts) + offset
+    pairs = np.repeat(s, counts) * len(robot.spheres) + sphere, np.repeat(obj, counts)
+    if spheres is not None:
+        keep = spheres[sphere]
+        pairs = pairs[0][keep], pairs[1][keep]
+    return pairs
+
+
 class WorkspaceCost:
     """c(x(xi(t), u)) for all body terms of one problem: the hinge on sphere distances.
 
@@ -112,8 +131,8 @@ class WorkspaceCost:
         robot, spheres = self.robot, self.robot.spheres
         C = robot.points(placements, spheres.joint, spheres.center)
         S, M = C.shape[:2]
-        d_scene, n_scene, _ = self.scene.sphere_distances(C, spheres.radius, self.margin)
-        d_scene[:, ~self.moving] = np.inf
+        near = near_scene_pairs(robot, self.scene, placements, self.margin, self.moving)
+        d_scene, n_scene, _ = self.scene.sphere_distances(C, spheres.radius, near, self.margin)
         P = len(self.link_pairs)
         d_self = np.full((S, P), np.inf)
         n_self = np.zeros((S, P, 3))

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import PlanningInputError
-from .optimizer import Planner, PlannerOptions, project
+from .optimizer import Planner, PlannerOptions, Run, project_all
 from .problem import Problem
 from .result import PlanResult
 from .trajectory import KernelTrajectory
@@ -23,14 +23,16 @@ from .trajectory import KernelTrajectory
 
 @dataclass(frozen=True)
 class MultiStartOptions:
-    """How many seeds, how they are drawn, and how long to keep trying."""
+    """How many seeds, how they are drawn, and how the iterations are shared among them."""
 
     n_seeds: int = 32  # random via-point seeds besides the straight line
     via_times: tuple[float, ...] = (0.25, 0.5, 0.75)
     spread: float = 0.7  # standard deviation of via-configurations about the line (rad)
-    first_iterations: int = 60  # budget of the straight-line seed
-    seed_iterations: int = 60  # budget of each further seed
-    time_budget: float = 2.0  # seconds for the whole multi-start (checked between seeds)
+    quantum: int = 15  # iterations every seed gets in the first round
+    keep: int = 4  # runs carried into each later round, lowest obstacle cost first
+    run_iterations: int = 120  # at most this many iterations for any one run
+    time_budget: float = 2.0  # seconds for the whole multi-start (checked between steps)
+    explore_share: float = 0.5  # of the budget, for first rounds of new seeds
     score_samples: int = 24
     sampling_after: int = 8  # via-point seeds tried before the sampling planner's seed
     rng_seed: int = 0
@@ -39,9 +41,11 @@ class MultiStartOptions:
         ok = (
             self.n_seeds >= 0
             and self.spread >= 0
-            and self.first_iterations >= 0
-            and self.seed_iterations >= 0
+            and self.quantum >= 1
+            and self.keep >= 1
+            and self.run_iterations >= self.quantum
             and self.time_budget > 0
+            and 0 < self.explore_share <= 1
             and self.score_samples >= 2
             and self.sampling_after >= 0
             and all(0 < t < 1 for t in self.via_times)
@@ -50,15 +54,18 @@ class MultiStartOptions:
             raise PlanningInputError(f"impossible multi-start settings: {self}")
 
 
-def via_point_seed(planner: Planner, times: np.ndarray, configurations: np.ndarray):
-    """The minimum-norm kernel trajectory through `configurations` (k, D) at `times` (k,)
-    that starts and ends where the problem does."""
-    D = planner.problem.robot.dof
+def via_point_seeds(
+    planner: Planner, times: np.ndarray, configurations: np.ndarray
+) -> list[KernelTrajectory]:
+    """For each row of `configurations` (n, k, D), the minimum-norm kernel trajectory through
+    those k configurations at `times` (k,) that starts and ends where the problem does."""
+    configurations = np.asarray(configurations, dtype=float)
+    n, k, D = configurations.shape
     line = planner.straight()
     t = np.concatenate([np.repeat([0.0, 1.0], D), np.repeat(times, D)])
-    j = np.tile(np.arange(D), 2 + len(times))
-    v = np.concatenate([line.start, line.goal, np.asarray(configurations).reshape(-1)])
-    return project(line, t, j, v)
+    j = np.tile(np.arange(D), 2 + k)
+    ends = np.broadcast_to(np.concatenate([line.start, line.goal]), (n, 2 * D))
+    return project_all(line, t, j, np.concatenate([ends, configurations.reshape(n, -1)], axis=1))
 
 
 def random_seeds(planner: Planner, options: MultiStartOptions) -> list[KernelTrajectory]:
@@ -66,15 +73,11 @@ def random_seeds(planner: Planner, options: MultiStartOptions) -> list[KernelTra
     robot = planner.problem.robot
     rng = np.random.default_rng(options.rng_seed)
     times = np.asarray(options.via_times)
-    line = planner.straight()
-    base = line(times)
+    base = planner.straight()(times)
     inside = 0.02
-    seeds = []
-    for _ in range(options.n_seeds):
-        q = base + rng.normal(0.0, options.spread, base.shape)
-        q = np.clip(q, robot.lower + inside, robot.upper - inside)
-        seeds.append(via_point_seed(planner, times, q))
-    return seeds
+    q = base + rng.normal(0.0, options.spread, (options.n_seeds, *base.shape))
+    q = np.clip(q, robot.lower + inside, robot.upper - inside)
+    return via_point_seeds(planner, times, q) if options.n_seeds else []
 
 
 def approach_seeds(planner: Planner, distances=(0.06, 0.12), at: float = 0.15):
@@ -89,18 +92,23 @@ def approach_seeds(planner: Planner, distances=(0.06, 0.12), at: float = 0.15):
         vias = [(t, q) for t, q in ((at, post), (1.0 - at, pre)) if q is not None]
         if vias:
             times = np.array([t for t, _ in vias])
-            seeds.append(via_point_seed(planner, times, np.stack([q for _, q in vias])))
+            seeds += via_point_seeds(planner, times, np.stack([q for _, q in vias])[None])
         if pre is not None:
-            seeds.append(via_point_seed(planner, np.array([1.0 - at]), pre[None]))
+            seeds += via_point_seeds(planner, np.array([1.0 - at]), pre[None, None])
     return seeds
 
 
-def seed_score(planner: Planner, traj: KernelTrajectory, n: int) -> float:
-    """Total workspace cost on a coarse grid: how deep a seed starts in collision."""
+def seed_scores(planner: Planner, seeds: Sequence[KernelTrajectory], n: int) -> np.ndarray:
+    """Total workspace cost of each seed on a coarse grid (one batched evaluation): how
+    deep a seed starts in collision."""
+    if not seeds:
+        return np.empty(0)
     t = (np.arange(n) + 0.5) / n
-    placements = planner.problem.robot.joint_placements(traj(t))
-    costs = planner.workspace.evaluate(t, placements)
-    return float(costs.cost.sum())
+    Q = np.concatenate([s(t) for s in seeds])
+    costs = planner.workspace.evaluate(
+        np.tile(t, len(seeds)), planner.problem.robot.joint_placements(Q)
+    )
+    return costs.cost.reshape(len(seeds), -1).sum(axis=1)
 
 
 def plan_multistart(
@@ -109,42 +117,75 @@ def plan_multistart(
     multistart: MultiStartOptions | None = None,
     extra_seeds: Callable[[Planner], Sequence[KernelTrajectory]] | None = None,
 ) -> PlanResult:
-    """Optimize the straight line, then random via-point seeds from the least penetrating
-    on, with `extra_seeds(planner)` (a sampling planner's path, say) after the first
-    `sampling_after` of them, until one passes the dense check or the time budget is spent
-    (the extra seeds run even past the budget: they are the last resort).
+    """Share iterations among many seeds, first come first served, until one passes the
+    dense check.
+
+    First round: the straight line, then random via-point seeds from the least penetrating
+    on (with `extra_seeds(planner)`, a sampling planner's path say, after the first
+    `sampling_after`), `quantum` iterations each, while `explore_share` of the time budget
+    lasts. A seed that clears at all clears within a few iterations; one that does not is
+    usually stuck in a local minimum, so later rounds continue only the `keep` runs of
+    lowest obstacle cost, doubling their iterations each round, until the budget is spent.
+    The extra seeds run even past the budget: they are the last resort.
 
     Deterministic for a given `multistart.rng_seed` (the time budget aside: a slower
-    machine may stop earlier). On failure the result is the last seed's, with the count.
+    machine may stop earlier). On failure the result is the lowest-cost run's.
     """
-    multistart = multistart or MultiStartOptions()
+    ms = multistart or MultiStartOptions()
     t0 = time.perf_counter()
     planner = Planner(problem, options)
-    result = planner.optimize(max_iterations=multistart.first_iterations)
-    tried, kind = 1, "straight"
-    queue: list[tuple[str, KernelTrajectory]] = []
-    if not result.success and multistart.n_seeds:
-        seeds = approach_seeds(planner) + random_seeds(planner, multistart)
-        scores = [seed_score(planner, s, multistart.score_samples) for s in seeds]
-        queue = [(f"via-points #{k}", seeds[k]) for k in np.argsort(scores, kind="stable")]
-    at = min(multistart.sampling_after, len(queue))
-    extra = [] if extra_seeds is None else [("sampling", None)]
-    queue = queue[:at] + extra + queue[at:]
+    setup = planner.setup_time
+    tried: list[tuple[str, Run]] = []
+
+    def attempt(label: str, run: Run, iterations: int) -> bool:
+        if not any(r is run for _, r in tried):
+            tried.append((label, run))
+        planner.advance(run, min(iterations, ms.run_iterations - run.nit))
+        return run.status == "success"
+
+    def spent(share: float = 1.0) -> bool:
+        return time.perf_counter() - t0 > share * ms.time_budget
+
+    done = attempt("straight", planner.start(), ms.quantum)
+    queue: list[tuple[str, KernelTrajectory | None]] = []
+    if not done and ms.n_seeds:
+        seeds = approach_seeds(planner) + random_seeds(planner, ms)
+        order = np.argsort(seed_scores(planner, seeds, ms.score_samples), kind="stable")
+        queue = [(f"via-points #{k}", seeds[k]) for k in order]
+    if extra_seeds is not None:
+        at = min(ms.sampling_after, len(queue))
+        queue = queue[:at] + [("sampling", None)] + queue[at:]
     for label, seed in queue:
-        if result.success:
+        if done:
             break
         if label == "sampling":  # runs even past the budget: the last resort
             for traj in extra_seeds(planner):
-                result = planner.optimize(traj, max_iterations=multistart.seed_iterations)
-                tried, kind = tried + 1, "sampling-planner path"
-                if result.success:
+                if attempt("sampling-planner path", planner.start(traj), ms.quantum):
+                    done = True
                     break
-        elif time.perf_counter() - t0 <= multistart.time_budget:
-            result = planner.optimize(seed, max_iterations=multistart.seed_iterations)
-            tried, kind = tried + 1, label
-    result.seeds_tried, result.seed_kind = tried, kind
+        elif not spent(ms.explore_share):
+            done = attempt(label, planner.start(seed), ms.quantum)
+    quantum = 2 * ms.quantum
+    while not done and not spent():
+        alive = [r for _, r in tried if r.status == "running" and r.nit < ms.run_iterations]
+        if not alive:
+            break
+        for run in sorted(alive, key=lambda r: r.obstacle)[: ms.keep]:
+            if attempt("", run, quantum) or spent():
+                done = run.status == "success"
+                break
+        quantum *= 2
+
+    if done:
+        label, run = next((lab, r) for lab, r in tried if r.status == "success")
+    else:
+        label, run = min(tried, key=lambda x: (x[1].status != "running", x[1].obstacle))
+    result = planner.finish(run)
+    result.seeds_tried, result.seed_kind = len(tried), label
     if not result.success:
-        result.message = f"no seed passed the dense check ({tried} tried); last: {result.message}"
-    result.timings["setup"] = planner.setup_time
+        result.message = (
+            f"no seed passed the dense check ({len(tried)} tried); best: {result.message}"
+        )
+    result.timings["setup"] = setup
     result.planning_time = time.perf_counter() - t0
     return result

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,7 +30,7 @@ from .kernels import (
 from .problem import Problem
 from .result import PlanResult
 from .trajectory import KernelTrajectory, waypoint_smoothness
-from .validation import CollisionChecker
+from .validation import CollisionChecker, ValidationReport
 
 LIMIT_CHECK_SAMPLES = 200
 WITNESS_MARGIN = 0.005  # hinge width of witness terms from the mesh check (m)
@@ -135,13 +135,24 @@ def project(
     traj: KernelTrajectory, times: np.ndarray, joints: np.ndarray, targets: np.ndarray
 ) -> KernelTrajectory:
     """Minimum-norm correction sum_c K(., t_c) e_{j_c} mu_c with xi_{j_c}(t_c) = target_c."""
-    residual = targets - traj(times)[np.arange(times.size), joints]
-    n = np.arange(times.size)
-    G = traj.kernel.block(times, times)[n[:, None], n[None, :], joints[:, None], joints[None, :]]
-    mu = np.linalg.lstsq(G, residual, rcond=None)[0]
-    coeffs = np.zeros((times.size, traj.dim))
-    coeffs[np.arange(times.size), joints] = mu
-    return traj.added(times, coeffs)
+    return project_all(traj, times, joints, np.asarray(targets)[None])[0]
+
+
+def project_all(
+    traj: KernelTrajectory, times: np.ndarray, joints: np.ndarray, targets: np.ndarray
+) -> list[KernelTrajectory]:
+    """`project` for each row of targets (n, c) at once: the constraints share one Gram
+    matrix, so n corrections cost one factorization."""
+    c = np.arange(times.size)
+    residual = targets - traj(times)[c, joints]
+    G = traj.kernel.block(times, times)[c[:, None], c[None, :], joints[:, None], joints[None, :]]
+    mu = np.linalg.lstsq(G, residual.T, rcond=None)[0]
+    out = []
+    for m in mu.T:
+        coeffs = np.zeros((times.size, traj.dim))
+        coeffs[c, joints] = m
+        out.append(traj.added(times, coeffs))
+    return out
 
 
 def constrain(traj: KernelTrajectory, lower, upper, margin: float) -> KernelTrajectory:
@@ -190,10 +201,44 @@ class _Clock:
         self.total: dict[str, float] = {}
         self._t = time.perf_counter()
 
+    def resume(self) -> None:
+        """Start timing afresh (time spent elsewhere is not this clock's)."""
+        self._t = time.perf_counter()
+
     def lap(self, name: str) -> None:
         now = time.perf_counter()
         self.total[name] = self.total.get(name, 0.0) + now - self._t
         self._t = now
+
+
+@dataclass(eq=False)
+class Run:
+    """One optimization in progress: its trajectory and what the iterations have found.
+    Made by Planner.start, stepped by Planner.advance, judged by Planner.finish."""
+
+    traj: KernelTrajectory
+    nit: int = 0  # updates made
+    status: str = "running"  # then success, collision or invalid
+    message: str = ""
+    report: ValidationReport | None = None
+    worst: float = -np.inf  # most negative term distance at the last evaluation (m)
+    elapsed: float = 0.0
+    witnesses: list = field(default_factory=list)  # (time, pair) the mesh check found
+    history: dict = field(default_factory=lambda: {"obstacle": [], "smooth": [], "support": []})
+    support_points: list = field(default_factory=list)
+    clock: _Clock = field(default_factory=_Clock)
+    # scratch of the last evaluation, read by the update
+    costs: object = None
+    Q: object = None
+    wit: list = field(default_factory=list)
+    points: object = None
+    rows: object = None
+    speed: object = None
+
+    @property
+    def obstacle(self) -> float:
+        """The obstacle cost at the last evaluation (inf before the first)."""
+        return self.history["obstacle"][-1] if self.history["obstacle"] else np.inf
 
 
 class Planner:
@@ -245,6 +290,10 @@ class Planner:
             grad += robot.point_jacobian(q, j2, p2, self.data).T @ n
         return t, d, grad
 
+    def start(self, seed: KernelTrajectory | None = None) -> Run:
+        """A new optimization from `seed` (default: the straight line), not yet stepped."""
+        return Run(seed if seed is not None else self.straight())
+
     def optimize(
         self,
         seed: KernelTrajectory | None = None,
@@ -254,123 +303,160 @@ class Planner:
         """Optimize from `seed` (default: the straight line); the result is verified by the
         dense check. `callback(iteration, trajectory, info)` runs after every update;
         returning True stops the optimization (the trajectory is still validated)."""
-        t_begin = time.perf_counter()
-        options, robot = self.options, self.problem.robot
-        checker, workspace, data = self.checker, self.workspace, self.data
-        samples, cost_times, cost_weights = self.samples, self.cost_times, self.cost_weights
-        n_max = options.max_iterations if max_iterations is None else max_iterations
-        clock = _Clock()
-        traj = seed if seed is not None else self.straight()
-        witnesses: list[tuple[float, int]] = []  # (time, pair) the mesh check found colliding
-        lam, beta = options.step, options.beta
-        history: dict[str, list] = {"obstacle": [], "smooth": [], "support": []}
-        support_points: list[tuple[float, int]] = []
-        status, message, report, nit = "stopped", "", None, 0
-        for it in range(n_max + 1):
-            nit = it
-            t = np.unique(np.concatenate([samples, cost_times, [w for w, _ in witnesses]]))
-            Q = traj(t)
-            placements = robot.joint_placements(Q)
-            clock.lap("kinematics")
-            costs = workspace.evaluate(t, placements)
-            wit = [self._witness(traj, tw, pair) for tw, pair in witnesses]
-            clock.lap("distance")
-            if options.cost == "max":
-                points = max_points(costs.cost, options.n_sections)
-                value = float(points.cost.sum())
-            else:
-                rows = np.searchsorted(t, cost_times)
-                speed = np.linalg.norm(traj(cost_times, 1), axis=1)
-                value = float(np.sum(cost_weights * speed * costs.cost[rows].sum(axis=1)))
-            history["obstacle"].append(value)
-            history["smooth"].append(waypoint_smoothness(traj.sample(100)[1]))
-            history["support"].append(traj.support_size)
+        n_max = self.options.max_iterations if max_iterations is None else max_iterations
+        return self.finish(self.advance(self.start(seed), n_max, callback))
 
-            # The spheres over-cover the meshes: once they penetrate by less than the slack,
-            # let the mesh check decide (every few iterations; at once when fully clear).
-            worst = costs.distance.min(initial=np.inf)
-            witnessed = all(d >= WITNESS_CLEAR for _, d, _ in wit)
-            slack_ok = it >= options.slack_after and worst >= -options.validate_slack
-            due = worst >= 0.0 or (slack_ok and it % options.validate_every == 0)
-            if options.stop_when_clear and witnessed and due:
-                report = checker.check(traj, collect=WITNESS_RUNS, exact_below=0.0)
-                if report.ok:
-                    report = checker.check(traj)  # again, for exact clearances
-                clock.lap("validation")
-                if report.ok:
-                    status = "success"
-                    break
-                if report.collision_pair is None:
-                    status, message = "invalid_trajectory", report.reason
-                    break
-                witnesses.extend(report.collisions)
-                message = report.reason
-                continue
-            if it == n_max:
+    def advance(
+        self,
+        run: Run,
+        iterations: int,
+        callback: Callable[[int, KernelTrajectory, dict], bool | None] | None = None,
+    ) -> Run:
+        """Up to `iterations` more updates of `run`, fewer if the dense check passes (or
+        finds the trajectory invalid) on the way. Runs can be resumed in any order."""
+        t0 = time.perf_counter()
+        run.clock.resume()
+        for _ in range(iterations):
+            if not self._evaluate(run, validate=self.options.stop_when_clear):
                 break
-
-            if options.cost == "max":
-                grad_times = t[points.sample]
-                grads = np.empty((points.sample.size, robot.dof))
-                for k, (s, m) in enumerate(zip(points.sample, points.body, strict=True)):
-                    terms = np.flatnonzero(costs.cost[s] > 0) if options.body_points == "all" else m
-                    grads[k] = workspace.gradient(costs, s, terms, Q[s], data)
-                    support_points.append((float(t[s]), int(costs.first[s, m])))
-            elif options.cost == "quadrature":
-                grad_times = cost_times
-                grads = np.zeros((rows.size, robot.dof))
-                for k, s in enumerate(rows):
-                    terms = np.flatnonzero(costs.cost[s] > 0)
-                    if terms.size:
-                        g = workspace.gradient(costs, s, terms, Q[s], data)
-                        grads[k] = cost_weights[k] * speed[k] * g
-            else:
-                grad_times = cost_times
-                ends = traj(np.concatenate([[0.0], cost_times, [1.0]]))
-                X = robot.sphere_centers(ends)
-                ddX = (X[2:] - 2.0 * X[1:-1] + X[:-2]) * (options.n_waypoints + 1) ** 2
-                grads = chomp_gradient(
-                    workspace, costs, rows, Q[rows], traj(cost_times, 1), ddX, cost_weights[0], data
-                )
-            for tw, d, grad_d in wit:
-                c, dc = hinge(d, WITNESS_MARGIN)
-                if c > 0:
-                    grad_times = np.append(grad_times, tw)
-                    grads = np.vstack([grads, dc * grad_d])
-            clock.lap("jacobian")
-            traj = traj.scaled(1.0 - beta / lam).added(grad_times, -grads / lam)
-            traj = constrain(traj, robot.lower, robot.upper, options.limit_margin)
-            clock.lap("update")
-            if callback is not None and callback(it, traj, {"costs": costs}):
+            self._update(run)
+            if callback is not None and callback(run.nit - 1, run.traj, {"costs": run.costs}):
                 break
+        run.elapsed += time.perf_counter() - t0
+        return run
 
-        if status == "stopped":
-            report = checker.check(traj)
-            clock.lap("validation")
+    def finish(self, run: Run) -> PlanResult:
+        """The verdict on `run` as it stands: the dense check decides."""
+        t0 = time.perf_counter()
+        run.clock.resume()
+        if run.status == "running" and self._evaluate(run, validate=self.options.stop_when_clear):
+            run.report = report = self.checker.check(run.traj)
+            run.clock.lap("validation")
             if report.ok:
-                status = "success"
+                run.status, run.message = "success", ""
             else:
-                status = "collision" if report.collision_pair is not None else "invalid_trajectory"
-                message = report.reason
-                if nit >= n_max:
-                    message = f"{report.reason} after {nit} iterations"
-        if status == "success":
-            message = ""
+                run.status = "collision" if report.collision_pair is not None else "invalid"
+                run.message = report.reason
+                if run.nit:
+                    run.message = f"{report.reason} after {run.nit} iterations"
+        run.elapsed += time.perf_counter() - t0
+        status = "invalid_trajectory" if run.status == "invalid" else run.status
         return PlanResult(
             success=status == "success",
             status=status,
-            message=message,
-            trajectory=traj,
-            joint_names=robot.joint_names,
-            nit=nit,
-            obstacle_cost=history["obstacle"],
-            smoothness=history["smooth"],
-            support_size=history["support"],
-            timings=clock.total,
-            planning_time=time.perf_counter() - t_begin,
-            validation=report,
-            support_points=support_points,
+            message=run.message,
+            trajectory=run.traj,
+            joint_names=self.problem.robot.joint_names,
+            nit=run.nit,
+            obstacle_cost=run.history["obstacle"],
+            smoothness=run.history["smooth"],
+            support_size=run.history["support"],
+            timings=run.clock.total,
+            planning_time=run.elapsed,
+            validation=run.report,
+            support_points=run.support_points,
         )
+
+    def _evaluate(self, run: Run, validate: bool) -> bool:
+        """Costs at the current trajectory, and the dense check when it is due; False
+        once the run is decided (it passed, or its trajectory is invalid)."""
+        options, robot, traj, clock = self.options, self.problem.robot, run.traj, run.clock
+        t = np.unique(
+            np.concatenate([self.samples, self.cost_times, [w for w, _ in run.witnesses]])
+        )
+        run.Q = traj(t)
+        placements = robot.joint_placements(run.Q)
+        clock.lap("kinematics")
+        run.costs = costs = self.workspace.evaluate(t, placements)
+        run.wit = [self._witness(traj, tw, pair) for tw, pair in run.witnesses]
+        clock.lap("distance")
+        if options.cost == "max":
+            run.points = max_points(costs.cost, options.n_sections)
+            value = float(run.points.cost.sum())
+        else:
+            rows = np.searchsorted(t, self.cost_times)
+            speed = np.linalg.norm(traj(self.cost_times, 1), axis=1)
+            value = float(np.sum(self.cost_weights * speed * costs.cost[rows].sum(axis=1)))
+            run.rows, run.speed = rows, speed
+        run.history["obstacle"].append(value)
+        run.history["smooth"].append(waypoint_smoothness(traj.sample(100)[1]))
+        run.history["support"].append(traj.support_size)
+        run.worst = worst = costs.distance.min(initial=np.inf)
+        if not validate:
+            return True
+
+        # The spheres over-cover the meshes: once they penetrate by less than the slack,
+        # let the mesh check decide (every few iterations; at once when fully clear).
+        it = run.nit
+        witnessed = all(d >= WITNESS_CLEAR for _, d, _ in run.wit)
+        slack_ok = it >= options.slack_after and worst >= -options.validate_slack
+        due = worst >= 0.0 or (slack_ok and it % options.validate_every == 0)
+        if not (witnessed and due):
+            return True
+        run.report = report = self.checker.check(traj, collect=WITNESS_RUNS)
+        clock.lap("validation")
+        if report.ok:
+            run.status, run.message = "success", ""
+            return False
+        run.message = report.reason
+        if report.collision_pair is None:
+            run.status = "invalid"
+            return False
+        run.witnesses.extend(report.collisions)
+        return True
+
+    def _update(self, run: Run) -> None:
+        """One functional gradient step from the costs `_evaluate` left in `run`."""
+        options, robot, data, workspace = (
+            self.options,
+            self.problem.robot,
+            self.data,
+            self.workspace,
+        )
+        traj, costs, Q, t = run.traj, run.costs, run.Q, run.costs.t
+        lam, beta = options.step, options.beta
+        if options.cost == "max":
+            points = run.points
+            grad_times = t[points.sample]
+            grads = np.empty((points.sample.size, robot.dof))
+            for k, (s, m) in enumerate(zip(points.sample, points.body, strict=True)):
+                terms = np.flatnonzero(costs.cost[s] > 0) if options.body_points == "all" else m
+                grads[k] = workspace.gradient(costs, s, terms, Q[s], data)
+                run.support_points.append((float(t[s]), int(costs.first[s, m])))
+        elif options.cost == "quadrature":
+            grad_times = self.cost_times
+            grads = np.zeros((run.rows.size, robot.dof))
+            for k, s in enumerate(run.rows):
+                terms = np.flatnonzero(costs.cost[s] > 0)
+                if terms.size:
+                    g = workspace.gradient(costs, s, terms, Q[s], data)
+                    grads[k] = self.cost_weights[k] * run.speed[k] * g
+        else:
+            rows, cost_times = run.rows, self.cost_times
+            grad_times = cost_times
+            ends = traj(np.concatenate([[0.0], cost_times, [1.0]]))
+            X = robot.sphere_centers(ends)
+            ddX = (X[2:] - 2.0 * X[1:-1] + X[:-2]) * (options.n_waypoints + 1) ** 2
+            grads = chomp_gradient(
+                workspace,
+                costs,
+                rows,
+                Q[rows],
+                traj(cost_times, 1),
+                ddX,
+                self.cost_weights[0],
+                data,
+            )
+        for tw, d, grad_d in run.wit:
+            c, dc = hinge(d, WITNESS_MARGIN)
+            if c > 0:
+                grad_times = np.append(grad_times, tw)
+                grads = np.vstack([grads, dc * grad_d])
+        run.clock.lap("jacobian")
+        traj = traj.scaled(1.0 - beta / lam).added(grad_times, -grads / lam)
+        run.traj = constrain(traj, robot.lower, robot.upper, options.limit_margin)
+        run.nit += 1
+        run.clock.lap("update")
 
 
 def plan(

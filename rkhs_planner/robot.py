@@ -218,6 +218,17 @@ class Robot:
         return links, np.array([links.index(n) for n in self.spheres.link], dtype=int)
 
     @cached_property
+    def sphere_runs(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where each sphere link's spheres start in the sphere list, and how many it has
+        (spheres are stored grouped by link)."""
+        _, sphere_link = self.sphere_links
+        if np.any(np.diff(sphere_link) < 0):
+            raise ValueError("body spheres must be grouped by link")
+        return np.searchsorted(sphere_link, np.arange(sphere_link.max() + 1)), np.bincount(
+            sphere_link
+        )
+
+    @cached_property
     def geometry_links(self) -> np.ndarray:
         """For each collision geometry, the index of its link among sphere_links."""
         links, _ = self.sphere_links

@@ -37,10 +37,6 @@ class SceneObject:
             return np.array([radius, radius, 0.5 * height])
         return np.full(3, self.dimensions[0])
 
-    def to_local(self, points: np.ndarray) -> np.ndarray:
-        """World points (..., 3) in the object's frame."""
-        return (points - self.translation) @ self.rotation
-
     @property
     def transform(self) -> coal.Transform3s:
         return coal.Transform3s(self.rotation, self.translation)
@@ -127,75 +123,97 @@ class Scene:
         gap = np.maximum(np.abs(local) - half, 0.0)
         return np.sqrt(np.einsum("nok,nok->no", gap, gap)).reshape(shape + (len(R),))
 
-    def _normals_to_gradients(self, C: np.ndarray, grad: np.ndarray, owner: np.ndarray) -> None:
-        """Turn coal's normals (sphere towards object) into unit gradients, in place.
-
-        Where the normal degenerates (a centre on a cylinder's axis, say), the outward
-        normal of the nearest face of the object's bounding box is used instead.
-        """
-        grad *= -1.0
-        norm = np.linalg.norm(grad, axis=1)
-        ok = norm > 1e-9
-        grad[ok] /= norm[ok, None]
-        for i in np.flatnonzero(~ok & (owner >= 0)):
-            obj = self.objects[owner[i]]
-            local = obj.to_local(C[i])
-            axis = int(np.argmin(obj.half_extents - np.abs(local)))
-            e = np.zeros(3)
-            e[axis] = 1.0 if local[axis] >= 0 else -1.0
-            grad[i] = obj.rotation @ e
+    @cached_property
+    def _kind(self) -> np.ndarray:
+        return np.array([o.kind for o in self.objects])
 
     def sphere_distances(
-        self, centers: np.ndarray, radii: np.ndarray, cutoff: float
+        self,
+        centers: np.ndarray,
+        radii: np.ndarray,
+        pairs: tuple | None = None,
+        gradient_below: float = np.inf,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Signed distance of each sphere to the nearest object, its gradient, and that object.
+        """Signed distance of each sphere to its nearest object, the gradient with respect to
+        the centre, and that object's index.
 
-        centers (..., 3) and radii broadcastable to centers.shape[:-1]. Distances are exact
-        (coal) wherever they are below `cutoff`; elsewhere they are a lower bound that is at
-        least `cutoff`, with zero gradient. Returns (d, grad, object index or -1).
+        centers (..., 3) and radii broadcastable to centers.shape[:-1]. `pairs` (sphere
+        indices into the flattened centres, object indices) limits the measurement to
+        those pairs (a caller's culling); spheres in no pair get +inf, zero gradient and
+        object -1. Gradients are computed where the distance is below `gradient_below`
+        (zero elsewhere). The primitives' signed distance functions are evaluated in closed
+        form over all pairs in one pass of array operations: coal answers one pair per
+        call, and a trajectory has thousands of sphere-object pairs per iteration.
         """
         shape = centers.shape[:-1]
         C = centers.reshape(-1, 3)
         r = np.broadcast_to(radii, shape).reshape(-1)
-        grad = np.zeros((len(C), 3))
-        owner = np.full(len(C), -1)
-        if not self.objects:
-            d = np.full(len(C), np.inf)
-            return d.reshape(shape), grad.reshape(shape + (3,)), owner.reshape(shape)
-        bounds = self.box_distances(C) - r[:, None]  # (N, O), lower bounds
-        d = bounds.min(axis=1)
-        far = d >= cutoff
-        d[~far] = np.inf
-        request = coal.DistanceRequest()
-        request.enable_signed_distance = True
-        result = coal.DistanceResult()
-        probe = coal.Transform3s()
-        spheres: dict[float, coal.Sphere] = {}
-        radius_of = r.tolist()
-        transforms = [obj.transform for obj in self.objects]
-        # First each sphere's object nearest by the bound, then any other object whose bound
-        # is below the distance found: most spheres need a single coal query.
-        nearest = np.argmin(bounds, axis=1)
-        for first in (True, False):
-            for k, obj in enumerate(self.objects):
-                if first:
-                    todo = np.flatnonzero(~far & (nearest == k))
-                else:
-                    todo = np.flatnonzero((bounds[:, k] < np.minimum(d, cutoff)) & (nearest != k))
-                geometry, tf = obj.geometry, transforms[k]
-                for i, c in zip(todo.tolist(), C[todo], strict=True):
-                    sphere = spheres.get(radius_of[i])
-                    if sphere is None:
-                        sphere = spheres[radius_of[i]] = coal.Sphere(radius_of[i])
-                    probe.setTranslation(c)
-                    result.clear()
-                    dist = coal.distance(sphere, probe, geometry, tf, request, result)
-                    if dist < d[i]:
-                        d[i] = dist
-                        grad[i] = result.normal
-                        owner[i] = k
-        self._normals_to_gradients(C, grad, owner)
+        N, n_obj = len(C), len(self.objects)
+        if pairs is None:
+            pairs = np.repeat(np.arange(N), n_obj), np.tile(np.arange(n_obj), N)
+        sphere, obj = (np.asarray(x, dtype=int) for x in pairs)
+        d, grad, owner = np.full(N, np.inf), np.zeros((N, 3)), np.full(N, -1)
+        if sphere.size:
+            R, t_local, _ = self._boxes
+            local = np.einsum("kj,kji->ki", C[sphere], R[obj]) - t_local[obj]
+            sd = self._signed_distance(local, obj) - r[sphere]
+            np.minimum.at(d, sphere, sd)
+            pick = np.full(N, -1)
+            hit = np.flatnonzero(sd == d[sphere])
+            pick[sphere[hit]] = hit  # of tied objects, the last
+            best = pick[pick >= 0]
+            owner[sphere[best]] = obj[best]
+            best = best[sd[best] < gradient_below]
+            i, o = sphere[best], obj[best]
+            grad[i] = np.einsum("kij,kj->ki", R[o], self._local_gradients(local[best], o))
         return d.reshape(shape), grad.reshape(shape + (3,)), owner.reshape(shape)
+
+    def _signed_distance(self, p: np.ndarray, obj: np.ndarray) -> np.ndarray:
+        """Signed distance of local points p (K, 3) to objects obj (K,)."""
+        half, kind = self._boxes[2][obj], self._kind[obj]
+        sd = np.empty(len(p))
+        b = kind == "box"
+        q = np.abs(p[b]) - half[b]
+        sd[b] = np.linalg.norm(np.maximum(q, 0.0), axis=-1) + np.minimum(q.max(axis=-1), 0.0)
+        c = kind == "cylinder"
+        q = np.column_stack([np.hypot(p[c, 0], p[c, 1]) - half[c, 0], np.abs(p[c, 2]) - half[c, 2]])
+        sd[c] = np.linalg.norm(np.maximum(q, 0.0), axis=-1) + np.minimum(q.max(axis=-1), 0.0)
+        s = kind == "sphere"
+        sd[s] = np.linalg.norm(p[s], axis=-1) - half[s, 0]
+        return sd
+
+    def _local_gradients(self, p: np.ndarray, owner: np.ndarray) -> np.ndarray:
+        """Unit gradients of the signed distance of objects `owner` (N,) at local points
+        p (N, 3). Where the gradient is not unique (a box's centre, a cylinder's axis) one
+        of the candidate directions is taken."""
+        half = self._boxes[2][owner]
+        kind = self._kind[owner]
+        sign = np.where(p >= 0.0, 1.0, -1.0)
+        g = np.zeros_like(p)
+        # boxes: along the clamped gap outside, along the nearest face's normal inside
+        b = kind == "box"
+        q = np.abs(p[b]) - half[b]
+        out = np.maximum(q, 0.0)
+        gb = sign[b] * out
+        inside = ~(out > 0).any(axis=1)
+        gb[inside] = 0.0
+        face = np.argmax(q[inside], axis=1)
+        gb[np.flatnonzero(inside), face] = sign[b][inside, face]
+        g[b] = gb
+        # cylinders: radial and axial parts of the same construction
+        c = kind == "cylinder"
+        rho = np.hypot(p[c, 0], p[c, 1])
+        radial = np.where(rho[:, None] > 1e-12, p[c, :2] / np.maximum(rho, 1e-12)[:, None], [1, 0])
+        dr, dz = rho - half[c, 0], np.abs(p[c, 2]) - half[c, 2]
+        wr, wz = np.maximum(dr, 0.0), np.maximum(dz, 0.0)
+        inside = (wr <= 0) & (wz <= 0)
+        wr = np.where(inside, (dr >= dz).astype(float), wr)
+        wz = np.where(inside, (dr < dz).astype(float), wz)
+        g[c] = np.column_stack([radial * wr[:, None], sign[c, 2] * wz])
+        s = kind == "sphere"
+        g[s] = p[s]
+        norm = np.linalg.norm(g, axis=1, keepdims=True)
+        return np.where(norm > 1e-12, g / np.maximum(norm, 1e-12), [0.0, 0.0, 1.0])
 
 
 def parse_scene(spec, name: str = "") -> Scene:

@@ -78,10 +78,7 @@ class CollisionChecker:
         """Index arrays for the sphere lower bounds: links as runs of spheres, and each
         self-collision pair's group of sphere pairs."""
         robot = self.robot
-        _, sphere_link = robot.sphere_links
-        if np.any(np.diff(sphere_link) < 0):
-            raise ValueError("body spheres must be grouped by link")
-        self._link_start = np.flatnonzero(np.diff(np.concatenate([[-1], sphere_link])))
+        self._link_start = robot.sphere_runs[0]
         g = robot.geometry_links
         groups = robot.self_link_pairs
         self._self_pair_group = np.array(
@@ -127,12 +124,20 @@ class CollisionChecker:
             out[:, self.is_self] = per_pair[:, self._self_pair_group] - 2.0 * pad
         return out
 
+    def place(self, q: np.ndarray) -> None:
+        """Put every robot geometry where arm configuration q holds it."""
+        pin.updateGeometryPlacements(
+            self.robot.model,
+            self.data,
+            self.geometry_model,
+            self.geometry_data,
+            self.robot.full_configuration(q),
+        )
+
     def pair_distances(self, q: np.ndarray, pairs: np.ndarray) -> np.ndarray:
         """Exact mesh distances of the given collision pairs at arm configuration q."""
+        self.place(q)
         gm, gd = self.geometry_model, self.geometry_data
-        pin.updateGeometryPlacements(
-            self.robot.model, self.data, gm, gd, self.robot.full_configuration(q)
-        )
         return np.array([pin.computeDistance(gm, gd, int(p)).min_distance for p in pairs])
 
     def _hull(self, g: int):
@@ -151,10 +156,8 @@ class CollisionChecker:
         """Signed distance of a pair through convex hulls at q, its witness points on both
         sides (world) and the unit normal from the first geometry towards the second: moving
         the first point along -normal (or the second along +normal) separates them."""
+        self.place(q)
         gm, gd = self.geometry_model, self.geometry_data
-        pin.updateGeometryPlacements(
-            self.robot.model, self.data, gm, gd, self.robot.full_configuration(q)
-        )
         a, b = int(self.pair_a[pair]), int(self.pair_b[pair])
         shape_b = self._hull(b) if b < self.n_robot else gm.geometryObjects[b].geometry
         request = coal.DistanceRequest()
@@ -168,13 +171,14 @@ class CollisionChecker:
         return float(d), result.getNearestPoint1().copy(), result.getNearestPoint2().copy(), n
 
     def pair_collides(self, pair: int) -> bool:
-        """Exact collision test of one pair at the configuration of the last pair_distances."""
+        """Exact collision test of one pair where the last `place` put the robot."""
         return bool(pin.computeCollision(self.geometry_model, self.geometry_data, int(pair)))
 
     def state_is_free(self, q: np.ndarray) -> tuple[bool, str]:
         """Exact check of one state against the scene and itself, with the offending pair."""
-        d = self.pair_distances(q, np.arange(len(self.pair_a)))
-        for p in np.flatnonzero(d <= 0.0):
+        near = np.flatnonzero(self.lower_bounds(np.asarray(q)[None], near=0.0)[0] <= 0.0)
+        self.place(q)
+        for p in near:
             if self.pair_collides(p):
                 return False, self.pair_name(p)
         return True, ""

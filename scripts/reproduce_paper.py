@@ -238,7 +238,7 @@ def deepest_penetration(problem: Problem, traj, n: int = 400) -> float:
     """Largest penetration (m, >= 0) of any body sphere into the scene along the trajectory."""
     robot = problem.robot
     C = robot.sphere_centers(traj(np.linspace(0.0, 1.0, n)))
-    d, _, _ = problem.scene.sphere_distances(C, robot.spheres.radius, 0.0)
+    d, _, _ = problem.scene.sphere_distances(C, robot.spheres.radius)
     return float(max(-d.min(), 0.0))
 
 

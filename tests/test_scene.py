@@ -1,3 +1,4 @@
+import coal
 import numpy as np
 import pytest
 
@@ -50,18 +51,22 @@ def test_sphere_distances_match_analytic(kind, dims, sdf):
     scene = one(kind, dims)
     centers = scene.objects[0].translation + RNG.uniform(-0.3, 0.3, (400, 3))
     r = RNG.uniform(0.01, 0.06, 400)
-    d, grad, owner = scene.sphere_distances(centers, r, cutoff=10.0)
+    d, grad, owner = scene.sphere_distances(centers, r)
     expected = sdf(local(scene, centers)) - r
     assert (d < 0).sum() > 20 and (d > 0).sum() > 20  # both sides were exercised
-    # Exact wherever the centre is outside the object. With the centre inside a cylinder,
-    # coal measures the depth to the curved side only, which overstates the penetration
-    # near the caps: conservative, never less than the true depth.
-    outside = expected + r > 0
-    assert np.allclose(d[outside], expected[outside], atol=1e-6)
-    exact = np.isclose(d, expected, atol=1e-6)
-    assert np.all(exact | (d < expected))
-    if kind != "cylinder":
-        assert exact.all()
+    assert np.allclose(d, expected, atol=1e-9) and np.all(owner == 0)
+    # coal, the library the exact mesh check uses, agrees wherever the centre is outside
+    # (with the centre inside a cylinder coal measures to the curved side only)
+    obj = scene.objects[0]
+    request = coal.DistanceRequest()
+    request.enable_signed_distance = True
+    for i in np.flatnonzero(expected + r > 0)[:100]:
+        result = coal.DistanceResult()
+        probe = coal.Transform3s(np.eye(3), centers[i])
+        reference = coal.distance(
+            coal.Sphere(r[i]), probe, obj.geometry, obj.transform, request, result
+        )
+        assert abs(d[i] - reference) < 1e-6
     # gradient against central differences, away from the medial set where it jumps
     h = 1e-6
     for i in np.flatnonzero(np.abs(expected) > 0.005)[:60]:
@@ -77,15 +82,29 @@ def test_sphere_distances_match_analytic(kind, dims, sdf):
             assert np.allclose(grad[i], fd, atol=1e-4), (i, grad[i], fd)
 
 
-def test_far_spheres_get_a_lower_bound_above_cutoff():
-    scene = one("box", (0.1, 0.1, 0.1))
-    d, grad, owner = scene.sphere_distances(np.array([[3.0, 0.0, 0.0]]), 0.05, cutoff=0.1)
-    assert d[0] >= 0.1 and owner[0] == -1 and not grad.any()
+def test_nearest_object_is_reported():
+    scene = parse_scene(
+        {
+            "world": {
+                "collision_objects": [
+                    {
+                        "id": name,
+                        "primitives": [{"type": "box", "dimensions": [0.1, 0.1, 0.1]}],
+                        "primitive_poses": [{"position": [x, 0, 0], "orientation": [0, 0, 0, 1]}],
+                    }
+                    for name, x in (("near", 1.0), ("far", -2.0))
+                ]
+            }
+        }
+    )
+    d, grad, owner = scene.sphere_distances(np.array([[3.0, 0.0, 0.0]]), 0.05)
+    assert owner[0] == 0 and np.isclose(d[0], 3.0 - 1.05 - 0.05)
+    assert np.allclose(grad[0], [1.0, 0.0, 0.0])
 
 
 def test_empty_scene_has_no_obstacles():
     d, grad, owner = parse_scene({"world": {"collision_objects": []}}).sphere_distances(
-        np.zeros((4, 3)), 0.1, 0.05
+        np.zeros((4, 3)), 0.1
     )
     assert np.all(np.isinf(d))
 
