@@ -28,13 +28,14 @@ class MultiStartOptions:
     n_seeds: int = 32  # random via-point seeds besides the straight line
     via_times: tuple[float, ...] = (0.25, 0.5, 0.75)
     spread: float = 0.7  # standard deviation of via-configurations about the line (rad)
-    quantum: int = 15  # iterations every seed gets in the first round
+    first_quantum: int = 30  # iterations of the straight line before any other seed
+    quantum: int = 15  # iterations every other seed gets in the first round
     keep: int = 4  # runs carried into each later round, lowest obstacle cost first
     run_iterations: int = 120  # at most this many iterations for any one run
     time_budget: float = 2.0  # seconds for the whole multi-start (checked between steps)
     explore_share: float = 0.5  # of the budget, for first rounds of new seeds
     score_samples: int = 24
-    sampling_after: int = 8  # via-point seeds tried before the sampling planner's seed
+    sampling_after: int = 2  # via-point seeds tried before the sampling planner's seed
     rng_seed: int = 0
 
     def __post_init__(self):
@@ -42,6 +43,7 @@ class MultiStartOptions:
             self.n_seeds >= 0
             and self.spread >= 0
             and self.quantum >= 1
+            and self.first_quantum >= 1
             and self.keep >= 1
             and self.run_iterations >= self.quantum
             and self.time_budget > 0
@@ -146,7 +148,7 @@ def plan_multistart(
     def spent(share: float = 1.0) -> bool:
         return time.perf_counter() - t0 > share * ms.time_budget
 
-    done = attempt("straight", planner.start(), ms.quantum)
+    done = attempt("straight", planner.start(), ms.first_quantum)
     queue: list[tuple[str, KernelTrajectory | None]] = []
     if not done and ms.n_seeds:
         seeds = approach_seeds(planner) + random_seeds(planner, ms)
@@ -160,7 +162,7 @@ def plan_multistart(
             break
         if label == "sampling":  # runs even past the budget: the last resort
             for traj in extra_seeds(planner):
-                if attempt("sampling-planner path", planner.start(traj), ms.quantum):
+                if attempt("sampling-planner path", planner.start(traj, anchored=True), ms.quantum):
                     done = True
                     break
         elif not spent(ms.explore_share):

@@ -32,7 +32,9 @@ from .result import PlanResult
 from .trajectory import KernelTrajectory, waypoint_smoothness
 from .validation import CollisionChecker, ValidationReport
 
-LIMIT_CHECK_SAMPLES = 200
+LIMIT_CHECK_SAMPLES = 400
+LIMIT_TOL = 1e-10  # below the dense check's tolerance
+LIMIT_RAMP = 0.05  # normalized time over which a start or goal on its limit moves off it
 WITNESS_MARGIN = 0.005  # hinge width of witness terms from the mesh check (m)
 WITNESS_CLEAR = 0.001  # a witness counts as clear past this hull distance (m)
 WITNESS_RUNS = 8  # colliding runs the mesh check reports per validation
@@ -159,39 +161,52 @@ def constrain(traj: KernelTrajectory, lower, upper, margin: float) -> KernelTraj
     """Restore start and goal exactly and bring joint-limit violations back inside.
 
     Active set: the worst time of each run of violation per joint is held at the limit
-    (less `margin`) together with the 2 D endpoint equalities; repeated until no sample of
-    a fine grid violates, or a few rounds have passed.
+    less `margin` (less only what a start or goal closer to its limit leaves, growing to
+    the full margin within LIMIT_RAMP of it) together with the 2 D endpoint equalities;
+    repeated until no sample of a fine grid is more than half its margin past its target,
+    or a few rounds have passed.
     """
     D = traj.dim
-    # Held `margin` inside the limits, except where start or goal themselves are closer.
-    upper = np.maximum(upper - margin, np.maximum(traj.start, traj.goal))
-    lower = np.minimum(lower + margin, np.minimum(traj.start, traj.goal))
-    t_end = np.repeat([0.0, 1.0], D)
-    j_end = np.tile(np.arange(D), 2)
-    v_end = np.concatenate([traj.start, traj.goal])
-    t_act, j_act, v_act = t_end, j_end, v_end
     grid = np.linspace(0.0, 1.0, LIMIT_CHECK_SAMPLES)[1:-1]  # the ends are equalities
-    for _ in range(6):
+    hi = upper - margin * _room(grid, upper - traj.start, upper - traj.goal, margin)
+    lo = lower + margin * _room(grid, traj.start - lower, traj.goal - lower, margin)
+    tol_hi, tol_lo = (
+        np.maximum(0.5 * (upper - hi), LIMIT_TOL),
+        np.maximum(0.5 * (lo - lower), LIMIT_TOL),
+    )
+    t_act = np.repeat([0.0, 1.0], D)
+    j_act = np.tile(np.arange(D), 2)
+    v_act = np.concatenate([traj.start, traj.goal])
+    for _ in range(8):
         traj = project(traj, t_act, j_act, v_act)
         Q = traj(grid)
-        over = Q - upper
-        under = lower - Q
+        over, under = Q - hi, lo - Q
         viol = np.maximum(over, under)
-        if viol.max() <= 0.5 * margin:
+        bad = (over > tol_hi) | (under > tol_lo)
+        if not bad.any():
             break
         new_t, new_j, new_v = [], [], []
-        for j in np.flatnonzero(viol.max(axis=0) > 0.5 * margin):
-            bad = viol[:, j] > 0
-            runs = np.flatnonzero(np.diff(np.concatenate([[0], bad.astype(int), [0]])))
-            for lo, hi in zip(runs[::2], runs[1::2], strict=True):
-                k = lo + int(np.argmax(viol[lo:hi, j]))
+        for j in np.flatnonzero(bad.any(axis=0)):
+            runs = np.flatnonzero(np.diff(np.concatenate([[0], (viol[:, j] > 0).astype(int), [0]])))
+            for a, b in zip(runs[::2], runs[1::2], strict=True):
+                if not bad[a:b, j].any():
+                    continue
+                k = a + int(np.argmax(viol[a:b, j]))
                 new_t.append(grid[k])
                 new_j.append(j)
-                new_v.append(upper[j] if over[k, j] > 0 else lower[j])
+                new_v.append(hi[k, j] if over[k, j] > 0 else lo[k, j])
         t_act = np.concatenate([t_act, new_t])
         j_act = np.concatenate([j_act, np.asarray(new_j, dtype=int)])
         v_act = np.concatenate([v_act, new_v])
     return traj
+
+
+def _room(t: np.ndarray, start_room, goal_room, margin: float) -> np.ndarray:
+    """Fraction (len(t), D) of the limit margin kept at times t: what the start and goal
+    keep from their limits, growing linearly to all of it within LIMIT_RAMP of them."""
+    at_start = np.asarray(start_room) / max(margin, 1e-12) + t[:, None] / LIMIT_RAMP
+    at_goal = np.asarray(goal_room) / max(margin, 1e-12) + (1.0 - t[:, None]) / LIMIT_RAMP
+    return np.clip(np.minimum(at_start, at_goal), 0.0, 1.0)
 
 
 class _Clock:
@@ -217,6 +232,7 @@ class Run:
     Made by Planner.start, stepped by Planner.advance, judged by Planner.finish."""
 
     traj: KernelTrajectory
+    prior: KernelTrajectory | None = None  # what the norm term pulls towards (None: the line)
     nit: int = 0  # updates made
     status: str = "running"  # then success, collision or invalid
     message: str = ""
@@ -290,9 +306,15 @@ class Planner:
             grad += robot.point_jacobian(q, j2, p2, self.data).T @ n
         return t, d, grad
 
-    def start(self, seed: KernelTrajectory | None = None) -> Run:
-        """A new optimization from `seed` (default: the straight line), not yet stepped."""
-        return Run(seed if seed is not None else self.straight())
+    def start(self, seed: KernelTrajectory | None = None, anchored: bool = False) -> Run:
+        """A new optimization from `seed` (default: the straight line), not yet stepped.
+
+        The RKHS-norm term pulls the trajectory towards the straight line (the paper's
+        prior); `anchored` makes the seed itself the prior, for a seed that already knows
+        the way round the obstacles (a sampling planner's path), which the pull towards the
+        line would otherwise drag back through them."""
+        traj = seed if seed is not None else self.straight()
+        return Run(traj, prior=traj if anchored else None)
 
     def optimize(
         self,
@@ -453,7 +475,17 @@ class Planner:
                 grad_times = np.append(grad_times, tw)
                 grads = np.vstack([grads, dc * grad_d])
         run.clock.lap("jacobian")
-        traj = traj.scaled(1.0 - beta / lam).added(grad_times, -grads / lam)
+        # Gradient projection: no step pushes a joint further into a limit it is held at.
+        q = traj(grad_times)
+        active = 2.0 * options.limit_margin
+        into = ((q >= robot.upper - active) & (grads < 0)) | (
+            (q <= robot.lower + active) & (grads > 0)
+        )
+        grads = np.where(into, 0.0, grads)
+        traj = traj.scaled(1.0 - beta / lam)
+        if run.prior is not None:
+            traj = traj.added(run.prior.times, beta / lam * run.prior.coeffs)
+        traj = traj.added(grad_times, -grads / lam)
         run.traj = constrain(traj, robot.lower, robot.upper, options.limit_margin)
         run.nit += 1
         run.clock.lap("update")

@@ -269,11 +269,12 @@ class Robot:
         return J[:3, : self.dof] - np.cross(r[:, None], J[3:, : self.dof], axis=0)
 
     def retreat(
-        self, q: np.ndarray, distance: float, frame: str = "panda_hand_tcp", iterations: int = 50
+        self, q: np.ndarray, distance: float, frame: str = "panda_hand_tcp", iterations: int = 100
     ) -> np.ndarray | None:
         """A configuration with `frame` moved `distance` back along its own z axis (the
-        approach direction of a grasp), orientation kept: damped least squares from q.
-        None if that pose is not reached within the joint limits."""
+        approach direction of a grasp), orientation kept: damped least squares from q, in
+        steps of at most 0.1 rad (grasps sit near wrist singularities, where undamped steps
+        leap), held within the joint limits. None if that pose is not reached."""
         if not self.model.existFrame(frame):
             return None
         data = self.model.createData()
@@ -289,9 +290,9 @@ class Robot:
             if np.linalg.norm(err) < 1e-5:
                 return x
             J = pin.computeFrameJacobian(self.model, data, qf, fid, pin.LOCAL)[:, : self.dof]
-            x = x + J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), err)
-            if np.any(x < self.lower) or np.any(x > self.upper):
-                return None
+            step = J.T @ np.linalg.solve(J @ J.T + 1e-3 * np.eye(6), err)
+            step *= min(1.0, 0.1 / max(np.abs(step).max(), 1e-12))
+            x = np.clip(x + step, self.lower, self.upper)
         return None
 
     def inertia(self, q: np.ndarray, data: RobotData | None = None) -> np.ndarray:

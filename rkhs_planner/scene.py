@@ -109,6 +109,8 @@ class Scene:
 
     @cached_property
     def _boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if not self.objects:
+            return np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros((0, 3))
         R = np.stack([o.rotation for o in self.objects])
         t = np.stack([o.translation for o in self.objects])
         h = np.stack([o.half_extents for o in self.objects])

@@ -4,8 +4,8 @@ A trajectory passes only if every state of a dense grid (joint step at most `max
 between neighbours) is collision-free, within limits, and the ends meet start and goal.
 Every grid state is checked. The body spheres cover the collision meshes, so a sphere
 distance (less the stated padding) is a lower bound on the mesh distance of each pair;
-pairs whose bound exceeds `exact_below` are clear, and the rest are measured exactly by
-coal on the meshes. Clearances below `exact_below` are therefore exact.
+pairs whose bound is positive are clear, and the rest are measured exactly by coal on the
+meshes. The smallest clearance is exact when below `exact_below`.
 """
 
 from __future__ import annotations
@@ -202,20 +202,15 @@ class CollisionChecker:
                     f"trajectory needs more than {MAX_STATES} states at {max_step} rad steps"
                 )
 
-    def check(
-        self,
-        trajectory,
-        max_step: float = MAX_STEP,
-        collect: int = 1,
-        exact_below: float | None = None,
-    ) -> ValidationReport:
+    def check(self, trajectory, max_step: float = MAX_STEP, collect: int = 1) -> ValidationReport:
         """Validate a trajectory (callable t -> (len(t), 7), with start and goal) on [0, 1].
 
-        On collision, the first state and pair of up to `collect` separate colliding runs
-        are reported (the optimizer turns each into a correction term). Pairs are measured
-        on the meshes where their sphere bound is below `exact_below` (default: the
-        checker's); 0 decides collisions alone, faster, with clearances as lower bounds."""
-        exact_below = self.exact_below if exact_below is None else exact_below
+        Pairs whose sphere bound is positive are clear; the others are measured on the
+        meshes. On collision, the first state and pair of up to `collect` separate colliding
+        runs are reported (the optimizer turns each into a correction term). On success the
+        smallest clearances are made exact where below the checker's `exact_below`: pairs are
+        measured from the lowest bound up until the bound passes the smallest distance found
+        (branch and bound; the bounds are lower bounds)."""
         robot = self.robot
         try:
             t, Q = self.dense_grid(trajectory, max_step)
@@ -235,13 +230,13 @@ class CollisionChecker:
                 len(Q),
                 float(t[k]),
             )
-        bound = self.lower_bounds(Q, near=exact_below)
+        bound = self.lower_bounds(Q, near=self.exact_below)
         dist = bound.copy()
         queries = 0
         hits: list[tuple[int, int]] = []  # (state, pair) opening each run of colliding states
         last_hit = -2
-        for k in np.flatnonzero((bound <= exact_below).any(axis=1)):
-            pairs = np.flatnonzero(bound[k] <= exact_below)
+        for k in np.flatnonzero((bound <= 0.0).any(axis=1)):
+            pairs = np.flatnonzero(bound[k] <= 0.0)
             dist[k, pairs] = self.pair_distances(Q[k], pairs)
             queries += pairs.size
             hit = next((p for p in pairs[dist[k, pairs] <= 0.0] if self.pair_collides(p)), None)
@@ -266,11 +261,25 @@ class CollisionChecker:
                 p,
                 tuple((float(t[i]), j) for i, j in hits),
             )
-        return ValidationReport(
-            True,
-            "",
-            float(dist[:, scene].min(initial=np.inf)),
-            float(dist[:, own].min(initial=np.inf)),
-            len(Q),
-            queries,
+        exact = bound <= 0.0
+        clear, n1 = self._smallest(Q, bound, dist, exact, scene)
+        clear_self, n2 = self._smallest(Q, bound, dist, exact, own)
+        return ValidationReport(True, "", clear, clear_self, len(Q), queries + n1 + n2)
+
+    def _smallest(self, Q, bound, dist, exact, columns) -> tuple[float, int]:
+        """Smallest distance over the pairs `columns` (bool over pairs): exact if below
+        exact_below, else the smallest lower bound; and the number of mesh queries made."""
+        bound, dist, exact = bound[:, columns], dist[:, columns], exact[:, columns]
+        best = float(dist[exact].min(initial=np.inf))
+        pair_index = np.flatnonzero(columns)
+        k, p = np.nonzero(~exact & (bound < min(best, self.exact_below)))
+        order = np.argsort(bound[k, p], kind="stable")
+        measured = exact.copy()
+        for i in order:
+            if bound[k[i], p[i]] >= best:
+                break
+            best = min(best, float(self.pair_distances(Q[k[i]], pair_index[[p[i]]])[0]))
+            measured[k[i], p[i]] = True
+        return min(best, float(bound[~measured].min(initial=np.inf))), int(
+            measured.sum() - exact.sum()
         )

@@ -7,8 +7,9 @@ import pytest
 
 from rkhs_planner import PlannerOptions, load_problem, plan
 from rkhs_planner.cli import main
-from rkhs_planner.optimizer import chomp_options, constrain, make_kernel
-from rkhs_planner.problem import SCENES_DIR
+from rkhs_planner.optimizer import Planner, chomp_options, constrain, make_kernel
+from rkhs_planner.problem import SCENES_DIR, Problem
+from rkhs_planner.scene import Scene
 from rkhs_planner.trajectory import KernelTrajectory
 from rkhs_planner.validation import CollisionChecker
 
@@ -41,6 +42,18 @@ def test_countertop_problem_is_solved_and_verified(path, robot, countertop):
     assert result.min_clearance > 0
 
 
+def test_reported_clearance_is_the_exact_minimum_over_the_dense_grid(robot, countertop):
+    """The report's clearance (branch and bound over sphere bounds) equals the brute-force
+    minimum of coal's mesh distances over every grid state and robot-scene pair."""
+    result = plan(load_problem(request=REQUESTS[0]))
+    assert result.success and result.min_clearance < 0.02
+    checker = CollisionChecker(robot, countertop)
+    _, Q = checker.dense_grid(result.trajectory)
+    scene_pairs = np.flatnonzero(~checker.is_self)
+    brute = min(checker.pair_distances(q, scene_pairs).min() for q in Q)
+    assert abs(result.min_clearance - brute) < 1e-9
+
+
 def test_same_input_same_trajectory():
     a, b = plan(load_problem()), plan(load_problem())
     assert np.array_equal(a.trajectory.coeffs, b.trajectory.coeffs)
@@ -68,6 +81,47 @@ def test_constraint_projection_keeps_ends_and_limits(robot):
     Q = fixed(np.linspace(0, 1, 2000))
     assert np.all(Q <= robot.upper + 1e-6) and np.all(Q >= robot.lower - 1e-6)
     assert np.abs(fixed([0.0, 1.0]) - np.stack([start, goal])).max() < 1e-9
+
+
+def test_start_on_its_limit_never_leaves_it(robot):
+    """A start exactly on joint 2's upper limit (as MotionBenchMaker's table_under_pick
+    starts are) with a deformation pushing outwards just after it: no sample of a fine
+    grid passes the limit, so the dense check's 1e-9 tolerance holds."""
+    kernel = make_kernel(load_problem(), PlannerOptions())
+    start = np.array([0.0, robot.upper[1], 0.0, -1.5, 0.0, 1.5, 0.7])
+    goal = np.array([0.5, 0.8, 0.3, -1.2, 0.2, 1.8, 0.9])
+    push = np.zeros((3, 7))
+    push[:, 1] = [0.3, 0.2, 0.1]
+    traj = KernelTrajectory.straight(start, goal, kernel).added([0.05, 0.1, 0.3], push)
+    assert traj(np.linspace(0, 1, 200))[:, 1].max() > robot.upper[1] + 0.05
+    fixed = constrain(traj, robot.lower, robot.upper, 1e-3)
+    Q = fixed(np.linspace(0, 1, 5000))
+    assert Q[:, 1].max() <= robot.upper[1] + 1e-9
+    assert np.abs(fixed([0.0, 1.0]) - np.stack([start, goal])).max() < 1e-9
+
+
+def test_empty_scene_is_planned_straight_away():
+    base = load_problem()
+    result = plan(Problem(base.robot, Scene(()), base.start, base.goal))
+    assert result.success and result.nit == 0 and np.isinf(result.min_clearance)
+
+
+def test_anchored_run_is_pulled_towards_its_seed_not_the_line():
+    """The norm term shrinks the deformation from the prior: the straight line by default,
+    the seed itself for an anchored run (a sampling planner's path)."""
+    base = load_problem()
+    problem = Problem(base.robot, Scene(()), base.start, base.goal)  # no obstacle terms
+    planner = Planner(problem, PlannerOptions(stop_when_clear=False))
+    line = planner.straight()
+    bump = np.zeros((1, 7))
+    bump[0, 0] = 0.05
+    seed = line.added([0.5], bump)
+    t = np.linspace(0, 1, 50)
+    free = planner.advance(planner.start(seed), 5).traj
+    anchored = planner.advance(planner.start(seed, anchored=True), 5).traj
+    shrink = (1 - planner.options.beta / planner.options.step) ** 5
+    assert np.allclose(free(t)[:, 0] - line(t)[:, 0], shrink * (seed(t) - line(t))[:, 0], atol=1e-3)
+    assert np.allclose(anchored(t), seed(t), atol=1e-3)
 
 
 def test_cli_default_problem_writes_trajectory(tmp_path, capsys):
