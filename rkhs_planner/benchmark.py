@@ -17,7 +17,7 @@ import numpy as np
 
 from .api import load_problem
 from .errors import PlanningInputError
-from .multistart import MultiStartOptions, plan_multistart
+from .multistart import MultiStartOptions, plan_multistart, waypoint_seeds
 from .optimizer import Planner, chomp_options, plan
 from .progress import progress
 from .trajectory import waypoint_smoothness
@@ -37,7 +37,7 @@ class Record:
     planning_time_s: float = float("nan")
     iterations: int = 0
     seeds: int = 0
-    sampling_seed: bool = False  # rkhs needed the RRT-Connect path as a seed
+    seed: str = ""  # rkhs: the kind of seed that passed (straight, via-points, CHOMP path, ...)
     path_length: float = float("nan")  # joint-space length (rad)
     smoothness: float = float("nan")  # waypoint-space acceleration norm, 100 samples
     motion_time_s: float = float("nan")
@@ -68,36 +68,39 @@ def find_problems(folders: Iterable[str | Path]) -> list[tuple[str, Path, Path]]
     return out
 
 
-def _rrt_seed(planner: Planner, time_limit: float):
+def _extra_seeds(planner: Planner, rrt_time: float):
+    """rkhs's last resorts, in order, each only if the one before did not solve: CHOMP's
+    path, then RRT-Connect's."""
     from .sampling import kernel_seed, rrt_connect
 
-    found = rrt_connect(planner.problem, time_limit=time_limit, checker=planner.checker)
-    return [kernel_seed(planner.problem, found.waypoints, planner.kernel)] if found.solved else []
+    yield from waypoint_seeds(planner)
+    if rrt_time > 0:
+        found = rrt_connect(planner.problem, time_limit=rrt_time, checker=planner.checker)
+        if found.solved:
+            yield "RRT-Connect path", kernel_seed(planner.problem, found.waypoints, planner.kernel)
 
 
 def _solve(name: str, problem, settings: dict):
-    """Run one planner; returns (success, message, trajectory, planning time, iterations,
-    seeds, sampling seed used, min clearance)."""
+    """Run one planner; returns (result, seeds tried, kind of the seed that ended it, min
+    clearance)."""
     if name == "rkhs":
         ms = MultiStartOptions(time_budget=settings.get("time_budget", 2.0))
         budget = settings.get("rrt_time", 2.0)
-        result = plan_multistart(
-            problem, None, ms, extra_seeds=lambda p: _rrt_seed(p, budget) if budget > 0 else []
-        )
-        seeds, used = result.seeds_tried, result.seed_kind == "sampling-planner path"
+        result = plan_multistart(problem, None, ms, extra_seeds=lambda p: _extra_seeds(p, budget))
+        seeds, kind = result.seeds_tried, result.seed_kind
     elif name == "chomp":
         result = plan(problem, chomp_options())
-        seeds, used = 1, False
+        seeds, kind = 1, "straight"
     elif name == "rrtconnect":
         from .sampling import rrt_connect
 
         found = rrt_connect(problem, time_limit=settings.get("rrt_time", 2.0) * 5)
         result = found.to_plan_result()
-        seeds, used = 1, False
+        seeds, kind = 1, ""
     else:
         raise PlanningInputError(f"unknown planner {name!r} (choose from {', '.join(PLANNERS)})")
     clearance = result.validation.min_clearance if result.validation else float("nan")
-    return result, seeds, used, clearance
+    return result, seeds, kind, clearance
 
 
 def run_task(task: tuple) -> Record:
@@ -107,7 +110,7 @@ def run_task(task: tuple) -> Record:
     problem_name = Path(request).stem
     try:
         problem = load_problem(scene, request, finger=finger)
-        result, seeds, used, clearance = _solve(name, problem, settings)
+        result, seeds, kind, clearance = _solve(name, problem, settings)
     except PlanningInputError as exc:
         return Record(klass, problem_name, name, "rejected", str(exc))
     record = dict(
@@ -119,7 +122,7 @@ def run_task(task: tuple) -> Record:
         planning_time_s=result.planning_time,
         iterations=result.nit,
         seeds=seeds,
-        sampling_seed=used,
+        seed=kind if result.success else "",
         min_clearance_m=clearance,
     )
     if result.success:
@@ -197,7 +200,7 @@ SUMMARY_COLUMNS = (
     "p95 time (ms)",
     "median iterations",
     "median seeds",
-    "needed RRT seed",
+    "solved from CHOMP / RRT seed",
     "median path length (rad)",
     "median smoothness",
     "median motion time (s)",
@@ -230,7 +233,8 @@ def summary(records: Sequence[Record]) -> str:
             f"{np.percentile(times, 95):.0f}" if times.size else "-",
             med("iterations", fmt="{:.0f}"),
             med("seeds", fmt="{:.0f}"),
-            str(sum(r.sampling_seed for r in ok)),
+            f"{sum(r.seed == 'CHOMP path' for r in ok)} / "
+            f"{sum(r.seed == 'RRT-Connect path' for r in ok)}",
             med("path_length"),
             med("smoothness", fmt="{:.1f}"),
             med("motion_time_s"),

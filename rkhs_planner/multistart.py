@@ -9,7 +9,7 @@ the most penetrating; the first that passes the dense check is returned.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,13 +117,14 @@ def plan_multistart(
     problem: Problem,
     options: PlannerOptions | None = None,
     multistart: MultiStartOptions | None = None,
-    extra_seeds: Callable[[Planner], Sequence[KernelTrajectory]] | None = None,
+    extra_seeds: Callable[[Planner], Iterable[tuple[str, KernelTrajectory]]] | None = None,
 ) -> PlanResult:
     """Share iterations among many seeds, first come first served, until one passes the
     dense check.
 
     First round: the straight line, then random via-point seeds from the least penetrating
-    on (with `extra_seeds(planner)`, a sampling planner's path say, after the first
+    on (with `extra_seeds(planner)`, (kind, trajectory) pairs of paths found otherwise,
+    `waypoint_seeds` or a sampling planner's, each anchored, after the first
     `sampling_after`), `quantum` iterations each, while `explore_share` of the time budget
     lasts. A seed that clears at all clears within a few iterations; one that does not is
     usually stuck in a local minimum, so later rounds continue only the `keep` runs of
@@ -161,8 +162,8 @@ def plan_multistart(
         if done:
             break
         if label == "sampling":  # runs even past the budget: the last resort
-            for traj in extra_seeds(planner):
-                if attempt("sampling-planner path", planner.start(traj, anchored=True), ms.quantum):
+            for kind, traj in extra_seeds(planner):  # lazily: each only if the last failed
+                if attempt(kind, planner.start(traj, anchored=True), ms.quantum):
                     done = True
                     break
         elif not spent(ms.explore_share):
@@ -191,3 +192,18 @@ def plan_multistart(
     result.timings["setup"] = setup
     result.planning_time = time.perf_counter() - t0
     return result
+
+
+def waypoint_seeds(planner: Planner, iterations: int = 200) -> list[tuple[str, KernelTrajectory]]:
+    """CHOMP's path, as a seed in this planner's kernel: the same optimizer with the waypoint
+    kernel (`chomp_options`), whose covariant steps move every waypoint at once and make
+    the fine corrections near a tight grasp that a Gaussian of width 0.1 cannot. Empty
+    unless CHOMP's trajectory passes the dense check within `iterations`."""
+    from .optimizer import chomp_options
+    from .sampling import kernel_seed
+
+    result = Planner(planner.problem, chomp_options(max_iterations=iterations)).optimize()
+    if not result.success:
+        return []
+    _, q = result.trajectory.sample(64)
+    return [("CHOMP path", kernel_seed(planner.problem, q, planner.kernel))]

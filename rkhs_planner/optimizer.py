@@ -313,7 +313,10 @@ class Planner:
         prior); `anchored` makes the seed itself the prior, for a seed that already knows
         the way round the obstacles (a sampling planner's path), which the pull towards the
         line would otherwise drag back through them."""
-        traj = seed if seed is not None else self.straight()
+        traj = self.straight()
+        if seed is not None:  # a seed fitted elsewhere may pass a limit its path only touched
+            robot = self.problem.robot
+            traj = constrain(seed, robot.lower, robot.upper, self.options.limit_margin)
         return Run(traj, prior=traj if anchored else None)
 
     def optimize(

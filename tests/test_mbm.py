@@ -5,7 +5,13 @@ import numpy as np
 import pytest
 
 from rkhs_planner import PlanningInputError, load_problem
-from rkhs_planner.multistart import MultiStartOptions, plan_multistart
+from rkhs_planner.multistart import (
+    MultiStartOptions,
+    plan_multistart,
+    random_seeds,
+    waypoint_seeds,
+)
+from rkhs_planner.optimizer import Planner
 
 CLASSES = ("bookshelf_small", "bookshelf_tall", "box", "table_pick", "table_under_pick")
 
@@ -41,5 +47,24 @@ def test_multistart_is_deterministic(mbm_dir, cls):
     assert a.success and a.seeds_tried > 1  # the straight line alone does not solve it
     assert a.seeds_tried == b.seeds_tried and a.seed_kind == b.seed_kind
     assert np.array_equal(a.trajectory.coeffs, b.trajectory.coeffs)
-    other = plan_multistart(problem, None, MultiStartOptions(time_budget=60.0, rng_seed=4))
-    assert not np.array_equal(other.trajectory.coeffs, a.trajectory.coeffs)
+    planner = Planner(problem)
+    t = np.linspace(0, 1, 20)
+    three = [s(t) for s in random_seeds(planner, ms)]
+    assert all(
+        np.array_equal(x, s(t)) for x, s in zip(three, random_seeds(planner, ms), strict=True)
+    )
+    four = random_seeds(planner, MultiStartOptions(rng_seed=4))
+    assert not any(np.allclose(x, s(t)) for x, s in zip(three, four, strict=True))
+
+
+def test_chomp_path_becomes_a_seed_in_the_planners_kernel():
+    """The waypoint (CHOMP) optimization's verified path, refitted in the Gaussian kernel,
+    starts and ends where the problem does; the multi-start then anchors it."""
+    problem = load_problem()
+    planner = Planner(problem)
+    [(kind, seed)] = waypoint_seeds(planner)
+    assert kind == "CHOMP path" and seed.kernel is planner.kernel
+    ends = seed(np.array([0.0, 1.0]))
+    assert np.allclose(ends, np.stack([problem.start, problem.goal]), atol=1e-6)
+    result = planner.advance(planner.start(seed, anchored=True), 30)
+    assert result.status == "success"
