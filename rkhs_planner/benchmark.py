@@ -17,8 +17,8 @@ import numpy as np
 
 from .api import load_problem
 from .errors import PlanningInputError
-from .multistart import MultiStartOptions, plan_multistart, waypoint_seeds
-from .optimizer import Planner, chomp_options, plan
+from .multistart import MultiStartOptions, last_resort_seeds, plan_multistart
+from .optimizer import chomp_options, plan
 from .progress import progress
 from .trajectory import waypoint_smoothness
 
@@ -68,25 +68,15 @@ def find_problems(folders: Iterable[str | Path]) -> list[tuple[str, Path, Path]]
     return out
 
 
-def _extra_seeds(planner: Planner, rrt_time: float):
-    """rkhs's last resorts, in order, each only if the one before did not solve: CHOMP's
-    path, then RRT-Connect's."""
-    from .sampling import kernel_seed, rrt_connect
-
-    yield from waypoint_seeds(planner)
-    if rrt_time > 0:
-        found = rrt_connect(planner.problem, time_limit=rrt_time, checker=planner.checker)
-        if found.solved:
-            yield "RRT-Connect path", kernel_seed(planner.problem, found.waypoints, planner.kernel)
-
-
 def _solve(name: str, problem, settings: dict):
     """Run one planner; returns (result, seeds tried, kind of the seed that ended it, min
     clearance)."""
     if name == "rkhs":
         ms = MultiStartOptions(time_budget=settings.get("time_budget", 2.0))
         budget = settings.get("rrt_time", 2.0)
-        result = plan_multistart(problem, None, ms, extra_seeds=lambda p: _extra_seeds(p, budget))
+        result = plan_multistart(
+            problem, None, ms, extra_seeds=lambda p: last_resort_seeds(p, budget)
+        )
         seeds, kind = result.seeds_tried, result.seed_kind
     elif name == "chomp":
         result = plan(problem, chomp_options())

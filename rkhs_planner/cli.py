@@ -39,6 +39,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="rkhs",
         help="rkhs (Gaussian kernels, max cost) or the CHOMP baseline (waypoints, integral cost)",
     )
+    p.add_argument(
+        "--multistart",
+        action="store_true",
+        help="rkhs: many seeds (via points, approach poses, then CHOMP's and RRT-Connect's "
+        "paths) until one passes the dense check; for hard problems such as MotionBenchMaker",
+    )
     p.add_argument("--kernel", choices=KERNELS, help="scalar kernel (default: gaussian)")
     p.add_argument("--cost", choices=("max", "quadrature", "integral"), help="obstacle reduce")
     p.add_argument("--max-iterations", type=int, help="iteration budget (default 200)")
@@ -85,7 +91,12 @@ def _run(args: argparse.Namespace) -> int:
     try:
         options = planner_options(args)
         problem = load_problem(args.scene, args.request, finger=args.finger)
-        result = plan(problem, options)
+        if args.multistart and args.planner == "rkhs":
+            from .multistart import last_resort_seeds, plan_multistart
+
+            result = plan_multistart(problem, options, extra_seeds=last_resort_seeds)
+        else:
+            result = plan(problem, options)
     except PlanningInputError as exc:
         print(f"rkhs-plan: error: {exc}", file=sys.stderr)
         return 2

@@ -207,3 +207,16 @@ def waypoint_seeds(planner: Planner, iterations: int = 200) -> list[tuple[str, K
         return []
     _, q = result.trajectory.sample(64)
     return [("CHOMP path", kernel_seed(planner.problem, q, planner.kernel))]
+
+
+def last_resort_seeds(planner: Planner, rrt_time: float = 2.0):
+    """CHOMP's path, then RRT-Connect's (searched for up to `rrt_time` s, none if 0), as
+    (kind, trajectory) seeds; a generator, so each is only computed if the one before did
+    not solve. Pass as `plan_multistart(..., extra_seeds=last_resort_seeds)`."""
+    from .sampling import kernel_seed, rrt_connect
+
+    yield from waypoint_seeds(planner)
+    if rrt_time > 0:
+        found = rrt_connect(planner.problem, time_limit=rrt_time, checker=planner.checker)
+        if found.solved:
+            yield "RRT-Connect path", kernel_seed(planner.problem, found.waypoints, planner.kernel)

@@ -55,6 +55,7 @@ class PlanResult:
             + f"\nminimum clearance: {self.min_clearance * 1e3:.1f} mm"
             + f"\nsmoothness: {self.final_smoothness():.3f}"
             + f"\nsupport size: {self.trajectory.support_size}"
+            + f"\nseed: {self.seed_kind} ({self.seeds_tried} tried)"
         )
 
     def to_dict(self, n: int = OUTPUT_SAMPLES) -> dict:

@@ -68,3 +68,16 @@ def test_chomp_path_becomes_a_seed_in_the_planners_kernel():
     assert np.allclose(ends, np.stack([problem.start, problem.goal]), atol=1e-6)
     result = planner.advance(planner.start(seed, anchored=True), 30)
     assert result.status == "success"
+
+
+def test_cli_multistart_solves_an_mbm_problem_the_straight_line_does_not(mbm_dir, tmp_path, capsys):
+    from rkhs_planner.cli import main
+
+    cls = mbm_dir / "table_under_pick"
+    files = ["--scene", str(cls / "scene0002.yaml"), "--request", str(cls / "request0002.yaml")]
+    out = str(tmp_path / "t.json")
+    assert main([*files, "--finger", "0.065", "--out", out]) == 1
+    capsys.readouterr()
+    assert main([*files, "--finger", "0.065", "--out", out, "--multistart"]) == 0
+    text = capsys.readouterr().out
+    assert "status: success" in text and "seed: " in text and "(1 tried)" not in text
