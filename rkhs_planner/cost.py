@@ -70,14 +70,19 @@ class CostSamples:
         return bool(self.distance.min(initial=np.inf) >= 0.0)
 
 
+def ragged_range(start: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """The concatenation of arange(start[i], start[i] + counts[i]) over i."""
+    offset = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    return np.repeat(start, counts) + offset
+
+
 def closest_sphere_pairs(C, r, ia, ib, start, rows, groups):
     """For each (sample, link-pair group), the closest sphere pair: distance, direction,
     sphere indices. Groups are runs of (ia, ib) beginning at `start`."""
     size = np.diff(np.append(start, ia.size))
     counts = size[groups]
     seg = np.repeat(np.arange(rows.size), counts)
-    offset = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-    pair = np.repeat(start[groups], counts) + offset
+    pair = ragged_range(start[groups], counts)
     s = rows[seg]
     diff = C[s, ia[pair]] - C[s, ib[pair]]
     length = np.linalg.norm(diff, axis=-1)
@@ -99,8 +104,7 @@ def near_scene_pairs(robot, scene, placements, cutoff: float, spheres: np.ndarra
     s, link, obj = np.nonzero(scene.box_distances(L) - radius[:, None] < cutoff)
     start, size = robot.sphere_runs
     counts = size[link]
-    offset = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-    sphere = np.repeat(start[link], counts) + offset
+    sphere = ragged_range(start[link], counts)
     pairs = np.repeat(s, counts) * len(robot.spheres) + sphere, np.repeat(obj, counts)
     if spheres is not None:
         keep = spheres[sphere]

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import PlanningInputError
-from .optimizer import Planner, PlannerOptions, Run, project_all
+from .optimizer import Planner, PlannerOptions, Run, chomp_options, project_all
 from .problem import Problem
 from .result import PlanResult
 from .trajectory import KernelTrajectory
@@ -199,7 +199,6 @@ def waypoint_seeds(planner: Planner, iterations: int = 200) -> list[tuple[str, K
     kernel (`chomp_options`), whose covariant steps move every waypoint at once and make
     the fine corrections near a tight grasp that a Gaussian of width 0.1 cannot. Empty
     unless CHOMP's trajectory passes the dense check within `iterations`."""
-    from .optimizer import chomp_options
     from .sampling import kernel_seed
 
     result = Planner(planner.problem, chomp_options(max_iterations=iterations)).optimize()

@@ -237,7 +237,6 @@ class Run:
     status: str = "running"  # then success, collision or invalid
     message: str = ""
     report: ValidationReport | None = None
-    worst: float = -np.inf  # most negative term distance at the last evaluation (m)
     elapsed: float = 0.0
     witnesses: list = field(default_factory=list)  # (time, pair) the mesh check found
     history: dict = field(default_factory=lambda: {"obstacle": [], "smooth": [], "support": []})
@@ -354,7 +353,8 @@ class Planner:
         """The verdict on `run` as it stands: the dense check decides."""
         t0 = time.perf_counter()
         run.clock.resume()
-        if run.status == "running" and self._evaluate(run, validate=self.options.stop_when_clear):
+        if run.status == "running":
+            self._evaluate(run, validate=False)  # the final costs, for the history
             run.report = report = self.checker.check(run.traj)
             run.clock.lap("validation")
             if report.ok:
@@ -406,7 +406,7 @@ class Planner:
         run.history["obstacle"].append(value)
         run.history["smooth"].append(waypoint_smoothness(traj.sample(100)[1]))
         run.history["support"].append(traj.support_size)
-        run.worst = worst = costs.distance.min(initial=np.inf)
+        worst = costs.distance.min(initial=np.inf)
         if not validate:
             return True
 
@@ -432,12 +432,8 @@ class Planner:
 
     def _update(self, run: Run) -> None:
         """One functional gradient step from the costs `_evaluate` left in `run`."""
-        options, robot, data, workspace = (
-            self.options,
-            self.problem.robot,
-            self.data,
-            self.workspace,
-        )
+        options, robot, workspace = self.options, self.problem.robot, self.workspace
+        data = self.data
         traj, costs, Q, t = run.traj, run.costs, run.Q, run.costs.t
         lam, beta = options.step, options.beta
         if options.cost == "max":

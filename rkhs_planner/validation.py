@@ -75,10 +75,8 @@ class CollisionChecker:
         self._prepare_bounds()
 
     def _prepare_bounds(self) -> None:
-        """Index arrays for the sphere lower bounds: links as runs of spheres, and each
-        self-collision pair's group of sphere pairs."""
+        """Each self-collision pair's group of sphere pairs, for the sphere lower bounds."""
         robot = self.robot
-        self._link_start = robot.sphere_runs[0]
         g = robot.geometry_links
         groups = robot.self_link_pairs
         self._self_pair_group = np.array(
@@ -106,8 +104,8 @@ class CollisionChecker:
         scene = ~self.is_self
         if scene.any():
             per_link = self.scene.box_distances(L) - radius[:, None]  # (S, links, O)
-            bounds = self._link_start.tolist() + [len(r)]
-            for link, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:], strict=True)):
+            start, size = robot.sphere_runs
+            for link, (lo, hi) in enumerate(zip(start, start + size, strict=True)):
                 rows = np.flatnonzero((per_link[:, link] < near).any(axis=1))
                 if rows.size:
                     gap = self.scene.box_distances(C[rows, lo:hi]) - r[lo:hi, None]
