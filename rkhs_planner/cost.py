@@ -174,12 +174,10 @@ class WorkspaceCost:
         """Joint-space gradient sum_k dc_k J_k^T grad d_k of the terms at sample s."""
         terms = np.atleast_1d(terms)
         a, b = samples.first[s, terms], samples.second[s, terms]
-        spheres = np.unique(np.concatenate([a, b[b >= 0]]))
-        J = self.robot.sphere_jacobians(q, spheres, data)
-        Ja = J[np.searchsorted(spheres, a)]
-        Jb = np.where((b >= 0)[:, None, None], J[np.searchsorted(spheres, np.maximum(b, 0))], 0.0)
         w = samples.dcost[s, terms, None] * samples.direction[s, terms]  # (k, 3)
-        return np.einsum("kij,ki->j", Ja - Jb, w)
+        other = b >= 0  # a self term: the second sphere moves the other way
+        J = self.robot.sphere_jacobians(q, np.concatenate([a, b[other]]), data)
+        return np.einsum("kij,ki->j", J, np.concatenate([w, -w[other]]))
 
 
 def path_cost(workspace: WorkspaceCost, trajectory, n: int = 100) -> float:

@@ -118,14 +118,15 @@ class Robot:
     def full_configuration(self, q: np.ndarray) -> np.ndarray:
         """Append the held joints to planned configurations: (..., dof) -> (..., nq)."""
         q = np.asarray(q, dtype=float)
-        held = np.broadcast_to(
-            np.asarray(self.fixed_values, dtype=float), q.shape[:-1] + (len(self.fixed_values),)
-        )
-        return np.concatenate([q, held], axis=-1)
+        out = np.empty(q.shape[:-1] + (q.shape[-1] + len(self.fixed_values),))
+        out[..., : q.shape[-1]] = q
+        out[..., q.shape[-1] :] = self.fixed_values
+        return out
 
     @cached_property
-    def _joint_motions(self) -> list[tuple[int, np.ndarray, np.ndarray, str, np.ndarray]]:
-        """Per joint: parent, fixed placement (R0, p0), kind ("R"/"P") and unit axis."""
+    def _joint_motions(self) -> list[tuple[int, int, np.ndarray, np.ndarray, str, np.ndarray]]:
+        """Per joint: its configuration index, parent, fixed placement (R0, p0), kind ("R"
+        revolute, "P" prismatic) and unit axis."""
         out = []
         for j in range(1, self.model.njoints):
             joint = self.model.joints[j]
@@ -138,7 +139,16 @@ class Robot:
                 raise NotImplementedError(f"batched kinematics does not handle {name}")
             kind = "R" if "Revolute" in name or name[-2] == "R" else "P"
             M = self.model.jointPlacements[j]
-            out.append((self.model.parents[j], M.rotation.copy(), M.translation.copy(), kind, axis))
+            out.append(
+                (
+                    joint.idx_q,
+                    self.model.parents[j],
+                    M.rotation.copy(),
+                    M.translation.copy(),
+                    kind,
+                    axis,
+                )
+            )
         return out
 
     def joint_placements(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -146,25 +156,35 @@ class Robot:
 
         The chain oMi[j] = oMi[parent] * jointPlacement[j] * motion(q_j) of pinocchio's
         model, evaluated for all S configurations at once with numpy (pinocchio has no
-        batched call in Python); tests hold it to pinocchio's forwardKinematics.
+        batched call in Python); tests hold it to pinocchio's forwardKinematics. Stored
+        joint-major, so each step reads and writes contiguous (S, 3, 3) blocks.
         """
         Qf = self.full_configuration(np.atleast_2d(Q))
         S, nj = len(Qf), self.model.njoints
-        R = np.empty((S, nj, 3, 3))
-        p = np.empty((S, nj, 3))
-        R[:, 0], p[:, 0] = np.eye(3), 0.0
-        for j, (parent, R0, p0, kind, axis) in enumerate(self._joint_motions, start=1):
-            q = Qf[:, self.model.joints[j].idx_q]
-            if kind == "R":
-                K = np.cross(np.eye(3), axis)  # [axis]_x
-                c, s_ = np.cos(q)[:, None, None], np.sin(q)[:, None, None]
-                Rq = np.eye(3) + s_ * K + (1.0 - c) * (K @ K)
-                local_R, local_p = R0 @ Rq, np.broadcast_to(p0, (S, 3))
-            else:
-                local_R, local_p = np.broadcast_to(R0, (S, 3, 3)), p0 + np.outer(q, R0 @ axis)
-            R[:, j] = R[:, parent] @ local_R
-            p[:, j] = np.einsum("sij,sj->si", R[:, parent], local_p) + p[:, parent]
-        return R, p
+        R = np.empty((nj, S, 3, 3))
+        p = np.empty((nj, S, 3))
+        R[0], p[0] = np.eye(3), 0.0
+        cos, sin = np.cos(Qf), np.sin(Qf)
+        for j, (iq, parent, R0, p0, kind, axis) in enumerate(self._joint_motions, start=1):
+            rows = R[parent].reshape(-1, 3)
+            A = (rows @ R0).reshape(S, 3, 3)  # oMi[parent] * jointPlacement
+            p[j] = (rows @ p0).reshape(S, 3) + p[parent]
+            if kind == "P":
+                R[j] = A
+                p[j] += Qf[:, iq, None] * (A @ axis)
+                continue
+            c, s_ = cos[:, iq, None], sin[:, iq, None]
+            k = int(np.argmax(np.abs(axis)))
+            if abs(axis[k]) == 1.0:  # about a frame axis: mix the other two columns
+                u, v = (k + 1) % 3, (k + 2) % 3
+                s_ = s_ * axis[k]
+                R[j, :, :, k] = A[:, :, k]
+                R[j, :, :, u] = c * A[:, :, u] + s_ * A[:, :, v]
+                R[j, :, :, v] = c * A[:, :, v] - s_ * A[:, :, u]
+            else:  # Rodrigues: A (I + s K + (1 - c) K^2), K = [axis]_x
+                K = np.cross(np.eye(3), axis)
+                R[j] = A + s_[..., None] * (A @ K) + (1.0 - c)[..., None] * (A @ (K @ K))
+        return R.transpose(1, 0, 2, 3), p.transpose(1, 0, 2)
 
     @staticmethod
     def points(placements, joint: np.ndarray, local: np.ndarray) -> np.ndarray:
@@ -199,16 +219,14 @@ class Robot:
         parts taken in the world-aligned frame at the joint origin o_j.
         """
         index = np.atleast_1d(index)
-        qf = self.full_configuration(q)
-        pin.computeJointJacobians(self.model, data.data, qf)
+        pin.computeJointJacobians(self.model, data.data, self.full_configuration(q))
         joints = self.spheres.joint[index]
         out = np.empty((len(index), 3, self.dof))
-        for j in np.unique(joints):
-            J = pin.getJointJacobian(self.model, data.data, int(j), pin.LOCAL_WORLD_ALIGNED)
-            Jv, Jw = J[:3, : self.dof], J[3:, : self.dof]
-            rows = np.flatnonzero(joints == j)
-            r = self.spheres.center[index[rows]] @ data.data.oMi[int(j)].rotation.T  # (k, 3)
-            out[rows] = Jv[None] - np.cross(r[:, :, None], Jw[None], axis=1)
+        for j in set(joints.tolist()):
+            J = pin.getJointJacobian(self.model, data.data, j, pin.LOCAL_WORLD_ALIGNED)
+            rows = joints == j
+            r = self.spheres.center[index[rows]] @ data.data.oMi[j].rotation.T  # (k, 3)
+            out[rows] = J[None, :3, : self.dof] - _cross_columns(r, J[3:, : self.dof])
         return out
 
     @cached_property
@@ -317,6 +335,17 @@ class Robot:
                 f"not in [{self.lower[j]:.4f}, {self.upper[j]:.4f}]"
             )
         return q
+
+
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+_LEVI_CIVITA[[0, 1, 2], [1, 2, 0], [2, 0, 1]] = 1.0
+_LEVI_CIVITA[[0, 2, 1], [2, 1, 0], [1, 0, 2]] = -1.0
+_SKEW = _LEVI_CIVITA.transpose(1, 0, 2).reshape(3, 9)  # r @ _SKEW -> [r]_x, flattened
+
+
+def _cross_columns(r: np.ndarray, W: np.ndarray) -> np.ndarray:
+    """r_k x W[:, i] for every row r_k of r (k, 3) and column of W (3, n): (k, 3, n)."""
+    return (r @ _SKEW).reshape(-1, 3, 3) @ W
 
 
 def _self_collision_pairs(collision_model: pin.GeometryModel, srdf_path: str, model: pin.Model):

@@ -126,8 +126,8 @@ class Scene:
         return np.sqrt(np.einsum("nok,nok->no", gap, gap)).reshape(shape + (len(R),))
 
     @cached_property
-    def _kind(self) -> np.ndarray:
-        return np.array([o.kind for o in self.objects])
+    def _codes(self) -> np.ndarray:
+        return np.array([SUPPORTED.index(o.kind) for o in self.objects], dtype=int)
 
     def sphere_distances(
         self,
@@ -157,8 +157,9 @@ class Scene:
         d, grad, owner = np.full(N, np.inf), np.zeros((N, 3)), np.full(N, -1)
         if sphere.size:
             R, t_local, _ = self._boxes
-            local = np.einsum("kj,kji->ki", C[sphere], R[obj]) - t_local[obj]
-            sd = self._signed_distance(local, obj) - r[sphere]
+            local = np.matmul(C[sphere, None, :], R[obj])[:, 0] - t_local[obj]
+            q = self._face_gaps(local, obj)
+            sd = _signed_distance(q) - r[sphere]
             np.minimum.at(d, sphere, sd)
             pick = np.full(N, -1)
             hit = np.flatnonzero(sd == d[sphere])
@@ -166,56 +167,56 @@ class Scene:
             best = pick[pick >= 0]
             owner[sphere[best]] = obj[best]
             best = best[sd[best] < gradient_below]
-            i, o = sphere[best], obj[best]
-            grad[i] = np.einsum("kij,kj->ki", R[o], self._local_gradients(local[best], o))
+            o = obj[best]
+            g = self._local_gradients(local[best], q[best], o)
+            grad[sphere[best]] = np.matmul(R[o], g[:, :, None])[:, :, 0]
         return d.reshape(shape), grad.reshape(shape + (3,)), owner.reshape(shape)
 
-    def _signed_distance(self, p: np.ndarray, obj: np.ndarray) -> np.ndarray:
-        """Signed distance of local points p (K, 3) to objects obj (K,)."""
-        half, kind = self._boxes[2][obj], self._kind[obj]
-        sd = np.empty(len(p))
-        b = kind == "box"
-        q = np.abs(p[b]) - half[b]
-        sd[b] = np.linalg.norm(np.maximum(q, 0.0), axis=-1) + np.minimum(q.max(axis=-1), 0.0)
-        c = kind == "cylinder"
-        q = np.column_stack([np.hypot(p[c, 0], p[c, 1]) - half[c, 0], np.abs(p[c, 2]) - half[c, 2]])
-        sd[c] = np.linalg.norm(np.maximum(q, 0.0), axis=-1) + np.minimum(q.max(axis=-1), 0.0)
-        s = kind == "sphere"
-        sd[s] = np.linalg.norm(p[s], axis=-1) - half[s, 0]
-        return sd
+    def _face_gaps(self, p: np.ndarray, obj: np.ndarray) -> np.ndarray:
+        """Per local point p (K, 3) of objects obj (K,), the gaps q (K, 3) whose
+        `_signed_distance` is the object's: |p| - half for a box; radial and axial gap
+        (third -inf) for a cylinder; |p| - radius (others -inf) for a sphere."""
+        half, code = self._boxes[2][obj], self._codes[obj]
+        q = np.abs(p) - half
+        c = np.flatnonzero(code == 1)
+        if c.size:
+            q[c, 0] = np.hypot(p[c, 0], p[c, 1]) - half[c, 0]
+            q[c, 1], q[c, 2] = q[c, 2], -np.inf
+        s = np.flatnonzero(code == 2)
+        if s.size:
+            q[s, 0] = np.sqrt(np.einsum("ki,ki->k", p[s], p[s])) - half[s, 0]
+            q[s, 1:] = -np.inf
+        return q
 
-    def _local_gradients(self, p: np.ndarray, owner: np.ndarray) -> np.ndarray:
-        """Unit gradients of the signed distance of objects `owner` (N,) at local points
-        p (N, 3). Where the gradient is not unique (a box's centre, a cylinder's axis) one
-        of the candidate directions is taken."""
-        half = self._boxes[2][owner]
-        kind = self._kind[owner]
-        sign = np.where(p >= 0.0, 1.0, -1.0)
-        g = np.zeros_like(p)
-        # boxes: along the clamped gap outside, along the nearest face's normal inside
-        b = kind == "box"
-        q = np.abs(p[b]) - half[b]
+    def _local_gradients(self, p: np.ndarray, q: np.ndarray, obj: np.ndarray) -> np.ndarray:
+        """Unit gradients of the signed distance at local points p (N, 3) with gaps q of
+        objects `obj`: along the clamped gap outside, along the nearest face inside. Where
+        the gradient is not unique (a box's centre, a cylinder's axis) one of the candidate
+        directions is taken."""
         out = np.maximum(q, 0.0)
-        gb = sign[b] * out
-        inside = ~(out > 0).any(axis=1)
-        gb[inside] = 0.0
-        face = np.argmax(q[inside], axis=1)
-        gb[np.flatnonzero(inside), face] = sign[b][inside, face]
-        g[b] = gb
-        # cylinders: radial and axial parts of the same construction
-        c = kind == "cylinder"
-        rho = np.hypot(p[c, 0], p[c, 1])
-        radial = np.where(rho[:, None] > 1e-12, p[c, :2] / np.maximum(rho, 1e-12)[:, None], [1, 0])
-        dr, dz = rho - half[c, 0], np.abs(p[c, 2]) - half[c, 2]
-        wr, wz = np.maximum(dr, 0.0), np.maximum(dz, 0.0)
-        inside = (wr <= 0) & (wz <= 0)
-        wr = np.where(inside, (dr >= dz).astype(float), wr)
-        wz = np.where(inside, (dr < dz).astype(float), wz)
-        g[c] = np.column_stack([radial * wr[:, None], sign[c, 2] * wz])
-        s = kind == "sphere"
-        g[s] = p[s]
-        norm = np.linalg.norm(g, axis=1, keepdims=True)
+        inside = np.flatnonzero(~(out > 0).any(axis=1))
+        out[inside, np.argmax(q[inside], axis=1)] = 1.0
+        g = np.where(p >= 0.0, out, -out)  # boxes
+        code = self._codes[obj]
+        c = np.flatnonzero(code == 1)
+        if c.size:
+            rho = np.hypot(p[c, 0], p[c, 1])
+            radial = np.where(
+                rho[:, None] > 1e-12, p[c, :2] / np.maximum(rho, 1e-12)[:, None], [1.0, 0.0]
+            )
+            g[c, :2] = radial * out[c, 0, None]
+            g[c, 2] = np.where(p[c, 2] >= 0.0, out[c, 1], -out[c, 1])
+        s = np.flatnonzero(code == 2)
+        if s.size:
+            g[s] = p[s]
+        norm = np.sqrt(np.einsum("ki,ki->k", g, g))[:, None]
         return np.where(norm > 1e-12, g / np.maximum(norm, 1e-12), [0.0, 0.0, 1.0])
+
+
+def _signed_distance(q: np.ndarray) -> np.ndarray:
+    """The signed distance from face gaps q (K, 3) (see Scene._face_gaps)."""
+    out = np.maximum(q, 0.0)
+    return np.sqrt(np.einsum("ki,ki->k", out, out)) + np.minimum(q.max(axis=1), 0.0)
 
 
 def parse_scene(spec, name: str = "") -> Scene:
