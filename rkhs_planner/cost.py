@@ -94,13 +94,12 @@ def closest_sphere_pairs(C, r, ia, ib, start, rows, groups):
     return gap[best], diff[best] / np.maximum(length[best], 1e-12)[:, None], pair[best]
 
 
-def near_scene_pairs(robot, scene, placements, cutoff: float, spheres: np.ndarray | None = None):
+def near_scene_pairs(robot, scene, L, cutoff: float, spheres: np.ndarray | None = None):
     """(sphere, object) pairs, spheres indexed into the flattened (S, M) sphere array, whose
-    link's ball is within `cutoff` of the object's bounding box: every pair that can be
-    closer than `cutoff`, found with one (S, links, objects) test. `spheres` (M,) bool
-    keeps only those spheres."""
-    joint, centre, radius = robot.link_balls
-    L = robot.points(placements, joint, centre)  # (S, links, 3)
+    link's ball (centres L, (S, links, 3)) is within `cutoff` of the object's bounding box:
+    every pair that can be closer than `cutoff`, found with one (S, links, objects) test.
+    `spheres` (M,) bool keeps only those spheres."""
+    radius = robot.link_balls[2]
     s, link, obj = np.nonzero(scene.box_distances(L) - radius[:, None] < cutoff)
     start, size = robot.sphere_runs
     counts = size[link]
@@ -135,7 +134,9 @@ class WorkspaceCost:
         robot, spheres = self.robot, self.robot.spheres
         C = robot.points(placements, spheres.joint, spheres.center)
         S, M = C.shape[:2]
-        near = near_scene_pairs(robot, self.scene, placements, self.margin, self.moving)
+        joint, centre, radius = robot.link_balls
+        L = robot.points(placements, joint, centre)
+        near = near_scene_pairs(robot, self.scene, L, self.margin, self.moving)
         d_scene, n_scene, _ = self.scene.sphere_distances(C, spheres.radius, near, self.margin)
         P = len(self.link_pairs)
         d_self = np.full((S, P), np.inf)
@@ -143,8 +144,6 @@ class WorkspaceCost:
         first = np.concatenate([np.broadcast_to(np.arange(M), (S, M)), np.zeros((S, P), int)], 1)
         second = np.full((S, M + P), -1)
         if P:
-            joint, centre, radius = robot.link_balls
-            L = robot.points(placements, joint, centre)
             a, b = self.link_pairs.T
             bound = np.linalg.norm(L[:, a] - L[:, b], axis=-1) - radius[a] - radius[b]
             rows, groups = np.nonzero(bound < self.margin)

@@ -9,7 +9,7 @@ the most penetrating; the first that passes the dense check is returned.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,17 +25,20 @@ from .trajectory import KernelTrajectory
 class MultiStartOptions:
     """How many seeds, how they are drawn, and how the iterations are shared among them."""
 
-    n_seeds: int = 32  # random via-point seeds besides the straight line
+    n_seeds: int = 16  # random seeds through independent via-configurations
     via_times: tuple[float, ...] = (0.25, 0.5, 0.75)
-    spread: float = 0.7  # standard deviation of via-configurations about the line (rad)
-    first_quantum: int = 30  # iterations of the straight line before any other seed
-    quantum: int = 15  # iterations every other seed gets in the first round
+    spread: float = 0.7  # standard deviation of those about the line (rad)
+    n_bends: int = 32  # random seeds that bend the whole line one way, split over...
+    bend_spreads: tuple[float, ...] = (0.2, 0.35, 0.5, 0.7)  # ...these sizes (rad)
+    length_weight: float = 16.0  # seed order: score + this * relative excess length
+    quantum: int = 15  # iterations every seed gets in the first round
     keep: int = 4  # runs carried into each later round, lowest obstacle cost first
     run_iterations: int = 120  # at most this many iterations for any one run
     time_budget: float = 2.0  # seconds for the whole multi-start (checked between steps)
     explore_share: float = 0.5  # of the budget, for first rounds of new seeds
     score_samples: int = 24
-    sampling_after: int = 2  # via-point seeds tried before the sampling planner's seed
+    score_batch: int = 12  # seeds scored at a time, as the order needs them
+    sampling_after: int = 2  # seeds tried before the sampling planner's seed
     rng_seed: int = 0
 
     def __post_init__(self):
@@ -43,7 +46,11 @@ class MultiStartOptions:
             self.n_seeds >= 0
             and self.spread >= 0
             and self.quantum >= 1
-            and self.first_quantum >= 1
+            and self.n_bends >= 0
+            and len(self.bend_spreads) >= 1
+            and min(self.bend_spreads) >= 0
+            and self.length_weight >= 0
+            and self.score_batch >= 1
             and self.keep >= 1
             and self.run_iterations >= self.quantum
             and self.time_budget > 0
@@ -71,15 +78,25 @@ def via_point_seeds(
 
 
 def random_seeds(planner: Planner, options: MultiStartOptions) -> list[KernelTrajectory]:
-    """Seeds through via-configurations drawn about the straight line, within limits."""
+    """Seeds through random via-configurations, within limits: `n_seeds` drawn about the
+    straight line independently at each via time, then `n_bends` that bend the whole line
+    one way, offset delta sin(pi t) with delta ~ N(0, s^2) for s in `bend_spreads`. A bend
+    leaves the line smoothly, so its length grows with its size: small bends are the
+    shortest seeds that clear an obstacle."""
     robot = planner.problem.robot
     rng = np.random.default_rng(options.rng_seed)
     times = np.asarray(options.via_times)
     base = planner.straight()(times)
+    free = base + rng.normal(0.0, options.spread, (options.n_seeds, *base.shape))
+    size = np.resize(
+        np.repeat(options.bend_spreads, -(-options.n_bends // len(options.bend_spreads))),
+        options.n_bends,
+    )
+    delta = rng.normal(0.0, 1.0, (options.n_bends, 1, base.shape[1])) * size[:, None, None]
+    bent = base + delta * np.sin(np.pi * times)[:, None]
     inside = 0.02
-    q = base + rng.normal(0.0, options.spread, (options.n_seeds, *base.shape))
-    q = np.clip(q, robot.lower + inside, robot.upper - inside)
-    return via_point_seeds(planner, times, q) if options.n_seeds else []
+    q = np.clip(np.concatenate([free, bent]), robot.lower + inside, robot.upper - inside)
+    return via_point_seeds(planner, times, q) if len(q) else []
 
 
 def approach_seeds(planner: Planner, distances=(0.06, 0.12), at: float = 0.15):
@@ -101,16 +118,40 @@ def approach_seeds(planner: Planner, distances=(0.06, 0.12), at: float = 0.15):
 
 
 def seed_scores(planner: Planner, seeds: Sequence[KernelTrajectory], n: int) -> np.ndarray:
-    """Total workspace cost of each seed on a coarse grid (one batched evaluation): how
-    deep a seed starts in collision."""
+    """Total workspace cost of each seed on a coarse grid of n times (one batched
+    evaluation): how deep a seed starts in collision."""
     if not seeds:
         return np.empty(0)
-    t = (np.arange(n) + 0.5) / n
+    t = np.linspace(0.0, 1.0, n)
     Q = np.concatenate([s(t) for s in seeds])
     costs = planner.workspace.evaluate(
         np.tile(t, len(seeds)), planner.problem.robot.joint_placements(Q)
     )
     return costs.cost.reshape(len(seeds), -1).sum(axis=1)
+
+
+def seed_order(
+    planner: Planner, seeds: Sequence[KernelTrajectory], options: MultiStartOptions
+) -> Iterator[int]:
+    """Indices of `seeds` by key = score + length_weight * (length / line length - 1),
+    lowest first: the least penetrating, and of those nearly as clear the shortest, whose
+    optimized paths stay short. Scores are computed lazily, `score_batch` seeds at a
+    time: a seed's length alone bounds its key from below, so seeds far longer than a
+    clear one are never scored unless the clear ones fail."""
+    t = np.linspace(0.0, 1.0, options.score_samples)
+    length = np.array([np.linalg.norm(np.diff(s(t), axis=0), axis=1).sum() for s in seeds])
+    line = max(float(np.linalg.norm(planner.problem.goal - planner.problem.start)), 1e-9)
+    bound = options.length_weight * np.maximum(length / line - 1.0, 0.0)
+    key = np.full(len(seeds), np.inf)
+    unscored = list(np.argsort(bound, kind="stable"))
+    ready: list[int] = []
+    while ready or unscored:
+        if unscored and (not ready or bound[unscored[0]] < key[ready[0]]):
+            batch, unscored = unscored[: options.score_batch], unscored[options.score_batch :]
+            key[batch] = bound[batch] + seed_scores(planner, [seeds[k] for k in batch], t.size)
+            ready = sorted(ready + batch, key=lambda k: (key[k], k))
+            continue
+        yield ready.pop(0)
 
 
 def plan_multistart(
@@ -122,14 +163,15 @@ def plan_multistart(
     """Share iterations among many seeds, first come first served, until one passes the
     dense check.
 
-    First round: the straight line, then random via-point seeds from the least penetrating
-    on (with `extra_seeds(planner)`, (kind, trajectory) pairs of paths found otherwise,
-    `waypoint_seeds` or a sampling planner's, each anchored, after the first
-    `sampling_after`), `quantum` iterations each, while `explore_share` of the time budget
-    lasts. A seed that clears at all clears within a few iterations; one that does not is
-    usually stuck in a local minimum, so later rounds continue only the `keep` runs of
-    lowest obstacle cost, doubling their iterations each round, until the budget is spent.
-    The extra seeds run even past the budget: they are the last resort.
+    First round: the straight line, approach seeds and random via-point seeds in
+    `seed_order` (least penetrating first, length-weighted), `quantum` iterations each
+    while `explore_share` of the time budget lasts; `extra_seeds(planner)`, (kind,
+    trajectory) pairs of paths found otherwise (`waypoint_seeds`, a sampling planner's),
+    each anchored, come after the first `sampling_after`. A seed that clears at all clears
+    within a few iterations; one that does not is usually stuck in a local minimum, so
+    later rounds continue only the `keep` runs of lowest obstacle cost, doubling their
+    iterations each round, until the budget is spent. The extra seeds run even past the
+    budget: they are the last resort.
 
     Deterministic for a given `multistart.rng_seed` (the time budget aside: a slower
     machine may stop earlier). On failure the result is the lowest-cost run's.
@@ -149,25 +191,33 @@ def plan_multistart(
     def spent(share: float = 1.0) -> bool:
         return time.perf_counter() - t0 > share * ms.time_budget
 
-    done = attempt("straight", planner.start(), ms.first_quantum)
-    queue: list[tuple[str, KernelTrajectory | None]] = []
-    if not done and ms.n_seeds:
-        seeds = approach_seeds(planner) + random_seeds(planner, ms)
-        order = np.argsort(seed_scores(planner, seeds, ms.score_samples), kind="stable")
-        queue = [(f"via-points #{k}", seeds[k]) for k in order]
-    if extra_seeds is not None:
-        at = min(ms.sampling_after, len(queue))
-        queue = queue[:at] + [("sampling", None)] + queue[at:]
-    for label, seed in queue:
-        if done:
+    seeds = [("straight", planner.straight())]
+    if ms.n_seeds + ms.n_bends:
+        vias = approach_seeds(planner) + random_seeds(planner, ms)
+        seeds += [(f"via-points #{k}", seed) for k, seed in enumerate(vias)]
+    last_resorts: Iterator[tuple[str, KernelTrajectory]] | None = None
+
+    def last_resort() -> bool:
+        """Try the extra seeds, made lazily: each only if the one before failed."""
+        nonlocal last_resorts
+        if extra_seeds is None:
+            return False
+        if last_resorts is None:
+            last_resorts = iter(extra_seeds(planner))
+        return any(
+            attempt(kind, planner.start(traj, anchored=True), ms.quantum)
+            for kind, traj in last_resorts
+        )
+
+    done = False
+    for n, k in enumerate(seed_order(planner, [seed for _, seed in seeds], ms)):
+        if n == ms.sampling_after and last_resort():
+            done = True
+        if done or (n and spent(ms.explore_share)):
             break
-        if label == "sampling":  # runs even past the budget: the last resort
-            for kind, traj in extra_seeds(planner):  # lazily: each only if the last failed
-                if attempt(kind, planner.start(traj, anchored=True), ms.quantum):
-                    done = True
-                    break
-        elif not spent(ms.explore_share):
-            done = attempt(label, planner.start(seed), ms.quantum)
+        label, seed = seeds[k]
+        done = attempt(label, planner.start(None if k == 0 else seed), ms.quantum)
+    done = done or last_resort()  # the last resorts run even past the budget
     quantum = 2 * ms.quantum
     while not done and not spent():
         alive = [r for _, r in tried if r.status == "running" and r.nit < ms.run_iterations]
