@@ -34,11 +34,11 @@ class MultiStartOptions:
     quantum: int = 15  # iterations every seed gets in the first round
     keep: int = 4  # runs carried into each later round, lowest obstacle cost first
     run_iterations: int = 120  # at most this many iterations for any one run
-    time_budget: float = 2.0  # seconds for the whole multi-start (checked between steps)
+    time_budget: float = 2.0  # seconds for the own seeds' runs (checked between steps)
     explore_share: float = 0.5  # of the budget, for first rounds of new seeds
     score_samples: int = 24
     score_batch: int = 12  # seeds scored at a time, as the order needs them
-    sampling_after: int = 2  # seeds tried before the sampling planner's seed
+    sampling_after: int = 4  # seeds tried before the sampling planner's seed
     rng_seed: int = 0
 
     def __post_init__(self):
@@ -171,7 +171,8 @@ def plan_multistart(
     within a few iterations; one that does not is usually stuck in a local minimum, so
     later rounds continue only the `keep` runs of lowest obstacle cost, doubling their
     iterations each round, until the budget is spent. The extra seeds run even past the
-    budget: they are the last resort.
+    budget, and their time does not count against it: they are the last resort, with
+    limits of their own (CHOMP's iterations, RRT-Connect's time).
 
     Deterministic for a given `multistart.rng_seed` (the time budget aside: a slower
     machine may stop earlier). On failure the result is the lowest-cost run's.
@@ -188,8 +189,10 @@ def plan_multistart(
         planner.advance(run, min(iterations, ms.run_iterations - run.nit))
         return run.status == "success"
 
+    aside = [0.0]  # time in the last resorts, which have limits of their own
+
     def spent(share: float = 1.0) -> bool:
-        return time.perf_counter() - t0 > share * ms.time_budget
+        return time.perf_counter() - t0 - aside[0] > share * ms.time_budget
 
     seeds = [("straight", planner.straight())]
     if ms.n_seeds + ms.n_bends:
@@ -204,10 +207,13 @@ def plan_multistart(
             return False
         if last_resorts is None:
             last_resorts = iter(extra_seeds(planner))
-        return any(
+        t = time.perf_counter()
+        found = any(
             attempt(kind, planner.start(traj, anchored=True), ms.quantum)
             for kind, traj in last_resorts
         )
+        aside[0] += time.perf_counter() - t
+        return found
 
     done = False
     for n, k in enumerate(seed_order(planner, [seed for _, seed in seeds], ms)):
