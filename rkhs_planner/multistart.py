@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -158,21 +158,22 @@ def plan_multistart(
     problem: Problem,
     options: PlannerOptions | None = None,
     multistart: MultiStartOptions | None = None,
-    extra_seeds: Callable[[Planner], Iterable[tuple[str, KernelTrajectory]]] | None = None,
+    extra_seeds: Callable[[Planner, list[Run]], Iterable[tuple[str, KernelTrajectory]]]
+    | None = None,
 ) -> PlanResult:
     """Share iterations among many seeds, first come first served, until one passes the
     dense check.
 
     First round: the straight line, approach seeds and random via-point seeds in
     `seed_order` (least penetrating first, length-weighted), `quantum` iterations each
-    while `explore_share` of the time budget lasts; `extra_seeds(planner)`, (kind,
-    trajectory) pairs of paths found otherwise (`waypoint_seeds`, a sampling planner's),
-    each anchored, come after the first `sampling_after`. A seed that clears at all clears
-    within a few iterations; one that does not is usually stuck in a local minimum, so
-    later rounds continue only the `keep` runs of lowest obstacle cost, doubling their
-    iterations each round, until the budget is spent. The extra seeds run even past the
-    budget, and their time does not count against it: they are the last resort, with
-    limits of their own (CHOMP's iterations, RRT-Connect's time).
+    while `explore_share` of the time budget lasts; `extra_seeds(planner, runs)` (given
+    the runs so far), (kind, trajectory) pairs of paths found otherwise
+    (`last_resort_seeds`), each anchored, come after the first `sampling_after`. A seed
+    that clears at all clears within a few iterations; one that does not is usually stuck
+    in a local minimum, so later rounds continue only the `keep` runs of lowest obstacle
+    cost, doubling their iterations each round, until the budget is spent. The extra
+    seeds run even past the budget, and their time does not count against it: they are
+    the last resort, with limits of their own (CHOMP's iterations, RRT-Connect's time).
 
     Deterministic for a given `multistart.rng_seed` (the time budget aside: a slower
     machine may stop earlier). On failure the result is the lowest-cost run's.
@@ -206,7 +207,7 @@ def plan_multistart(
         if extra_seeds is None:
             return False
         if last_resorts is None:
-            last_resorts = iter(extra_seeds(planner))
+            last_resorts = iter(extra_seeds(planner, [r for _, r in tried]))
         t = time.perf_counter()
         found = any(
             attempt(kind, planner.start(traj, anchored=True), ms.quantum)
@@ -250,27 +251,85 @@ def plan_multistart(
     return result
 
 
-def waypoint_seeds(planner: Planner, iterations: int = 200) -> list[tuple[str, KernelTrajectory]]:
+def waypoint_seeds(
+    planner: Planner, iterations: Sequence[int] = (200,), between: Callable[[], Iterable] = tuple
+) -> Iterator[tuple[str, KernelTrajectory]]:
     """CHOMP's path, as a seed in this planner's kernel: the same optimizer with the waypoint
     kernel (`chomp_options`), whose covariant steps move every waypoint at once and make
-    the fine corrections near a tight grasp that a Gaussian of width 0.1 cannot. Empty
-    unless CHOMP's trajectory passes the dense check within `iterations`."""
+    the fine corrections near a tight grasp that a Gaussian of width 0.1 cannot. CHOMP runs
+    in stages up to each of `iterations`; the path is yielded once it passes the dense
+    check, and the seeds of `between()` are yielded after every stage but the last (one
+    CHOMP run, resumed, serves both a quick look and a long one)."""
     from .sampling import kernel_seed
 
-    result = Planner(planner.problem, chomp_options(max_iterations=iterations)).optimize()
-    if not result.success:
-        return []
-    _, q = result.trajectory.sample(64)
-    return [("CHOMP path", kernel_seed(planner.problem, q, planner.kernel))]
+    chomp = Planner(planner.problem, chomp_options())
+    run = chomp.start()
+    for k, n in enumerate(iterations):
+        if run.status == "running":
+            chomp.advance(run, n - run.nit)
+            if run.status == "success":
+                q = run.traj.sample(64)[1]
+                yield "CHOMP path", kernel_seed(planner.problem, q, planner.kernel)
+        if k < len(iterations) - 1:
+            yield from between()
 
 
-def last_resort_seeds(planner: Planner, rrt_time: float = 2.0):
-    """CHOMP's path, then RRT-Connect's (searched for up to `rrt_time` s, none if 0), as
-    (kind, trajectory) seeds; a generator, so each is only computed if the one before did
-    not solve. Pass as `plan_multistart(..., extra_seeds=last_resort_seeds)`."""
+def approach_path_seeds(
+    planner: Planner, distances=(0.06, 0.1, 0.15), time_budget: float = 1.0
+) -> Iterator[tuple[str, KernelTrajectory]]:
+    """Seeds for a tight goal entered along the hand's axis: for each distance, the
+    configuration with the hand backed off the goal by that much (`Robot.retreat`); if the
+    joint path from it to the goal passes the dense check, a multi-start plans from the
+    start to it (within `time_budget`), and that plan joined to the approach, refitted in
+    this planner's kernel, is the seed. Reaching a pose in front of a shelf slot is far
+    easier than threading the slot; the optimizer then only smooths the join. A generator:
+    each distance is tried only if the seed before did not solve, and none after a plan to
+    a backed-off pose fails (a farther one is not easier to reach)."""
+    from .sampling import kernel_seed
+
+    problem = planner.problem
+    for d in distances:
+        pre = problem.robot.retreat(problem.goal, d)
+        if pre is None:
+            continue
+        approach = KernelTrajectory.straight(pre, problem.goal, planner.kernel)
+        if not planner.checker.check(approach).ok:
+            continue
+        try:
+            to_pre = plan_multistart(
+                replace(problem, goal=pre),
+                planner.options,
+                MultiStartOptions(time_budget=time_budget),
+            )
+        except PlanningInputError:  # the backed-off pose is in collision
+            continue
+        if not to_pre.success:
+            return
+        path = np.vstack([to_pre.trajectory.sample(64)[1], approach.sample(16)[1][1:]])
+        yield "approach path", kernel_seed(problem, path, planner.kernel)
+
+
+def _collides_late(runs: Sequence[Run]) -> bool:
+    """Whether the runs so far are held up near the goal: the median time of their deepest
+    sphere penetration lies in the second half."""
+    times = [
+        r.costs.t[np.argmin(r.costs.distance.min(axis=1))] for r in runs if r.costs is not None
+    ]
+    return bool(times) and float(np.median(times)) >= 0.5
+
+
+def last_resort_seeds(planner: Planner, runs: Sequence[Run] = (), rrt_time: float = 2.0):
+    """(kind, trajectory) seeds for when the runs so far have failed: CHOMP's path if found
+    within 40 iterations; a path through a backed-off goal (`approach_path_seeds`) if the
+    runs are held up near the goal; CHOMP's path within 200; then RRT-Connect's (searched
+    for up to `rrt_time` s, none if 0). A generator, so each is only computed if the one
+    before did not solve. Pass as `plan_multistart(..., extra_seeds=last_resort_seeds)`."""
     from .sampling import kernel_seed, rrt_connect
 
-    yield from waypoint_seeds(planner)
+    late = _collides_late(runs)
+    yield from waypoint_seeds(
+        planner, (40, 200), lambda: approach_path_seeds(planner) if late else ()
+    )
     if rrt_time > 0:
         found = rrt_connect(planner.problem, time_limit=rrt_time, checker=planner.checker)
         if found.solved:
