@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import sdf
+
 
 def hinge(d: np.ndarray, eps) -> tuple[np.ndarray, np.ndarray]:
     """CHOMP's smooth hinge and its derivative dc/dd.
@@ -70,28 +72,10 @@ class CostSamples:
         return bool(self.distance.min(initial=np.inf) >= 0.0)
 
 
-def ragged_range(start: np.ndarray, counts: np.ndarray) -> np.ndarray:
-    """The concatenation of arange(start[i], start[i] + counts[i]) over i."""
-    offset = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-    return np.repeat(start, counts) + offset
-
-
 def closest_sphere_pairs(C, r, ia, ib, start, rows, groups):
     """For each (sample, link-pair group), the closest sphere pair: distance, direction,
-    sphere indices. Groups are runs of (ia, ib) beginning at `start`."""
-    size = np.diff(np.append(start, ia.size))
-    counts = size[groups]
-    seg = np.repeat(np.arange(rows.size), counts)
-    pair = ragged_range(start[groups], counts)
-    s = rows[seg]
-    diff = C[s, ia[pair]] - C[s, ib[pair]]
-    length = np.linalg.norm(diff, axis=-1)
-    gap = length - r[ia[pair]] - r[ib[pair]]
-    first = np.cumsum(counts) - counts
-    low = np.minimum.reduceat(gap, first)
-    hit = np.flatnonzero(gap == low[seg])
-    best = hit[np.unique(seg[hit], return_index=True)[1]]
-    return gap[best], diff[best] / np.maximum(length[best], 1e-12)[:, None], pair[best]
+    sphere-pair index. Groups are runs of (ia, ib) beginning at `start`."""
+    return sdf.closest_pairs(np.ascontiguousarray(C, dtype=float), r, ia, ib, start, rows, groups)
 
 
 def near_scene_pairs(robot, scene, L, cutoff: float, spheres: np.ndarray | None = None):
@@ -99,16 +83,21 @@ def near_scene_pairs(robot, scene, L, cutoff: float, spheres: np.ndarray | None 
     link's ball (centres L, (S, links, 3)) is within `cutoff` of the object's bounding box:
     every pair that can be closer than `cutoff`, found with one (S, links, objects) test.
     `spheres` (M,) bool keeps only those spheres."""
-    radius = robot.link_balls[2]
-    s, link, obj = np.nonzero(scene.box_distances(L) - radius[:, None] < cutoff)
     start, size = robot.sphere_runs
-    counts = size[link]
-    sphere = ragged_range(start[link], counts)
-    pairs = np.repeat(s, counts) * len(robot.spheres) + sphere, np.repeat(obj, counts)
-    if spheres is not None:
-        keep = spheres[sphere]
-        pairs = pairs[0][keep], pairs[1][keep]
-    return pairs
+    keep = np.ones(len(robot.spheres), bool) if spheres is None else spheres
+    R, t_local, half = scene._boxes
+    return sdf.near_pairs(
+        np.ascontiguousarray(L, dtype=float),
+        robot.link_balls[2],
+        start,
+        size,
+        keep,
+        len(robot.spheres),
+        R,
+        t_local,
+        half,
+        float(cutoff),
+    )
 
 
 class WorkspaceCost:

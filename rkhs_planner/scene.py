@@ -10,6 +10,7 @@ from pathlib import Path
 import coal
 import numpy as np
 
+from . import sdf
 from .errors import PlanningInputError
 from .yamlio import read_yaml
 
@@ -127,7 +128,7 @@ class Scene:
 
     @cached_property
     def _codes(self) -> np.ndarray:
-        return np.array([SUPPORTED.index(o.kind) for o in self.objects], dtype=int)
+        return np.array([SUPPORTED.index(o.kind) for o in self.objects], dtype=np.int64)
 
     def sphere_distances(
         self,
@@ -148,75 +149,18 @@ class Scene:
         call, and a trajectory has thousands of sphere-object pairs per iteration.
         """
         shape = centers.shape[:-1]
-        C = centers.reshape(-1, 3)
-        r = np.broadcast_to(radii, shape).reshape(-1)
+        C = np.ascontiguousarray(centers, dtype=float).reshape(-1, 3)
+        r = np.ascontiguousarray(np.broadcast_to(radii, shape), dtype=float).reshape(-1)
         N, n_obj = len(C), len(self.objects)
         if pairs is None:
             pairs = np.repeat(np.arange(N), n_obj), np.tile(np.arange(n_obj), N)
-        sphere, obj = (np.asarray(x, dtype=int) for x in pairs)
+        sphere, obj = (np.ascontiguousarray(x, dtype=np.int64) for x in pairs)
         d, grad, owner = np.full(N, np.inf), np.zeros((N, 3)), np.full(N, -1)
-        if sphere.size:
-            R, t_local, _ = self._boxes
-            local = np.matmul(C[sphere, None, :], R[obj])[:, 0] - t_local[obj]
-            q = self._face_gaps(local, obj)
-            sd = _signed_distance(q) - r[sphere]
-            np.minimum.at(d, sphere, sd)
-            pick = np.full(N, -1)
-            hit = np.flatnonzero(sd == d[sphere])
-            pick[sphere[hit]] = hit  # of tied objects, the last
-            best = pick[pick >= 0]
-            owner[sphere[best]] = obj[best]
-            best = best[sd[best] < gradient_below]
-            o = obj[best]
-            g = self._local_gradients(local[best], q[best], o)
-            grad[sphere[best]] = np.matmul(R[o], g[:, :, None])[:, :, 0]
+        R, t_local, half = self._boxes
+        sdf.pair_distances(
+            C, r, sphere, obj, R, t_local, half, self._codes, float(gradient_below), d, grad, owner
+        )
         return d.reshape(shape), grad.reshape(shape + (3,)), owner.reshape(shape)
-
-    def _face_gaps(self, p: np.ndarray, obj: np.ndarray) -> np.ndarray:
-        """Per local point p (K, 3) of objects obj (K,), the gaps q (K, 3) whose
-        `_signed_distance` is the object's: |p| - half for a box; radial and axial gap
-        (third -inf) for a cylinder; |p| - radius (others -inf) for a sphere."""
-        half, code = self._boxes[2][obj], self._codes[obj]
-        q = np.abs(p) - half
-        c = np.flatnonzero(code == 1)
-        if c.size:
-            q[c, 0] = np.hypot(p[c, 0], p[c, 1]) - half[c, 0]
-            q[c, 1], q[c, 2] = q[c, 2], -np.inf
-        s = np.flatnonzero(code == 2)
-        if s.size:
-            q[s, 0] = np.sqrt(np.einsum("ki,ki->k", p[s], p[s])) - half[s, 0]
-            q[s, 1:] = -np.inf
-        return q
-
-    def _local_gradients(self, p: np.ndarray, q: np.ndarray, obj: np.ndarray) -> np.ndarray:
-        """Unit gradients of the signed distance at local points p (N, 3) with gaps q of
-        objects `obj`: along the clamped gap outside, along the nearest face inside. Where
-        the gradient is not unique (a box's centre, a cylinder's axis) one of the candidate
-        directions is taken."""
-        out = np.maximum(q, 0.0)
-        inside = np.flatnonzero(~(out > 0).any(axis=1))
-        out[inside, np.argmax(q[inside], axis=1)] = 1.0
-        g = np.where(p >= 0.0, out, -out)  # boxes
-        code = self._codes[obj]
-        c = np.flatnonzero(code == 1)
-        if c.size:
-            rho = np.hypot(p[c, 0], p[c, 1])
-            radial = np.where(
-                rho[:, None] > 1e-12, p[c, :2] / np.maximum(rho, 1e-12)[:, None], [1.0, 0.0]
-            )
-            g[c, :2] = radial * out[c, 0, None]
-            g[c, 2] = np.where(p[c, 2] >= 0.0, out[c, 1], -out[c, 1])
-        s = np.flatnonzero(code == 2)
-        if s.size:
-            g[s] = p[s]
-        norm = np.sqrt(np.einsum("ki,ki->k", g, g))[:, None]
-        return np.where(norm > 1e-12, g / np.maximum(norm, 1e-12), [0.0, 0.0, 1.0])
-
-
-def _signed_distance(q: np.ndarray) -> np.ndarray:
-    """The signed distance from face gaps q (K, 3) (see Scene._face_gaps)."""
-    out = np.maximum(q, 0.0)
-    return np.sqrt(np.einsum("ki,ki->k", out, out)) + np.minimum(q.max(axis=1), 0.0)
 
 
 def parse_scene(spec, name: str = "") -> Scene:
