@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from . import chain
 from .errors import PlanningInputError
 
 ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
@@ -124,73 +125,39 @@ class Robot:
         return out
 
     @cached_property
-    def _joint_motions(self) -> list[tuple[int, int, np.ndarray, np.ndarray, str, np.ndarray]]:
-        """Per joint: its configuration index, parent, fixed placement (R0, p0), kind ("R"
-        revolute, "P" prismatic) and unit axis."""
-        out = []
-        for j in range(1, self.model.njoints):
+    def _chain(self) -> tuple[np.ndarray, ...]:
+        """The model's joints as arrays for `chain.placements`: configuration index,
+        parent, fixed placement (R0, p0), kind and unit axis (index 0: the world)."""
+        nj = self.model.njoints
+        iq, parent, kind = np.zeros(nj, np.int64), np.zeros(nj, np.int64), np.zeros(nj, np.int64)
+        R0, p0, axis = np.tile(np.eye(3), (nj, 1, 1)), np.zeros((nj, 3)), np.zeros((nj, 3))
+        for j in range(1, nj):
             joint = self.model.joints[j]
             name = joint.shortname()
-            if name.endswith(("Unaligned",)):
-                axis = np.asarray(joint.extract().axis, dtype=float)
+            if name.endswith("Unaligned"):
+                axis[j] = np.asarray(joint.extract().axis, dtype=float)
             elif name[-1] in "XYZ" and name[-2] in "RP":
-                axis = np.eye(3)["XYZ".index(name[-1])]
+                axis[j] = np.eye(3)["XYZ".index(name[-1])]
             else:
                 raise NotImplementedError(f"batched kinematics does not handle {name}")
-            kind = "R" if "Revolute" in name or name[-2] == "R" else "P"
+            prismatic = not ("Revolute" in name or name[-2] == "R")
+            kind[j] = chain.PRISMATIC if prismatic else chain.REVOLUTE
+            iq[j], parent[j] = joint.idx_q, self.model.parents[j]
             M = self.model.jointPlacements[j]
-            out.append(
-                (
-                    joint.idx_q,
-                    self.model.parents[j],
-                    M.rotation.copy(),
-                    M.translation.copy(),
-                    kind,
-                    axis,
-                )
-            )
-        return out
+            R0[j], p0[j] = M.rotation, M.translation
+        return iq, parent, R0, p0, kind, axis
 
     def joint_placements(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World rotations (S, nj, 3, 3) and translations (S, nj, 3) of all joints.
-
-        The chain oMi[j] = oMi[parent] * jointPlacement[j] * motion(q_j) of pinocchio's
-        model, evaluated for all S configurations at once with numpy (pinocchio has no
-        batched call in Python); tests hold it to pinocchio's forwardKinematics. Stored
-        joint-major, so each step reads and writes contiguous (S, 3, 3) blocks.
-        """
+        """World rotations (S, nj, 3, 3) and translations (S, nj, 3) of all joints for S
+        arm configurations at once (`chain.placements`: pinocchio has no batched call)."""
         Qf = self.full_configuration(np.atleast_2d(Q))
-        S, nj = len(Qf), self.model.njoints
-        R = np.empty((nj, S, 3, 3))
-        p = np.empty((nj, S, 3))
-        R[0], p[0] = np.eye(3), 0.0
-        cos, sin = np.cos(Qf), np.sin(Qf)
-        for j, (iq, parent, R0, p0, kind, axis) in enumerate(self._joint_motions, start=1):
-            rows = R[parent].reshape(-1, 3)
-            A = (rows @ R0).reshape(S, 3, 3)  # oMi[parent] * jointPlacement
-            p[j] = (rows @ p0).reshape(S, 3) + p[parent]
-            if kind == "P":
-                R[j] = A
-                p[j] += Qf[:, iq, None] * (A @ axis)
-                continue
-            c, s_ = cos[:, iq, None], sin[:, iq, None]
-            k = int(np.argmax(np.abs(axis)))
-            if abs(axis[k]) == 1.0:  # about a frame axis: mix the other two columns
-                u, v = (k + 1) % 3, (k + 2) % 3
-                s_ = s_ * axis[k]
-                R[j, :, :, k] = A[:, :, k]
-                R[j, :, :, u] = c * A[:, :, u] + s_ * A[:, :, v]
-                R[j, :, :, v] = c * A[:, :, v] - s_ * A[:, :, u]
-            else:  # Rodrigues: A (I + s K + (1 - c) K^2), K = [axis]_x
-                K = np.cross(np.eye(3), axis)
-                R[j] = A + s_[..., None] * (A @ K) + (1.0 - c)[..., None] * (A @ (K @ K))
-        return R.transpose(1, 0, 2, 3), p.transpose(1, 0, 2)
+        return chain.placements(np.ascontiguousarray(Qf), *self._chain)
 
     @staticmethod
     def points(placements, joint: np.ndarray, local: np.ndarray) -> np.ndarray:
         """World positions (S, k, 3) of points `local` (k, 3) fixed to joints `joint`."""
         R, p = placements
-        return np.einsum("skij,kj->ski", R[:, joint], local) + p[:, joint]
+        return chain.points(R, p, np.asarray(joint, dtype=np.int64), np.asarray(local, dtype=float))
 
     def sphere_centers(self, Q: np.ndarray) -> np.ndarray:
         """World positions (S, M, 3) of all sphere centres for S arm configurations."""
