@@ -75,7 +75,7 @@ def _solve(name: str, problem, settings: dict):
         ms = MultiStartOptions(time_budget=settings.get("time_budget", 2.0))
         budget = settings.get("rrt_time", 2.0)
         result = plan_multistart(
-            problem, None, ms, extra_seeds=lambda p, runs: last_resort_seeds(p, runs, budget)
+            problem, None, ms, extra_seeds=lambda p: last_resort_seeds(p, budget)
         )
         seeds, kind = result.seeds_tried, result.seed_kind
     elif name == "chomp":

@@ -117,6 +117,8 @@ class WorkspaceCost:
         ends = np.stack([start, goal])
         d_ends = self._distances(robot.joint_placements(ends))[0]
         self.tolerated = np.maximum(-d_ends, 0.0)  # (2, K)
+        # how far the body spheres are from the scene at start and goal (m)
+        self.end_clearance = d_ends[:, : len(robot.spheres)].min(axis=1, initial=np.inf)
 
     def _distances(self, placements):
         """Distances, directions, first and second sphere of every term: (S, K) arrays."""

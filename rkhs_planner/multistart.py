@@ -158,17 +158,16 @@ def plan_multistart(
     problem: Problem,
     options: PlannerOptions | None = None,
     multistart: MultiStartOptions | None = None,
-    extra_seeds: Callable[[Planner, list[Run]], Iterable[tuple[str, KernelTrajectory]]]
-    | None = None,
+    extra_seeds: Callable[[Planner], Iterable[tuple[str, KernelTrajectory]]] | None = None,
 ) -> PlanResult:
     """Share iterations among many seeds, first come first served, until one passes the
     dense check.
 
     First round: the straight line, approach seeds and random via-point seeds in
     `seed_order` (least penetrating first, length-weighted), `quantum` iterations each
-    while `explore_share` of the time budget lasts; `extra_seeds(planner, runs)` (given
-    the runs so far), (kind, trajectory) pairs of paths found otherwise
-    (`last_resort_seeds`), each anchored, come after the first `sampling_after`. A seed
+    while `explore_share` of the time budget lasts; `extra_seeds(planner)`, (kind,
+    trajectory) pairs of paths found otherwise (`last_resort_seeds`), each anchored, come
+    after the first `sampling_after`. A seed
     that clears at all clears within a few iterations; one that does not is usually stuck
     in a local minimum, so later rounds continue only the `keep` runs of lowest obstacle
     cost, doubling their iterations each round, until the budget is spent. The extra
@@ -207,7 +206,7 @@ def plan_multistart(
         if extra_seeds is None:
             return False
         if last_resorts is None:
-            last_resorts = iter(extra_seeds(planner, [r for _, r in tried]))
+            last_resorts = iter(extra_seeds(planner))
         t = time.perf_counter()
         found = any(
             attempt(kind, planner.start(traj, anchored=True), ms.quantum)
@@ -251,27 +250,18 @@ def plan_multistart(
     return result
 
 
-def waypoint_seeds(
-    planner: Planner, iterations: Sequence[int] = (200,), between: Callable[[], Iterable] = tuple
-) -> Iterator[tuple[str, KernelTrajectory]]:
+def waypoint_seeds(planner: Planner, iterations: int = 200) -> list[tuple[str, KernelTrajectory]]:
     """CHOMP's path, as a seed in this planner's kernel: the same optimizer with the waypoint
     kernel (`chomp_options`), whose covariant steps move every waypoint at once and make
-    the fine corrections near a tight grasp that a Gaussian of width 0.1 cannot. CHOMP runs
-    in stages up to each of `iterations`; the path is yielded once it passes the dense
-    check, and the seeds of `between()` are yielded after every stage but the last (one
-    CHOMP run, resumed, serves both a quick look and a long one)."""
+    the fine corrections near a tight grasp that a Gaussian of width 0.1 cannot. Empty
+    unless CHOMP's trajectory passes the dense check within `iterations`."""
     from .sampling import kernel_seed
 
-    chomp = Planner(planner.problem, chomp_options())
-    run = chomp.start()
-    for k, n in enumerate(iterations):
-        if run.status == "running":
-            chomp.advance(run, n - run.nit)
-            if run.status == "success":
-                q = run.traj.sample(64)[1]
-                yield "CHOMP path", kernel_seed(planner.problem, q, planner.kernel)
-        if k < len(iterations) - 1:
-            yield from between()
+    result = Planner(planner.problem, chomp_options(max_iterations=iterations)).optimize()
+    if not result.success:
+        return []
+    _, q = result.trajectory.sample(64)
+    return [("CHOMP path", kernel_seed(planner.problem, q, planner.kernel))]
 
 
 def approach_path_seeds(
@@ -309,27 +299,19 @@ def approach_path_seeds(
         yield "approach path", kernel_seed(problem, path, planner.kernel)
 
 
-def _collides_late(runs: Sequence[Run]) -> bool:
-    """Whether the runs so far are held up near the goal: the median time of their deepest
-    sphere penetration lies in the second half."""
-    times = [
-        r.costs.t[np.argmin(r.costs.distance.min(axis=1))] for r in runs if r.costs is not None
-    ]
-    return bool(times) and float(np.median(times)) >= 0.5
-
-
-def last_resort_seeds(planner: Planner, runs: Sequence[Run] = (), rrt_time: float = 2.0):
-    """(kind, trajectory) seeds for when the runs so far have failed: CHOMP's path if found
-    within 40 iterations; a path through a backed-off goal (`approach_path_seeds`) if the
-    runs are held up near the goal; CHOMP's path within 200; then RRT-Connect's (searched
-    for up to `rrt_time` s, none if 0). A generator, so each is only computed if the one
-    before did not solve. Pass as `plan_multistart(..., extra_seeds=last_resort_seeds)`."""
+def last_resort_seeds(planner: Planner, rrt_time: float = 2.0, roomier: float = 0.05):
+    """(kind, trajectory) seeds for when the planner's own have failed: a path through a
+    backed-off goal (`approach_path_seeds`) if the goal is the tight end (the start's body
+    spheres are at least `roomier` m farther from the scene), CHOMP's path, then
+    RRT-Connect's (searched for up to `rrt_time` s, none if 0). A generator, so each is
+    only computed if the one before did not solve. Pass as
+    `plan_multistart(..., extra_seeds=last_resort_seeds)`."""
     from .sampling import kernel_seed, rrt_connect
 
-    late = _collides_late(runs)
-    yield from waypoint_seeds(
-        planner, (40, 200), lambda: approach_path_seeds(planner) if late else ()
-    )
+    start, goal = planner.workspace.end_clearance
+    if start >= goal + roomier:
+        yield from approach_path_seeds(planner)
+    yield from waypoint_seeds(planner)
     if rrt_time > 0:
         found = rrt_connect(planner.problem, time_limit=rrt_time, checker=planner.checker)
         if found.solved:

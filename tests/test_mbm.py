@@ -62,7 +62,7 @@ def test_chomp_path_becomes_a_seed_in_the_planners_kernel():
     starts and ends where the problem does; the multi-start then anchors it."""
     problem = load_problem()
     planner = Planner(problem)
-    [(kind, seed)] = list(waypoint_seeds(planner))
+    [(kind, seed)] = waypoint_seeds(planner)
     assert kind == "CHOMP path" and seed.kernel is planner.kernel
     ends = seed(np.array([0.0, 1.0]))
     assert np.allclose(ends, np.stack([problem.start, problem.goal]), atol=1e-6)
