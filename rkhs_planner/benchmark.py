@@ -17,7 +17,7 @@ import numpy as np
 
 from .api import load_problem
 from .errors import PlanningInputError
-from .multistart import MultiStartOptions, last_resort_seeds, plan_multistart
+from .multistart import RRT_TIME, MultiStartOptions, last_resort_seeds, plan_multistart
 from .optimizer import chomp_options, plan
 from .progress import progress
 from .trajectory import waypoint_smoothness
@@ -73,7 +73,7 @@ def _solve(name: str, problem, settings: dict):
     clearance)."""
     if name == "rkhs":
         ms = MultiStartOptions(time_budget=settings.get("time_budget", 2.0))
-        budget = settings.get("rrt_time", 2.0)
+        budget = settings.get("rrt_time", RRT_TIME)
         result = plan_multistart(
             problem, None, ms, extra_seeds=lambda p: last_resort_seeds(p, budget)
         )
@@ -84,7 +84,7 @@ def _solve(name: str, problem, settings: dict):
     elif name == "rrtconnect":
         from .sampling import rrt_connect
 
-        found = rrt_connect(problem, time_limit=settings.get("rrt_time", 2.0) * 5)
+        found = rrt_connect(problem, time_limit=settings.get("rrt_time", RRT_TIME))
         result = found.to_plan_result()
         seeds, kind = 1, ""
     else:

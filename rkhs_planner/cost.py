@@ -163,11 +163,23 @@ class WorkspaceCost:
     def gradient(self, samples: CostSamples, s: int, terms, q: np.ndarray, data) -> np.ndarray:
         """Joint-space gradient sum_k dc_k J_k^T grad d_k of the terms at sample s."""
         terms = np.atleast_1d(terms)
-        a, b = samples.first[s, terms], samples.second[s, terms]
-        w = samples.dcost[s, terms, None] * samples.direction[s, terms]  # (k, 3)
-        other = b >= 0  # a self term: the second sphere moves the other way
-        J = self.robot.sphere_jacobians(q, np.concatenate([a, b[other]]), data)
-        return np.einsum("kij,ki->j", J, np.concatenate([w, -w[other]]))
+        return self.gradients(samples, np.full(terms.size, s), terms, q[None], data).sum(axis=0)
+
+    def gradients(
+        self, samples: CostSamples, rows: np.ndarray, terms: np.ndarray, Q: np.ndarray, data
+    ) -> np.ndarray:
+        """Joint-space gradients dc J^T grad d (k, D) of term terms[i] at sample rows[i],
+        where the arm is at Q[i] (Q may hold a single configuration for all)."""
+        a, b = samples.first[rows, terms], samples.second[rows, terms]
+        w = samples.dcost[rows, terms, None] * samples.direction[rows, terms]  # (k, 3)
+        other = np.flatnonzero(b >= 0)  # self terms: the second sphere moves the other way
+        at = np.broadcast_to(Q, (rows.size, Q.shape[-1]))
+        J = self.robot.sphere_jacobians_at(
+            np.concatenate([at, at[other]]), np.concatenate([a, b[other]]), data
+        )
+        g = np.einsum("kij,ki->kj", J[: rows.size], w)
+        np.subtract.at(g, other, np.einsum("kij,ki->kj", J[rows.size :], w[other]))
+        return g
 
 
 def path_cost(workspace: WorkspaceCost, trajectory, n: int = 100) -> float:

@@ -20,6 +20,8 @@ from .problem import Problem
 from .result import PlanResult
 from .trajectory import KernelTrajectory
 
+RRT_TIME = 10.0  # RRT-Connect's time limit as the last resort, as when it plans alone (s)
+
 
 @dataclass(frozen=True)
 class MultiStartOptions:
@@ -299,7 +301,7 @@ def approach_path_seeds(
         yield "approach path", kernel_seed(problem, path, planner.kernel)
 
 
-def last_resort_seeds(planner: Planner, rrt_time: float = 2.0, roomier: float = 0.05):
+def last_resort_seeds(planner: Planner, rrt_time: float = RRT_TIME, roomier: float = 0.05):
     """(kind, trajectory) seeds for when the planner's own have failed: a path through a
     backed-off goal (`approach_path_seeds`) if the goal is the tight end (the start's body
     spheres are at least `roomier` m farther from the scene), CHOMP's path, then

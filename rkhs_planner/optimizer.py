@@ -439,11 +439,20 @@ class Planner:
         if options.cost == "max":
             points = run.points
             grad_times = t[points.sample]
-            grads = np.empty((points.sample.size, robot.dof))
-            for k, (s, m) in enumerate(zip(points.sample, points.body, strict=True)):
-                terms = np.flatnonzero(costs.cost[s] > 0) if options.body_points == "all" else m
-                grads[k] = workspace.gradient(costs, s, terms, Q[s], data)
-                run.support_points.append((float(t[s]), int(costs.first[s, m])))
+            if options.body_points == "all":
+                grads = np.array(
+                    [
+                        workspace.gradient(costs, s, np.flatnonzero(costs.cost[s] > 0), Q[s], data)
+                        for s in points.sample
+                    ]
+                ).reshape(-1, robot.dof)
+            else:
+                rows = points.sample
+                grads = workspace.gradients(costs, rows, points.body, Q[rows], data)
+            run.support_points += [
+                (float(t[s]), int(costs.first[s, m]))
+                for s, m in zip(points.sample, points.body, strict=True)
+            ]
         elif options.cost == "quadrature":
             grad_times = self.cost_times
             grads = np.zeros((run.rows.size, robot.dof))

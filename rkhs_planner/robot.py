@@ -180,21 +180,32 @@ class Robot:
         return np.array(joint), np.array(centre), np.array(radius)
 
     def sphere_jacobians(self, q: np.ndarray, index: np.ndarray, data: RobotData) -> np.ndarray:
-        """Positional Jacobians (k, 3, 7) of spheres `index` at one arm configuration q.
+        """Positional Jacobians (k, 3, 7) of spheres `index` at one arm configuration q."""
+        index = np.atleast_1d(index)
+        return self.sphere_jacobians_at(np.broadcast_to(q, (index.size, self.dof)), index, data)
+
+    def sphere_jacobians_at(self, Q: np.ndarray, index: np.ndarray, data: RobotData) -> np.ndarray:
+        """Positional Jacobians (k, 3, 7) of sphere index[i] at arm configuration Q[i].
 
         The Jacobian of a point p fixed to joint j is J_v - [p - o_j]_x J_w with both
-        parts taken in the world-aligned frame at the joint origin o_j.
+        parts taken in the world-aligned frame at the joint origin o_j. Pinocchio's joint
+        Jacobians are computed once per run of equal configurations.
         """
         index = np.atleast_1d(index)
-        pin.computeJointJacobians(self.model, data.data, self.full_configuration(q))
         joints = self.spheres.joint[index]
-        out = np.empty((len(index), 3, self.dof))
-        for j in set(joints.tolist()):
-            J = pin.getJointJacobian(self.model, data.data, j, pin.LOCAL_WORLD_ALIGNED)
-            rows = joints == j
-            r = self.spheres.center[index[rows]] @ data.data.oMi[j].rotation.T  # (k, 3)
-            out[rows] = J[None, :3, : self.dof] - _cross_columns(r, J[3:, : self.dof])
-        return out
+        J = np.empty((index.size, 6, self.dof))
+        rotation = np.empty((index.size, 3, 3))
+        last = None
+        for i, (q, j) in enumerate(zip(Q, joints.tolist(), strict=True)):
+            if last is None or not np.array_equal(q, last):
+                pin.computeJointJacobians(self.model, data.data, self.full_configuration(q))
+                last = q
+            J[i] = pin.getJointJacobian(self.model, data.data, j, pin.LOCAL_WORLD_ALIGNED)[
+                :, : self.dof
+            ]
+            rotation[i] = data.data.oMi[j].rotation
+        r = np.matmul(rotation, self.spheres.center[index, :, None])[:, :, 0]  # (k, 3)
+        return J[:, :3] - np.matmul((r @ _SKEW).reshape(-1, 3, 3), J[:, 3:])
 
     @cached_property
     def sphere_links(self) -> tuple[tuple[str, ...], np.ndarray]:
@@ -308,11 +319,6 @@ _LEVI_CIVITA = np.zeros((3, 3, 3))
 _LEVI_CIVITA[[0, 1, 2], [1, 2, 0], [2, 0, 1]] = 1.0
 _LEVI_CIVITA[[0, 2, 1], [2, 1, 0], [1, 0, 2]] = -1.0
 _SKEW = _LEVI_CIVITA.transpose(1, 0, 2).reshape(3, 9)  # r @ _SKEW -> [r]_x, flattened
-
-
-def _cross_columns(r: np.ndarray, W: np.ndarray) -> np.ndarray:
-    """r_k x W[:, i] for every row r_k of r (k, 3) and column of W (3, n): (k, 3, n)."""
-    return (r @ _SKEW).reshape(-1, 3, 3) @ W
 
 
 def _self_collision_pairs(collision_model: pin.GeometryModel, srdf_path: str, model: pin.Model):

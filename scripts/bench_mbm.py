@@ -17,6 +17,7 @@ from pathlib import Path
 
 from rkhs_planner.benchmark import PLANNERS, find_problems, plot_times, run, summary, write_csv
 from rkhs_planner.errors import PlanningInputError
+from rkhs_planner.multistart import RRT_TIME
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -29,7 +30,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scheduler", default=None, help="Dask scheduler address")
     p.add_argument("--limit", type=int, default=None, help="first N problems per class")
     p.add_argument("--time-budget", type=float, default=2.0, help="rkhs multi-start budget (s)")
-    p.add_argument("--rrt-time", type=float, default=2.0, help="RRT-Connect seed budget (s)")
+    p.add_argument(
+        "--rrt-time",
+        type=float,
+        default=RRT_TIME,
+        help="RRT-Connect's time limit, as a planner and as rkhs's last-resort seed (s)",
+    )
     args = p.parse_args(argv)
     planners = [x.strip() for x in args.planners.split(",") if x.strip()]
     try:
