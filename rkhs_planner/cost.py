@@ -75,6 +75,7 @@ class CostSamples:
 def closest_sphere_pairs(C, r, ia, ib, start, rows, groups):
     """For each (sample, link-pair group), the closest sphere pair: distance, direction,
     sphere-pair index. Groups are runs of (ia, ib) beginning at `start`."""
+    rows, groups = (np.ascontiguousarray(x, dtype=np.int64) for x in (rows, groups))
     return sdf.closest_pairs(np.ascontiguousarray(C, dtype=float), r, ia, ib, start, rows, groups)
 
 
@@ -221,26 +222,25 @@ def chomp_gradient(
     """
     M = len(workspace.robot.spheres)
     out = np.zeros((len(rows), Q.shape[1]))
-    for k, s in enumerate(rows):
-        terms = np.flatnonzero(samples.cost[s] > 0.0)
-        if not terms.size:
-            continue
-        scene_terms = terms[terms < M]
-        self_terms = terms[terms >= M]
-        if scene_terms.size:
-            J = workspace.robot.sphere_jacobians(Q[k], scene_terms, data)  # (n, 3, D)
-            v = J @ dQ[k]
-            speed = np.maximum(np.linalg.norm(v, axis=1), 1e-9)
-            vh = v / speed[:, None]
-            grad_c = samples.dcost[s, scene_terms, None] * samples.direction[s, scene_terms]
-            a = ddX[k, scene_terms]
+    k, term = np.nonzero(samples.cost[rows] > 0.0)  # (waypoint, term) pairs in collision
+    scene = term < M
+    kk, tt = k[scene], term[scene]
+    if kk.size:
+        s = rows[kk]
+        J = workspace.robot.sphere_jacobians_at(Q[kk], tt, data)  # (n, 3, D)
+        v = np.matmul(J, dQ[kk, :, None])[:, :, 0]
+        speed = np.maximum(np.linalg.norm(v, axis=1), 1e-9)[:, None]
+        vh = v / speed
 
-            def along(x, vh=vh):
-                return x - np.sum(x * vh, axis=1, keepdims=True) * vh
+        def along(x):
+            return x - np.sum(x * vh, axis=1, keepdims=True) * vh
 
-            kappa = along(a) / speed[:, None] ** 2
-            gx = speed[:, None] * (along(grad_c) - samples.cost[s, scene_terms, None] * kappa)
-            out[k] += np.einsum("nij,ni->j", J, gx)
-        if self_terms.size:
-            out[k] += np.linalg.norm(dQ[k]) * workspace.gradient(samples, s, self_terms, Q[k], data)
+        grad_c = samples.dcost[s, tt, None] * samples.direction[s, tt]
+        kappa = along(ddX[kk, tt]) / speed**2
+        gx = speed * (along(grad_c) - samples.cost[s, tt, None] * kappa)
+        np.add.at(out, kk, np.einsum("nij,ni->nj", J, gx))
+    kk, tt = k[~scene], term[~scene]
+    if kk.size:
+        g = workspace.gradients(samples, rows[kk], tt, Q[kk], data)
+        np.add.at(out, kk, np.linalg.norm(dQ[kk], axis=1)[:, None] * g)
     return weight * out

@@ -195,11 +195,12 @@ class Robot:
         joints = self.spheres.joint[index]
         J = np.empty((index.size, 6, self.dof))
         rotation = np.empty((index.size, 3, 3))
-        last = None
-        for i, (q, j) in enumerate(zip(Q, joints.tolist(), strict=True)):
-            if last is None or not np.array_equal(q, last):
-                pin.computeJointJacobians(self.model, data.data, self.full_configuration(q))
-                last = q
+        Qf = self.full_configuration(Q)
+        new = np.ones(index.size, bool)
+        new[1:] = np.any(Qf[1:] != Qf[:-1], axis=1)
+        for i, (fresh, j) in enumerate(zip(new.tolist(), joints.tolist(), strict=True)):
+            if fresh:
+                pin.computeJointJacobians(self.model, data.data, Qf[i])
             J[i] = pin.getJointJacobian(self.model, data.data, j, pin.LOCAL_WORLD_ALIGNED)[
                 :, : self.dof
             ]

@@ -7,8 +7,12 @@ import pytest
 from rkhs_planner import PlanningInputError, load_problem
 from rkhs_planner.multistart import (
     MultiStartOptions,
+    approach_path_seeds,
+    approach_seeds,
     plan_multistart,
     random_seeds,
+    seed_order,
+    seed_scores,
     waypoint_seeds,
 )
 from rkhs_planner.optimizer import Planner
@@ -81,3 +85,36 @@ def test_cli_multistart_solves_an_mbm_problem_the_straight_line_does_not(mbm_dir
     assert main([*files, "--finger", "0.065", "--out", out, "--multistart"]) == 0
     text = capsys.readouterr().out
     assert "status: success" in text and "seed: " in text and "(1 tried)" not in text
+
+
+def test_seed_order_scores_lazily_but_orders_as_if_all_were_scored(mbm_dir):
+    cls = mbm_dir / "box"
+    problem = load_problem(cls / "scene0003.yaml", cls / "request0003.yaml", finger=0.065)
+    planner = Planner(problem)
+    ms = MultiStartOptions(score_batch=5)
+    seeds = [planner.straight(), *approach_seeds(planner), *random_seeds(planner, ms)]
+    t = np.linspace(0.0, 1.0, ms.score_samples)
+    length = np.array([np.linalg.norm(np.diff(s(t), axis=0), axis=1).sum() for s in seeds])
+    excess = length / np.linalg.norm(problem.goal - problem.start) - 1.0
+    key = seed_scores(planner, seeds, t.size) + ms.length_weight * np.maximum(excess, 0.0)
+    order = list(seed_order(planner, seeds, ms))
+    assert sorted(order) == list(range(len(seeds)))
+    assert np.all(np.diff(key[order]) >= -1e-12)  # by key, lowest first
+    assert key[order[0]] < key[0]  # here a bent seed beats the straight line
+
+
+def test_tight_shelf_goal_is_entered_through_its_backed_off_pose(mbm_dir):
+    """bookshelf_small/request0006: no via-point seed and no CHOMP run reaches this grasp;
+    planning to the pose 6 cm back along the hand's axis and joining the straight approach
+    does, and the optimizer passes the joined path at once."""
+    cls = mbm_dir / "bookshelf_small"
+    problem = load_problem(cls / "scene0006.yaml", cls / "request0006.yaml", finger=0.065)
+    planner = Planner(problem)
+    start, goal = planner.workspace.end_clearance
+    assert start > goal + 0.05  # the goal is the tight end
+    kind, seed = next(approach_path_seeds(planner))
+    run = planner.advance(planner.start(seed, anchored=True), 15)
+    assert kind == "approach path" and run.status == "success"
+    pre = problem.robot.retreat(problem.goal, 0.06)
+    _, q = seed.sample(400)
+    assert np.abs(q - pre).max(axis=1).min() < 0.05  # it does pass the backed-off pose
