@@ -157,28 +157,59 @@ def project_all(
     return out
 
 
-def constrain(traj: KernelTrajectory, lower, upper, margin: float) -> KernelTrajectory:
+@dataclass(frozen=True)
+class LimitTargets:
+    """What `constrain` holds a problem's trajectories to, computed once: a fine grid of
+    interior times, the joint targets there (the limits less the margin, ramped near a
+    start or goal on its limit), how far past them a sample may lie, and the
+    minimum-norm solve for the 2 D endpoint equalities (their Gram matrix is fixed)."""
+
+    grid: np.ndarray  # (G,)
+    hi: np.ndarray  # (G, D)
+    lo: np.ndarray
+    tol_hi: np.ndarray
+    tol_lo: np.ndarray
+    ends: np.ndarray  # (2 D, 2 D) pseudo-inverse of the endpoint Gram matrix
+
+
+def limit_targets(traj: KernelTrajectory, lower, upper, margin: float) -> LimitTargets:
+    """The targets of `constrain` for trajectories with traj's start, goal and kernel."""
+    grid = np.linspace(0.0, 1.0, LIMIT_CHECK_SAMPLES)[1:-1]  # the ends are equalities
+    hi = upper - margin * _room(grid, upper - traj.start, upper - traj.goal, margin)
+    lo = lower + margin * _room(grid, traj.start - lower, traj.goal - lower, margin)
+    ends = np.linalg.pinv(traj.kernel.gram(np.array([0.0, 1.0]), np.array([0.0, 1.0])))
+    return LimitTargets(
+        grid,
+        hi,
+        lo,
+        np.maximum(0.5 * (upper - hi), LIMIT_TOL),
+        np.maximum(0.5 * (lo - lower), LIMIT_TOL),
+        ends,
+    )
+
+
+def constrain(
+    traj: KernelTrajectory, lower, upper, margin: float, targets: LimitTargets | None = None
+) -> KernelTrajectory:
     """Restore start and goal exactly and bring joint-limit violations back inside.
 
     Active set: the worst time of each run of violation per joint is held at the limit
     less `margin` (less only what a start or goal closer to its limit leaves, growing to
     the full margin within LIMIT_RAMP of it) together with the 2 D endpoint equalities;
     repeated until no sample of a fine grid is more than half its margin past its target,
-    or a few rounds have passed.
+    or a few rounds have passed. `targets` (`limit_targets`) saves recomputing them.
     """
     D = traj.dim
-    grid = np.linspace(0.0, 1.0, LIMIT_CHECK_SAMPLES)[1:-1]  # the ends are equalities
-    hi = upper - margin * _room(grid, upper - traj.start, upper - traj.goal, margin)
-    lo = lower + margin * _room(grid, traj.start - lower, traj.goal - lower, margin)
-    tol_hi, tol_lo = (
-        np.maximum(0.5 * (upper - hi), LIMIT_TOL),
-        np.maximum(0.5 * (lo - lower), LIMIT_TOL),
-    )
+    tg = targets or limit_targets(traj, lower, upper, margin)
+    grid, hi, lo, tol_hi, tol_lo = tg.grid, tg.hi, tg.lo, tg.tol_hi, tg.tol_lo
     t_act = np.repeat([0.0, 1.0], D)
     j_act = np.tile(np.arange(D), 2)
     v_act = np.concatenate([traj.start, traj.goal])
-    for _ in range(8):
-        traj = project(traj, t_act, j_act, v_act)
+    ends = np.array([0.0, 1.0])
+    traj = traj.added(ends, (tg.ends @ (v_act - traj(ends).reshape(-1))).reshape(2, D))
+    for round_ in range(8):
+        if round_:
+            traj = project(traj, t_act, j_act, v_act)
         Q = traj(grid)
         over, under = Q - hi, lo - Q
         viol = np.maximum(over, under)
@@ -272,6 +303,7 @@ class Planner:
             if not free:
                 raise PlanningInputError(f"{what} configuration is in collision ({pair})")
         self.kernel = make_kernel(problem, options)
+        self.limits = limit_targets(self.straight(), robot.lower, robot.upper, options.limit_margin)
         self.workspace = WorkspaceCost(
             robot, scene, problem.start, problem.goal, options.margin, options.endpoint_ramp
         )
@@ -315,7 +347,7 @@ class Planner:
         traj = self.straight()
         if seed is not None:  # a seed fitted elsewhere may pass a limit its path only touched
             robot = self.problem.robot
-            traj = constrain(seed, robot.lower, robot.upper, self.options.limit_margin)
+            traj = constrain(seed, robot.lower, robot.upper, self.options.limit_margin, self.limits)
         return Run(traj, prior=traj if anchored else None)
 
     def optimize(
@@ -494,7 +526,7 @@ class Planner:
         if run.prior is not None:
             traj = traj.added(run.prior.times, beta / lam * run.prior.coeffs)
         traj = traj.added(grad_times, -grads / lam)
-        run.traj = constrain(traj, robot.lower, robot.upper, options.limit_margin)
+        run.traj = constrain(traj, robot.lower, robot.upper, options.limit_margin, self.limits)
         run.nit += 1
         run.clock.lap("update")
 
