@@ -5,20 +5,31 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit, vectorize
 
 from . import sdf
 
 
+@vectorize(["float64(float64, float64)"], cache=True)
+def _hinge_cost(d, eps):
+    if d < 0.0:
+        return -d + 0.5 * eps
+    return (d - eps) ** 2 / (2.0 * eps) if d < eps else 0.0
+
+
+@vectorize(["float64(float64, float64)"], cache=True)
+def _hinge_slope(d, eps):
+    if d < 0.0:
+        return -1.0
+    return (d - eps) / eps if d < eps else 0.0
+
+
 def hinge(d: np.ndarray, eps) -> tuple[np.ndarray, np.ndarray]:
-    """CHOMP's smooth hinge and its derivative dc/dd.
+    """CHOMP's smooth hinge and its derivative dc/dd (elementwise, eps broadcast to d).
 
     c = -d + eps/2 inside (d < 0), (d - eps)^2 / (2 eps) within the margin, 0 beyond eps.
     """
-    d = np.asarray(d, dtype=float)
-    eps = np.broadcast_to(np.asarray(eps, dtype=float), d.shape)
-    c = np.where(d < 0.0, -d + 0.5 * eps, np.where(d < eps, (d - eps) ** 2 / (2.0 * eps), 0.0))
-    dc = np.where(d < 0.0, -1.0, np.where(d < eps, (d - eps) / eps, 0.0))
-    return c, dc
+    return _hinge_cost(d, eps), _hinge_slope(d, eps)
 
 
 @dataclass(frozen=True)
@@ -34,16 +45,24 @@ class MaxPoints:
 def max_points(cost: np.ndarray, n_sections: int) -> MaxPoints:
     """One max-violation point per section of the time samples (rows of `cost`)."""
     S = cost.shape[0]
-    edges = np.linspace(0, S, min(n_sections, S) + 1).round().astype(int)
-    samples, bodies, values = [], [], []
-    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
-        block = cost[lo:hi]
-        s, m = np.unravel_index(np.argmax(block), block.shape)
-        if block[s, m] > 0.0:
-            samples.append(lo + s)
-            bodies.append(m)
-            values.append(block[s, m])
-    return MaxPoints(np.array(samples, dtype=int), np.array(bodies, dtype=int), np.array(values))
+    edges = np.linspace(0, S, min(n_sections, S) + 1).round().astype(np.int64)
+    sample, body, value = _section_maxima(np.ascontiguousarray(cost, dtype=float), edges)
+    keep = value > 0.0
+    return MaxPoints(sample[keep], body[keep], value[keep])
+
+
+@njit(cache=True)
+def _section_maxima(cost, edges):
+    """Row, column and value of the largest entry (the first of ties) of each block of rows
+    edges[i] .. edges[i + 1] - 1."""
+    n = edges.size - 1
+    sample, body, value = np.zeros(n, np.int64), np.zeros(n, np.int64), np.full(n, -np.inf)
+    for i in range(n):
+        for s in range(edges[i], edges[i + 1]):
+            for m in range(cost.shape[1]):
+                if cost[s, m] > value[i]:
+                    sample[i], body[i], value[i] = s, m, cost[s, m]
+    return sample, body, value
 
 
 @dataclass(frozen=True)

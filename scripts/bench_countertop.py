@@ -5,9 +5,10 @@
 Per problem: median planning time over the runs (all runs side by side in this one
 process), iterations, minimum clearance, smoothness (the waypoint-space acceleration norm),
 and how many states of the straight line collide. Then one plan's time broken down by
-phase, and the time per iteration against what pinocchio's and coal's calls alone take
-for the same samples (forward kinematics of every sample, coal distances for the same
-candidate sphere-object pairs, joint Jacobians at the max points).
+phase, and the time per iteration (median over the runs) against what pinocchio's and
+coal's calls alone take for the same samples, median of 5 repeats (forward kinematics of
+every sample, coal distances for the same candidate sphere-object pairs, joint Jacobians
+at the max points).
 """
 
 from __future__ import annotations
@@ -58,8 +59,9 @@ def raw_call_time(problem, trajectories, options: PlannerOptions, repeats: int =
         C = robot.sphere_centers(Q[:, : robot.dof])
         bound = scene.box_distances(C) - r[:, None]
         work.append((Q, C, list(zip(*np.nonzero(bound < options.margin), strict=True))))
-    start = time.perf_counter()
+    times = []
     for _ in range(repeats):
+        start = time.perf_counter()
         for Q, C, pairs in work:
             for q in Q:
                 pin.forwardKinematics(robot.model, data.data, q)
@@ -69,7 +71,8 @@ def raw_call_time(problem, trajectories, options: PlannerOptions, repeats: int =
                 coal.distance(spheres[m], probe, scene.objects[o].geometry, tfs[o], req, res)
             for q in Q[: options.n_sections]:
                 pin.computeJointJacobians(robot.model, data.data, q)
-    return (time.perf_counter() - start) / repeats
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
 
 
 def recorded_plan(problem, options):
@@ -121,10 +124,12 @@ def main() -> None:
     print("\n## Time per iteration against pinocchio and coal alone (ms)\n")
     print("| problem | iterations | per iteration | pinocchio + coal calls alone | ratio |")
     print("|---|---|---|---|---|")
+    loop = ("kinematics", "distance", "jacobian", "update")
     for problem in progress(problems, "raw calls"):
         r, seen = recorded_plan(problem, options)
-        loop = sum(r.timings.get(k, 0.0) for k in ("kinematics", "distance", "jacobian", "update"))
-        per_it = loop / max(r.nit, 1)
+        per_it = statistics.median(
+            sum(x.timings.get(k, 0.0) for k in loop) / max(x.nit, 1) for x in runs[problem.name]
+        )
         raw = raw_call_time(problem, seen, options) / max(len(seen), 1)
         print(
             f"| {problem.name} | {r.nit} | {1e3 * per_it:.2f} | {1e3 * raw:.2f} "
