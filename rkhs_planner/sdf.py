@@ -181,3 +181,39 @@ def closest_pairs(C, r, ia, ib, start, rows, groups):
             direction[k, j] = (C[s, a, j] - C[s, b, j]) / length
         gap[k], best[k] = low, arg
     return gap, direction, best
+
+
+@njit(cache=True)
+def link_bounds(C, r, L, radius, run_start, run_size, R, t_local, half, code, near):
+    """Lower bounds (S, links, objects) on each link's distance to each object: the
+    distance of the link's ball (centres L, radii `radius`) to the object's bounding box,
+    and where that is below `near`, the smallest signed distance of the link's own spheres
+    (centres C (S, M, 3), radii r) to the object itself."""
+    S, n_links, n_obj = L.shape[0], L.shape[1], R.shape[0]
+    out = np.empty((S, n_links, n_obj))
+    p, q = np.empty(3), np.empty(3)
+    for s in range(S):
+        for k in range(n_links):
+            for o in range(n_obj):
+                gap = 0.0
+                for j in range(3):
+                    e = (
+                        abs(
+                            L[s, k, 0] * R[o, 0, j]
+                            + L[s, k, 1] * R[o, 1, j]
+                            + L[s, k, 2] * R[o, 2, j]
+                            - t_local[o, j]
+                        )
+                        - half[o, j]
+                    )
+                    if e > 0.0:
+                        gap += e * e
+                bound = math.sqrt(gap) - radius[k]
+                if bound < near:
+                    bound = np.inf
+                    for m in range(run_start[k], run_start[k] + run_size[k]):
+                        _local(C[s], m, R, t_local, o, p)
+                        _face_gaps(p, half[o], code[o], q)
+                        bound = min(bound, _signed(q) - r[m])
+                out[s, k, o] = bound
+    return out

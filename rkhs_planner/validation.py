@@ -16,6 +16,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from . import sdf
 from .cost import closest_sphere_pairs
 from .robot import Robot
 from .scene import Scene
@@ -103,13 +104,11 @@ class CollisionChecker:
         pad = spheres.padding
         scene = ~self.is_self
         if scene.any():
-            per_link = self.scene.box_distances(L) - radius[:, None]  # (S, links, O)
             start, size = robot.sphere_runs
-            for link, (lo, hi) in enumerate(zip(start, start + size, strict=True)):
-                rows = np.flatnonzero((per_link[:, link] < near).any(axis=1))
-                if rows.size:
-                    gap = self.scene.box_distances(C[rows, lo:hi]) - r[lo:hi, None]
-                    per_link[rows, link] = gap.min(axis=1)
+            sc = self.scene
+            per_link = sdf.link_bounds(
+                C, r, L, radius, start, size, *sc._boxes, sc._codes, float(near)
+            )  # (S, links, O)
             la = robot.geometry_links[self.pair_a[scene]]
             out[:, scene] = per_link[:, la, self.pair_b[scene] - self.n_robot] - pad
         if self.is_self.any():
