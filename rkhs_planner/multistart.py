@@ -40,7 +40,8 @@ class MultiStartOptions:
     explore_share: float = 0.5  # of the budget, for first rounds of new seeds
     score_samples: int = 24
     score_batch: int = 12  # seeds scored at a time, as the order needs them
-    sampling_after: int = 4  # seeds tried before the sampling planner's seed
+    sampling_after: int = 4  # seeds tried before the last resorts (extra seeds)...
+    hopeless_key: float = 5.0  # ...or none if even the best seed's key is above this
     rng_seed: int = 0
 
     def __post_init__(self):
@@ -59,6 +60,7 @@ class MultiStartOptions:
             and 0 < self.explore_share <= 1
             and self.score_samples >= 2
             and self.sampling_after >= 0
+            and self.hopeless_key >= 0
             and all(0 < t < 1 for t in self.via_times)
         )
         if not ok:
@@ -134,8 +136,8 @@ def seed_scores(planner: Planner, seeds: Sequence[KernelTrajectory], n: int) -> 
 
 def seed_order(
     planner: Planner, seeds: Sequence[KernelTrajectory], options: MultiStartOptions
-) -> Iterator[int]:
-    """Indices of `seeds` by key = score + length_weight * (length / line length - 1),
+) -> Iterator[tuple[int, float]]:
+    """(index, key) of `seeds` by key = score + length_weight * (length / line length - 1),
     lowest first: the least penetrating, and of those nearly as clear the shortest, whose
     optimized paths stay short. Scores are computed lazily, `score_batch` seeds at a
     time: a seed's length alone bounds its key from below, so seeds far longer than a
@@ -153,7 +155,8 @@ def seed_order(
             key[batch] = bound[batch] + seed_scores(planner, [seeds[k] for k in batch], t.size)
             ready = sorted(ready + batch, key=lambda k: (key[k], k))
             continue
-        yield ready.pop(0)
+        k = ready.pop(0)
+        yield k, float(key[k])
 
 
 def plan_multistart(
@@ -169,12 +172,14 @@ def plan_multistart(
     `seed_order` (least penetrating first, length-weighted), `quantum` iterations each
     while `explore_share` of the time budget lasts; `extra_seeds(planner)`, (kind,
     trajectory) pairs of paths found otherwise (`last_resort_seeds`), each anchored, come
-    after the first `sampling_after`. A seed
-    that clears at all clears within a few iterations; one that does not is usually stuck
-    in a local minimum, so later rounds continue only the `keep` runs of lowest obstacle
-    cost, doubling their iterations each round, until the budget is spent. The extra
-    seeds run even past the budget, and their time does not count against it: they are
-    the last resort, with limits of their own (CHOMP's iterations, RRT-Connect's time).
+    after the first `sampling_after`, or first of all when even the best seed's key
+    exceeds `hopeless_key` (every seed starts deep in collision, as with an arm under a
+    table, and rarely clears; CHOMP's path there does). A seed that clears at all clears
+    within a few iterations; one that does not is usually stuck in a local minimum, so
+    later rounds continue only the `keep` runs of lowest obstacle cost, doubling their
+    iterations each round, until the budget is spent. The extra seeds run even past the
+    budget, and their time does not count against it: they are the last resort, with
+    limits of their own (CHOMP's iterations, RRT-Connect's time).
 
     Deterministic for a given `multistart.rng_seed` (the time budget aside: a slower
     machine may stop earlier). On failure the result is the lowest-cost run's.
@@ -218,8 +223,9 @@ def plan_multistart(
         return found
 
     done = False
-    for n, k in enumerate(seed_order(planner, [seed for _, seed in seeds], ms)):
-        if n == ms.sampling_after and last_resort():
+    for n, (k, key) in enumerate(seed_order(planner, [seed for _, seed in seeds], ms)):
+        hopeless = n == 0 and key > ms.hopeless_key  # every seed starts deep in collision
+        if (n == ms.sampling_after or hopeless) and last_resort():
             done = True
         if done or (n and spent(ms.explore_share)):
             break

@@ -84,7 +84,7 @@ def test_cli_multistart_solves_an_mbm_problem_the_straight_line_does_not(mbm_dir
     capsys.readouterr()
     assert main([*files, "--finger", "0.065", "--out", out, "--multistart"]) == 0
     text = capsys.readouterr().out
-    assert "status: success" in text and "seed: " in text and "(1 tried)" not in text
+    assert "status: success" in text and "seed: " in text and "seed: straight" not in text
 
 
 def test_seed_order_scores_lazily_but_orders_as_if_all_were_scored(mbm_dir):
@@ -97,8 +97,9 @@ def test_seed_order_scores_lazily_but_orders_as_if_all_were_scored(mbm_dir):
     length = np.array([np.linalg.norm(np.diff(s(t), axis=0), axis=1).sum() for s in seeds])
     excess = length / np.linalg.norm(problem.goal - problem.start) - 1.0
     key = seed_scores(planner, seeds, t.size) + ms.length_weight * np.maximum(excess, 0.0)
-    order = list(seed_order(planner, seeds, ms))
+    order, keys = map(list, zip(*seed_order(planner, seeds, ms), strict=True))
     assert sorted(order) == list(range(len(seeds)))
+    assert np.allclose(keys, key[order])
     assert np.all(np.diff(key[order]) >= -1e-12)  # by key, lowest first
     assert key[order[0]] < key[0]  # here a bent seed beats the straight line
 
