@@ -145,24 +145,38 @@ class WaypointMetric(Kernel):
     def inverse(self) -> np.ndarray:
         return np.linalg.inv(self.metric)
 
-    def weights(self, t, order: int = 0) -> np.ndarray:
-        """(len(t), n) linear-interpolation weights (or their time derivative) onto the
-        waypoints, the ends being fixed at zero."""
+    @cached_property
+    def _padded_inverse(self) -> np.ndarray:
+        """A^-1 with a zero row and column for each fixed end: (n + 2, n + 2)."""
+        n = self.n_waypoints
+        G = np.zeros((n + 2, n + 2))
+        G[1:-1, 1:-1] = self.inverse
+        return G
+
+    def _nodes(self, t, order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For each time, the waypoint (index into the padded ends-included grid) at or
+        before it and the linear-interpolation weights (or their time derivative) of it
+        and the next."""
         t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, 1.0)
         n = self.n_waypoints
         x = t * (n + 1)  # 0 and n + 1 are the fixed ends
         i = np.minimum(np.floor(x).astype(int), n)
         frac = x - i
-        W = np.zeros((t.size, n + 2))
-        rows = np.arange(t.size)
         if order == 0:
-            W[rows, i], W[rows, i + 1] = 1.0 - frac, frac
-        elif order == 1:
-            W[rows, i], W[rows, i + 1] = -(n + 1.0), n + 1.0
-        return W[:, 1:-1]
+            return i, 1.0 - frac, frac
+        if order == 1:
+            return i, np.full(t.size, -(n + 1.0)), np.full(t.size, n + 1.0)
+        return i, np.zeros(t.size), np.zeros(t.size)
 
     def __call__(self, s, t, ds: int = 0, dt: int = 0) -> np.ndarray:
-        return self.weights(s, ds) @ self.inverse @ self.weights(t, dt).T
+        """W(s) A^-1 W(t)^T for the interpolation weights W: a bilinear interpolation of
+        the padded A^-1 (each row of W has two entries)."""
+        i, a0, a1 = self._nodes(s, ds)
+        j, b0, b1 = self._nodes(t, dt)
+        G = self._padded_inverse
+        near, far = G[i], G[i + 1]  # (len(s), n + 2)
+        rows = a0[:, None] * near + a1[:, None] * far
+        return rows[:, j] * b0 + rows[:, j + 1] * b1
 
 
 @dataclass(frozen=True)
