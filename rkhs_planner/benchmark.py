@@ -223,7 +223,7 @@ def summary(records: Sequence[Record]) -> str:
             f"{np.percentile(times, 95):.0f}" if times.size else "-",
             med("iterations", fmt="{:.0f}"),
             med("seeds", fmt="{:.0f}"),
-            f"{sum(r.seed == 'CHOMP path' for r in ok)} / "
+            f"{sum(r.seed.startswith('CHOMP path') for r in ok)} / "
             f"{sum(r.seed == 'RRT-Connect path' for r in ok)}",
             med("path_length"),
             med("smoothness", fmt="{:.1f}"),

@@ -261,15 +261,23 @@ def plan_multistart(
 def waypoint_seeds(planner: Planner, iterations: int = 200) -> list[tuple[str, KernelTrajectory]]:
     """CHOMP's path, as a seed in this planner's kernel: the same optimizer with the waypoint
     kernel (`chomp_options`), whose covariant steps move every waypoint at once and make
-    the fine corrections near a tight grasp that a Gaussian of width 0.1 cannot. Empty
-    unless CHOMP's trajectory passes the dense check within `iterations`."""
-    from .sampling import kernel_seed
+    the fine corrections near a tight grasp that a Gaussian of width 0.1 cannot. First
+    shortened (`sampling.shortened`: CHOMP keeps detours it no longer needs), then as it
+    is; empty unless CHOMP's trajectory passes the dense check within `iterations`."""
+    from .sampling import kernel_seed, shortened
 
-    result = Planner(planner.problem, chomp_options(max_iterations=iterations)).optimize()
+    problem = planner.problem
+    result = Planner(problem, chomp_options(max_iterations=iterations)).optimize()
     if not result.success:
         return []
     _, q = result.trajectory.sample(64)
-    return [("CHOMP path", kernel_seed(planner.problem, q, planner.kernel))]
+    return [
+        (
+            "CHOMP path (shortened)",
+            kernel_seed(problem, shortened(problem, q, planner.checker), planner.kernel),
+        ),
+        ("CHOMP path", kernel_seed(problem, q, planner.kernel)),
+    ]
 
 
 def approach_path_seeds(

@@ -212,6 +212,39 @@ def _state(space: ob.RealVectorStateSpace, q: np.ndarray):
     return s
 
 
+def _install_checks(si, states: StateChecker, dim: int) -> _MotionValidator:
+    """Make `states` OMPL's judge of states and motions in `si`; keep the returned
+    validator alive as long as `si`."""
+    si.setStateValidityChecker(lambda s: states.state_free(_values(s, dim)))
+    validator = _MotionValidator(si, states, dim)
+    si.setMotionValidator(validator)
+    return validator
+
+
+def shortened(
+    problem: Problem, waypoints: np.ndarray, checker: CollisionChecker, seed: int = 1
+) -> np.ndarray:
+    """The path through `waypoints` with OMPL's vertex reduction applied (vertices
+    dropped wherever the straight motion that replaces them is free under the same
+    checks as RRT-Connect's): an optimizer's path keeps detours it no longer needs.
+    Deterministic for a given `seed`."""
+    ou.setLogLevel(ou.LOG_NONE)
+    ou.noOutputHandler()
+    ou.RNG.setSeed(int(seed))
+    dim = problem.robot.dof
+    space = _space(problem)
+    si = ob.SpaceInformation(space)
+    validator = _install_checks(si, StateChecker(checker), dim)
+    si.setup()
+    path = og.PathGeometric(si)
+    for q in np.asarray(waypoints, dtype=float):
+        path.append(_state(space, q))
+    og.PathSimplifier(si).reduceVertices(path)
+    out = _path_waypoints(path, dim)
+    del path, validator, si, space  # OMPL objects before the Python state they call into
+    return out
+
+
 def _path_waypoints(path, dim: int) -> np.ndarray:
     return np.array([_values(s, dim) for s in path.getStates()])
 
@@ -253,9 +286,7 @@ def rrt_connect(
     space = _space(problem)
     setup = og.SimpleSetup(space)
     si = setup.getSpaceInformation()
-    setup.setStateValidityChecker(lambda s: states.state_free(_values(s, dim)))
-    validator = _MotionValidator(si, states, dim)
-    si.setMotionValidator(validator)
+    validator = _install_checks(si, states, dim)
     setup.setStartAndGoalStates(_state(space, problem.start), _state(space, problem.goal))
     setup.setPlanner(og.RRTConnect(si))
     setup.setup()

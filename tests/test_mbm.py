@@ -61,17 +61,25 @@ def test_multistart_is_deterministic(mbm_dir, cls):
     assert not any(np.allclose(x, s(t)) for x, s in zip(three, four, strict=True))
 
 
-def test_chomp_path_becomes_a_seed_in_the_planners_kernel():
-    """The waypoint (CHOMP) optimization's verified path, refitted in the Gaussian kernel,
-    starts and ends where the problem does; the multi-start then anchors it."""
-    problem = load_problem()
+def test_chomp_path_becomes_a_seed_in_the_planners_kernel(mbm_dir):
+    """The waypoint (CHOMP) optimization's verified path, shortened and as it is, refitted
+    in the Gaussian kernel: both start and end where the problem does, the shortened one
+    is shorter, and the multi-start anchored on it passes (table_under_pick/request0014:
+    CHOMP's way out from under the table keeps a detour of about 2 rad)."""
+    cls = mbm_dir / "table_under_pick"
+    problem = load_problem(cls / "scene0014.yaml", cls / "request0014.yaml", finger=0.065)
     planner = Planner(problem)
-    [(kind, seed)] = waypoint_seeds(planner)
-    assert kind == "CHOMP path" and seed.kernel is planner.kernel
-    ends = seed(np.array([0.0, 1.0]))
-    assert np.allclose(ends, np.stack([problem.start, problem.goal]), atol=1e-6)
-    result = planner.advance(planner.start(seed, anchored=True), 30)
-    assert result.status == "success"
+    (kind, short), (kind_full, full) = waypoint_seeds(planner)
+    assert (kind, kind_full) == ("CHOMP path (shortened)", "CHOMP path")
+    t = np.linspace(0.0, 1.0, 500)
+    for seed in (short, full):
+        assert seed.kernel is planner.kernel
+        ends = seed(np.array([0.0, 1.0]))
+        assert np.allclose(ends, np.stack([problem.start, problem.goal]), atol=1e-6)
+    length = [np.linalg.norm(np.diff(s(t), axis=0), axis=1).sum() for s in (short, full)]
+    assert length[0] < 0.8 * length[1]
+    run = planner.advance(planner.start(short, anchored=True), 30)
+    assert run.status == "success"
 
 
 def test_cli_multistart_solves_an_mbm_problem_the_straight_line_does_not(mbm_dir, tmp_path, capsys):
