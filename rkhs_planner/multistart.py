@@ -19,6 +19,7 @@ from .optimizer import Planner, PlannerOptions, Run, chomp_options, project_all
 from .problem import Problem
 from .result import PlanResult
 from .trajectory import KernelTrajectory
+from .validation import CollisionChecker
 
 RRT_TIME = 10.0  # RRT-Connect's time limit as the last resort, as when it plans alone (s)
 
@@ -263,11 +264,14 @@ def waypoint_seeds(planner: Planner, iterations: int = 200) -> list[tuple[str, K
     kernel (`chomp_options`), whose covariant steps move every waypoint at once and make
     the fine corrections near a tight grasp that a Gaussian of width 0.1 cannot. First
     shortened (`sampling.shortened`: CHOMP keeps detours it no longer needs), then as it
-    is; empty unless CHOMP's trajectory passes the dense check within `iterations`."""
+    is; empty unless CHOMP's trajectory passes the dense check within `iterations` (a
+    check that decides but does not measure the exact clearance: the seed's own run
+    reports that)."""
     from .sampling import kernel_seed, shortened
 
     problem = planner.problem
-    result = Planner(problem, chomp_options(max_iterations=iterations)).optimize()
+    verdict_only = CollisionChecker(problem.robot, problem.scene, exact_below=0.0)
+    result = Planner(problem, chomp_options(max_iterations=iterations), verdict_only).optimize()
     if not result.success:
         return []
     _, q = result.trajectory.sample(64)

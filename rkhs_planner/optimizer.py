@@ -291,13 +291,18 @@ class Planner:
     """One problem's planner: kernel, workspace cost, collision checker and scratch data,
     built once and reused by every optimization from a new seed (multi-start)."""
 
-    def __init__(self, problem: Problem, options: PlannerOptions | None = None):
+    def __init__(
+        self,
+        problem: Problem,
+        options: PlannerOptions | None = None,
+        checker: CollisionChecker | None = None,
+    ):
         t0 = time.perf_counter()
         self.problem = problem
         self.options = options = options or PlannerOptions()
         robot, scene = problem.robot, problem.scene
         self.data = robot.create_data()
-        self.checker = CollisionChecker(robot, scene)
+        self.checker = checker or CollisionChecker(robot, scene)
         for what, q in (("start", problem.start), ("goal", problem.goal)):
             free, pair = self.checker.state_is_free(q)
             if not free:
