@@ -5,10 +5,10 @@
 Per problem: median planning time over the runs (all runs side by side in this one
 process), iterations, minimum clearance, smoothness (the waypoint-space acceleration norm),
 and how many states of the straight line collide. Then one plan's time broken down by
-phase, and the time per iteration (median over the runs) against what pinocchio's and
-coal's calls alone take for the same samples, median of 5 repeats (forward kinematics of
-every sample, coal distances for the same candidate sphere-object pairs, joint Jacobians
-at the max points).
+phase, and the time per iteration against what pinocchio's and coal's calls alone take
+for the same samples (forward kinematics of every sample, coal distances for the same
+candidate sphere-object pairs, joint Jacobians at the max points), each run measured
+beside those calls; medians over the runs.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def straight_line_collisions(problem) -> tuple[int, int]:
     return sum(not checker.state_is_free(q)[0] for q in Q), len(Q)
 
 
-def raw_call_time(problem, trajectories, options: PlannerOptions, repeats: int = 5) -> float:
+def raw_call_time(problem, trajectories, options: PlannerOptions, repeats: int = 1) -> float:
     """Seconds that pinocchio's and coal's calls alone take for the optimizer's samples.
 
     For each trajectory the optimizer evaluated: pinocchio forward kinematics at every
@@ -89,9 +89,16 @@ def main() -> None:
     options = PlannerOptions()
     paths = sorted((SCENES_DIR / "countertop").glob("request*.yaml"))
     problems = [load_problem(request=p) for p in paths]
+    seen = {p.name: recorded_plan(p, options)[1] for p in problems}
+    loop = ("kinematics", "distance", "jacobian", "update")
     runs = {p.name: [] for p in problems}
+    ratios = {p.name: [] for p in problems}  # each run beside the raw calls for its problem
     for _, problem in progress([(r, p) for r in range(args.runs) for p in problems], "planning"):
-        runs[problem.name].append(plan(problem, options))
+        r = plan(problem, options)
+        runs[problem.name].append(r)
+        per_it = sum(r.timings.get(k, 0.0) for k in loop) / max(r.nit, 1)
+        raw = raw_call_time(problem, seen[problem.name], options, 1) / len(seen[problem.name])
+        ratios[problem.name].append((per_it, raw))
 
     print(f"\n## Counter-top problems (median of {args.runs} runs)\n")
     print(
@@ -121,19 +128,17 @@ def main() -> None:
         cells = " | ".join(f"{1e3 * r.timings.get(k, 0.0):.1f}" for k in phases)
         print(f"| {problem.name} | {cells} | {1e3 * r.planning_time:.1f} |")
 
-    print("\n## Time per iteration against pinocchio and coal alone (ms)\n")
+    print("\n## Time per iteration against pinocchio and coal alone (ms, medians of the runs)\n")
     print("| problem | iterations | per iteration | pinocchio + coal calls alone | ratio |")
     print("|---|---|---|---|---|")
-    loop = ("kinematics", "distance", "jacobian", "update")
-    for problem in progress(problems, "raw calls"):
-        r, seen = recorded_plan(problem, options)
-        per_it = statistics.median(
-            sum(x.timings.get(k, 0.0) for k in loop) / max(x.nit, 1) for x in runs[problem.name]
-        )
-        raw = raw_call_time(problem, seen, options) / max(len(seen), 1)
+    for problem in problems:
+        pairs = ratios[problem.name]
+        per_it = statistics.median(a for a, _ in pairs)
+        raw = statistics.median(b for _, b in pairs)
+        ratio = statistics.median(a / b for a, b in pairs)
         print(
-            f"| {problem.name} | {r.nit} | {1e3 * per_it:.2f} | {1e3 * raw:.2f} "
-            f"| {per_it / raw:.2f} |"
+            f"| {problem.name} | {runs[problem.name][0].nit} | {1e3 * per_it:.2f} "
+            f"| {1e3 * raw:.2f} | {ratio:.2f} |"
         )
 
 
