@@ -22,6 +22,11 @@ class Kernel:
         """Gram matrix of d^ds/ds^ds d^dt/dt^dt k(s, t) for arrays s and t."""
         raise NotImplementedError
 
+    def apply(self, s, t, A: np.ndarray, ds: int = 0) -> np.ndarray:
+        """sum_j d^ds/ds^ds k(s_i, t_j) A_j for rows A (len(t), D): (len(s), D). Kernels
+        with structure (`WaypointMetric`) do this without the Gram matrix."""
+        return self(s, t, ds) @ A
+
     def diag(self, t) -> np.ndarray:
         t = np.atleast_1d(np.asarray(t, dtype=float))
         return np.array([self(x, x)[0, 0] for x in t])
@@ -168,6 +173,18 @@ class WaypointMetric(Kernel):
             return i, np.full(t.size, -(n + 1.0)), np.full(t.size, n + 1.0)
         return i, np.zeros(t.size), np.zeros(t.size)
 
+    def apply(self, s, t, A: np.ndarray, ds: int = 0) -> np.ndarray:
+        """W(s) A^-1 (W(t)^T A): the coefficients spread onto the waypoints, through
+        A^-1, interpolated at s; (n^2 D) work however many times s and t hold."""
+        i, a0, a1 = self._nodes(t, 0)
+        A = np.asarray(A, dtype=float)
+        spread = np.zeros((self.n_waypoints + 2, A.shape[1]))
+        np.add.at(spread, i, a0[:, None] * A)
+        np.add.at(spread, i + 1, a1[:, None] * A)
+        V = self._padded_inverse @ spread
+        j, b0, b1 = self._nodes(s, ds)
+        return b0[:, None] * V[j] + b1[:, None] * V[j + 1]
+
     def __call__(self, s, t, ds: int = 0, dt: int = 0) -> np.ndarray:
         """W(s) A^-1 W(t)^T for the interpolation weights W: a bilinear interpolation of
         the padded A^-1 (each row of W has two entries)."""
@@ -262,4 +279,4 @@ class MatrixKernel:
 
     def apply(self, s, t, A: np.ndarray, ds: int = 0) -> np.ndarray:
         """sum_j K(s_i, t_j) a_j for coefficients A (len(t), D): an array (len(s), D)."""
-        return sum(k(s, t, ds) @ A @ B for k, B in self.terms)
+        return sum(k.apply(s, t, A, ds) @ B for k, B in self.terms)
