@@ -189,22 +189,24 @@ class Robot:
 
         The Jacobian of a point p fixed to joint j is J_v - [p - o_j]_x J_w with both
         parts taken in the world-aligned frame at the joint origin o_j. Pinocchio's joint
-        Jacobians are computed once per run of equal configurations.
+        Jacobians are computed once per run of equal configurations, and read once per
+        joint of each run.
         """
         index = np.atleast_1d(index)
-        joints = self.spheres.joint[index]
-        J = np.empty((index.size, 6, self.dof))
-        rotation = np.empty((index.size, 3, 3))
         Qf = self.full_configuration(Q)
         new = np.ones(index.size, bool)
         new[1:] = np.any(Qf[1:] != Qf[:-1], axis=1)
-        for i, (fresh, j) in enumerate(zip(new.tolist(), joints.tolist(), strict=True)):
+        J = np.empty((index.size, 6, self.dof))
+        rotation = np.empty((index.size, 3, 3))
+        joints = self.spheres.joint[index].tolist()
+        for i, (fresh, j) in enumerate(zip(new.tolist(), joints, strict=True)):
             if fresh:
                 pin.computeJointJacobians(self.model, data.data, Qf[i])
-            J[i] = pin.getJointJacobian(self.model, data.data, j, pin.LOCAL_WORLD_ALIGNED)[
-                :, : self.dof
-            ]
-            rotation[i] = data.data.oMi[j].rotation
+                read = {}
+            if j not in read:
+                Jj = pin.getJointJacobian(self.model, data.data, j, pin.LOCAL_WORLD_ALIGNED)
+                read[j] = Jj[:, : self.dof], data.data.oMi[j].rotation
+            J[i], rotation[i] = read[j]
         r = np.matmul(rotation, self.spheres.center[index, :, None])[:, :, 0]  # (k, 3)
         return J[:, :3] - np.matmul((r @ _SKEW).reshape(-1, 3, 3), J[:, 3:])
 
