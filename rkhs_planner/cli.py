@@ -89,9 +89,11 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     try:
+        if args.multistart and args.planner != "rkhs":
+            raise PlanningInputError(f"--multistart plans with rkhs, not {args.planner}")
         options = planner_options(args)
         problem = load_problem(args.scene, args.request, finger=args.finger)
-        if args.multistart and args.planner == "rkhs":
+        if args.multistart:
             from .multistart import last_resort_seeds, plan_multistart
 
             result = plan_multistart(problem, options, extra_seeds=last_resort_seeds)

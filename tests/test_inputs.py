@@ -88,3 +88,12 @@ def test_cli_missing_file(tmp_path, capsys):
     code = main(["--request", str(tmp_path / "none.yaml"), "--out", str(tmp_path / "t.json")])
     assert code == 2
     assert "cannot read request file" in capsys.readouterr().err
+
+
+def test_cli_multistart_with_another_planner_says_so(tmp_path, capsys):
+    out = str(tmp_path / "t.json")
+    code = main(["--planner", "chomp", "--multistart", "--out", out])
+    assert code == 2
+    assert capsys.readouterr().err.strip() == (
+        "rkhs-plan: error: --multistart plans with rkhs, not chomp"
+    )
