@@ -91,13 +91,6 @@ class CostSamples:
         return bool(self.distance.min(initial=np.inf) >= 0.0)
 
 
-def closest_sphere_pairs(C, r, ia, ib, start, rows, groups):
-    """For each (sample, link-pair group), the closest sphere pair: distance, direction,
-    sphere-pair index. Groups are runs of (ia, ib) beginning at `start`."""
-    rows, groups = (np.ascontiguousarray(x, dtype=np.int64) for x in (rows, groups))
-    return sdf.closest_pairs(np.ascontiguousarray(C, dtype=float), r, ia, ib, start, rows, groups)
-
-
 def near_scene_pairs(robot, scene, L, cutoff: float, spheres: np.ndarray | None = None):
     """(sphere, object) pairs, spheres indexed into the flattened (S, M) sphere array, whose
     link's ball (centres L, (S, links, 3)) is within `cutoff` of the object's bounding box:
@@ -132,7 +125,6 @@ class WorkspaceCost:
     def __init__(self, robot, scene, start, goal, margin: float, ramp: float):
         self.robot, self.scene = robot, scene
         self.margin, self.ramp = margin, ramp
-        self.link_pairs = np.array(robot.self_link_pairs, dtype=int).reshape(-1, 2)
         self.moving = robot.spheres.joint > 0  # base spheres move with no joint
         ends = np.stack([start, goal])
         d_ends = self._distances(robot.joint_placements(ends))[0]
@@ -149,25 +141,14 @@ class WorkspaceCost:
         L = robot.points(placements, joint, centre)
         near = near_scene_pairs(robot, self.scene, L, self.margin, self.moving)
         d_scene, n_scene, _ = self.scene.sphere_distances(C, spheres.radius, near, self.margin)
-        P = len(self.link_pairs)
-        d_self = np.full((S, P), np.inf)
-        n_self = np.zeros((S, P, 3))
-        first = np.concatenate([np.broadcast_to(np.arange(M), (S, M)), np.zeros((S, P), int)], 1)
-        second = np.full((S, M + P), -1)
-        if P:
-            a, b = self.link_pairs.T
-            bound = np.linalg.norm(L[:, a] - L[:, b], axis=-1) - radius[a] - radius[b]
-            rows, groups = np.nonzero(bound < self.margin)
-            if rows.size:
-                ia, ib, start = robot.self_sphere_pairs
-                gap, direction, pair = closest_sphere_pairs(
-                    C, spheres.radius, ia, ib, start, rows, groups
-                )
-                d_self[rows, groups] = gap
-                n_self[rows, groups] = direction
-                first[rows, M + groups] = ia[pair]
-                second[rows, M + groups] = ib[pair]
-        d = np.concatenate([d_scene, d_self], axis=1)
+        gap, n_self, pair = robot.self_distances(C, L, self.margin)
+        ia, ib, _ = robot.self_sphere_pairs
+        measured = pair >= 0
+        d = np.concatenate([d_scene, np.where(measured, gap, np.inf)], axis=1)
+        first = np.concatenate(
+            [np.broadcast_to(np.arange(M), (S, M)), np.where(measured, ia[pair], 0)], axis=1
+        )
+        second = np.concatenate([np.full((S, M), -1), np.where(measured, ib[pair], -1)], axis=1)
         return d, np.concatenate([n_scene, n_self], axis=1), first, second
 
     def evaluate(self, t: np.ndarray, placements) -> CostSamples:

@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
-from . import chain
+from . import chain, sdf
 from .errors import PlanningInputError
 
 ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
@@ -256,7 +256,30 @@ class Robot:
             start.append(len(ia))
             ia.extend(np.repeat(sa, sb.size))
             ib.extend(np.tile(sb, sa.size))
-        return np.array(ia, dtype=int), np.array(ib, dtype=int), np.array(start, dtype=int)
+        return (
+            np.array(ia, dtype=np.int64),
+            np.array(ib, dtype=np.int64),
+            np.array(start, dtype=np.int64),
+        )
+
+    def self_distances(
+        self, C: np.ndarray, L: np.ndarray, cutoff: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For sphere centres C (S, M, 3) and link-ball centres L (S, links, 3), per
+        sample and self_link_pairs entry: a lower bound on the links' distance (the balls',
+        or below `cutoff` the closest sphere pair's gap), that pair's unit direction from
+        its second sphere to its first, and its index into self_sphere_pairs (-1 where only
+        the balls were measured); see `sdf.self_distances`."""
+        C, L = (np.ascontiguousarray(x, dtype=float) for x in (C, L))
+        r, radius = self.spheres.radius, self.link_balls[2]
+        return sdf.self_distances(
+            C, r, L, radius, *self._self_links, *self.self_sphere_pairs, cutoff
+        )
+
+    @cached_property
+    def _self_links(self) -> tuple[np.ndarray, np.ndarray]:
+        pairs = np.array(self.self_link_pairs, dtype=np.int64).reshape(-1, 2)
+        return np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
 
     def point_jacobian(
         self, q: np.ndarray, joint: int, point: np.ndarray, data: RobotData

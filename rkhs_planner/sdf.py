@@ -1,6 +1,6 @@
-"""Compiled inner loops of the workspace cost: sphere-to-primitive signed distances, the
-culling that picks which (sphere, object) pairs to measure, and the closest sphere pair
-between two links.
+"""Compiled inner loops of the workspace cost and the dense check: sphere-to-primitive
+signed distances, the culling that picks which (sphere, object) pairs to measure, the
+closest sphere pair between two links, and the sphere lower bounds on mesh distances.
 
 Every iteration measures a few thousand sphere-object pairs at a few dozen sample times;
 as numpy array expressions each step costs more in per-call overhead than in arithmetic,
@@ -155,31 +155,42 @@ def near_pairs(L, radius, run_start, run_size, keep, M, R, t_local, half, cutoff
 
 
 @njit(cache=True)
-def closest_pairs(C, r, ia, ib, start, rows, groups):
-    """For each (sample rows[k], group groups[k]), the closest of the group's sphere pairs
-    (ia, ib), groups beginning at `start`: gap (K,), unit direction from the second sphere
-    to the first (K, 3) and the pair's index (K,); of tied pairs the first."""
-    K = rows.size
-    gap = np.empty(K)
-    direction = np.zeros((K, 3))
-    best = np.empty(K, dtype=np.int64)
-    for k in range(K):
-        s, grp = rows[k], groups[k]
-        stop = start[grp + 1] if grp + 1 < start.size else ia.size
-        low, arg = np.inf, start[grp]
-        for n in range(start[grp], stop):
-            a, b = ia[n], ib[n]
-            dx = C[s, a, 0] - C[s, b, 0]
-            dy = C[s, a, 1] - C[s, b, 1]
-            dz = C[s, a, 2] - C[s, b, 2]
-            value = math.sqrt(dx * dx + dy * dy + dz * dz) - r[a] - r[b]
-            if value < low:
-                low, arg = value, n
-        a, b = ia[arg], ib[arg]
-        length = max(low + r[a] + r[b], 1e-12)
-        for j in range(3):
-            direction[k, j] = (C[s, a, j] - C[s, b, j]) / length
-        gap[k], best[k] = low, arg
+def self_distances(C, r, L, radius, a, b, ia, ib, start, cutoff):
+    """Per sample and link pair (a[g], b[g]): a lower bound on the pair's distance (S, P),
+    the distance of the two links' balls (centres L, radii `radius`), and where that is
+    below `cutoff`, the gap of the closest of the group's sphere pairs (ia, ib), groups
+    beginning at `start`, with its unit direction from the second sphere to the first
+    (S, P, 3) and the pair's index (S, P; -1 where not measured; of tied pairs the
+    first)."""
+    S, P = C.shape[0], a.size
+    gap = np.empty((S, P))
+    direction = np.zeros((S, P, 3))
+    best = np.full((S, P), -1, dtype=np.int64)
+    for s in range(S):
+        for g in range(P):
+            ka, kb = a[g], b[g]
+            dx = L[s, ka, 0] - L[s, kb, 0]
+            dy = L[s, ka, 1] - L[s, kb, 1]
+            dz = L[s, ka, 2] - L[s, kb, 2]
+            bound = math.sqrt(dx * dx + dy * dy + dz * dz) - radius[ka] - radius[kb]
+            if bound >= cutoff:
+                gap[s, g] = bound
+                continue
+            stop = start[g + 1] if g + 1 < start.size else ia.size
+            low, arg = np.inf, start[g]
+            for n in range(start[g], stop):
+                i, j = ia[n], ib[n]
+                dx = C[s, i, 0] - C[s, j, 0]
+                dy = C[s, i, 1] - C[s, j, 1]
+                dz = C[s, i, 2] - C[s, j, 2]
+                value = math.sqrt(dx * dx + dy * dy + dz * dz) - r[i] - r[j]
+                if value < low:
+                    low, arg = value, n
+            i, j = ia[arg], ib[arg]
+            length = max(low + r[i] + r[j], 1e-12)
+            for u in range(3):
+                direction[s, g, u] = (C[s, i, u] - C[s, j, u]) / length
+            gap[s, g], best[s, g] = low, arg
     return gap, direction, best
 
 

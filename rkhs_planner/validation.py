@@ -17,7 +17,6 @@ import numpy as np
 import pinocchio as pin
 
 from . import sdf
-from .cost import closest_sphere_pairs
 from .robot import Robot
 from .scene import Scene
 
@@ -112,12 +111,7 @@ class CollisionChecker:
             la = robot.geometry_links[self.pair_a[scene]]
             out[:, scene] = per_link[:, la, self.pair_b[scene] - self.n_robot] - pad
         if self.is_self.any():
-            a, b = np.array(robot.self_link_pairs).T
-            per_pair = np.linalg.norm(L[:, a] - L[:, b], axis=-1) - radius[a] - radius[b]
-            rows, groups = np.nonzero(per_pair < near)
-            if rows.size:
-                ia, ib, start = robot.self_sphere_pairs
-                per_pair[rows, groups] = closest_sphere_pairs(C, r, ia, ib, start, rows, groups)[0]
+            per_pair = robot.self_distances(C, L, near)[0]
             out[:, self.is_self] = per_pair[:, self._self_pair_group] - 2.0 * pad
         return out
 
