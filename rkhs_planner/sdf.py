@@ -19,67 +19,74 @@ BOX, CYLINDER, SPHERE = 0, 1, 2  # primitive codes, in the order of scene.SUPPOR
 
 
 @njit(cache=True, inline="always")
-def _face_gaps(p, half, code, q):
-    """Gaps q (3,) of local point p whose signed distance (`_signed`) is the object's:
+def _local(C, i, R, t_local, o):
+    """Point C[i] (world) in object o's frame."""
+    x, y, z = C[i, 0], C[i, 1], C[i, 2]
+    return (
+        x * R[o, 0, 0] + y * R[o, 1, 0] + z * R[o, 2, 0] - t_local[o, 0],
+        x * R[o, 0, 1] + y * R[o, 1, 1] + z * R[o, 2, 1] - t_local[o, 1],
+        x * R[o, 0, 2] + y * R[o, 1, 2] + z * R[o, 2, 2] - t_local[o, 2],
+    )
+
+
+@njit(cache=True, inline="always")
+def _face_gaps(px, py, pz, half, o, code):
+    """Gaps (q0, q1, q2) of local point p whose signed distance (`_signed`) is object o's:
     |p| - half for a box; radial and axial gap (third -inf) for a cylinder; |p| - radius
     (others -inf) for a sphere."""
     if code == BOX:
-        for i in range(3):
-            q[i] = abs(p[i]) - half[i]
-    elif code == CYLINDER:
-        q[0] = math.sqrt(p[0] * p[0] + p[1] * p[1]) - half[0]
-        q[1] = abs(p[2]) - half[2]
-        q[2] = -np.inf
-    else:
-        q[0] = math.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) - half[0]
-        q[1] = -np.inf
-        q[2] = -np.inf
+        return abs(px) - half[o, 0], abs(py) - half[o, 1], abs(pz) - half[o, 2]
+    if code == CYLINDER:
+        return math.sqrt(px * px + py * py) - half[o, 0], abs(pz) - half[o, 2], -np.inf
+    return math.sqrt(px * px + py * py + pz * pz) - half[o, 0], -np.inf, -np.inf
 
 
 @njit(cache=True, inline="always")
-def _signed(q):
-    outside = 0.0
-    for i in range(3):
-        if q[i] > 0.0:
-            outside += q[i] * q[i]
-    return math.sqrt(outside) + min(max(q[0], q[1], q[2]), 0.0)
+def _signed(q0, q1, q2):
+    a, b, c = max(q0, 0.0), max(q1, 0.0), max(q2, 0.0)
+    return math.sqrt(a * a + b * b + c * c) + min(max(q0, q1, q2), 0.0)
 
 
 @njit(cache=True, inline="always")
-def _local(C, i, R, t_local, o, p):
-    for j in range(3):
-        p[j] = C[i, 0] * R[o, 0, j] + C[i, 1] * R[o, 1, j] + C[i, 2] * R[o, 2, j] - t_local[o, j]
-
-
-@njit(cache=True, inline="always")
-def _unit_gradient(p, q, code, g):
-    """Unit gradient g (3,) of the signed distance at local point p with gaps q: along the
+def _unit_gradient(px, py, pz, q0, q1, q2, code):
+    """Unit gradient of the signed distance at local point p with gaps q: along the
     clamped gap outside, along the nearest face inside. Where it is not unique (a box's
     centre, a cylinder's axis) one of the candidate directions is taken."""
-    o0, o1, o2 = max(q[0], 0.0), max(q[1], 0.0), max(q[2], 0.0)
+    o0, o1, o2 = max(q0, 0.0), max(q1, 0.0), max(q2, 0.0)
     if o0 == 0.0 and o1 == 0.0 and o2 == 0.0:  # inside: the nearest face
-        if q[0] >= q[1] and q[0] >= q[2]:
+        if q0 >= q1 and q0 >= q2:
             o0 = 1.0
-        elif q[1] >= q[2]:
+        elif q1 >= q2:
             o1 = 1.0
         else:
             o2 = 1.0
     if code == BOX:
-        g[0] = o0 if p[0] >= 0.0 else -o0
-        g[1] = o1 if p[1] >= 0.0 else -o1
-        g[2] = o2 if p[2] >= 0.0 else -o2
+        gx = o0 if px >= 0.0 else -o0
+        gy = o1 if py >= 0.0 else -o1
+        gz = o2 if pz >= 0.0 else -o2
     elif code == CYLINDER:
-        rho = math.sqrt(p[0] * p[0] + p[1] * p[1])
-        ux, uy = (p[0] / rho, p[1] / rho) if rho > 1e-12 else (1.0, 0.0)
-        g[0], g[1] = ux * o0, uy * o0
-        g[2] = o1 if p[2] >= 0.0 else -o1
+        rho = math.sqrt(px * px + py * py)
+        ux, uy = (px / rho, py / rho) if rho > 1e-12 else (1.0, 0.0)
+        gx, gy = ux * o0, uy * o0
+        gz = o1 if pz >= 0.0 else -o1
     else:
-        g[0], g[1], g[2] = p[0], p[1], p[2]
-    norm = math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
+        gx, gy, gz = px, py, pz
+    norm = math.sqrt(gx * gx + gy * gy + gz * gz)
     if norm > 1e-12:
-        g[0], g[1], g[2] = g[0] / norm, g[1] / norm, g[2] / norm
-    else:
-        g[0], g[1], g[2] = 0.0, 0.0, 1.0
+        return gx / norm, gy / norm, gz / norm
+    return 0.0, 0.0, 1.0
+
+
+@njit(cache=True, inline="always")
+def _box_distance(P, k, R, t_local, half, o):
+    """Distance from point P[k] to object o's bounding box."""
+    px, py, pz = _local(P, k, R, t_local, o)
+    ex, ey, ez = (
+        max(abs(px) - half[o, 0], 0.0),
+        max(abs(py) - half[o, 1], 0.0),
+        max(abs(pz) - half[o, 2], 0.0),
+    )
+    return math.sqrt(ex * ex + ey * ey + ez * ez)
 
 
 @njit(cache=True)
@@ -88,23 +95,22 @@ def pair_distances(C, r, sphere, obj, R, t_local, half, code, gradient_below, d,
     signed distance over its pairs into d (N,) (of tied objects the last), that object
     into owner, and where d < gradient_below the world gradient into grad (N, 3). d,
     grad and owner come filled with inf, 0 and -1."""
-    p, q, g = np.empty(3), np.empty(3), np.empty(3)
     for k in range(sphere.size):
         i, o = sphere[k], obj[k]
-        _local(C, i, R, t_local, o, p)
-        _face_gaps(p, half[o], code[o], q)
-        sd = _signed(q) - r[i]
+        px, py, pz = _local(C, i, R, t_local, o)
+        q0, q1, q2 = _face_gaps(px, py, pz, half, o, code[o])
+        sd = _signed(q0, q1, q2) - r[i]
         if sd <= d[i]:
             d[i] = sd
             owner[i] = o
     for i in range(C.shape[0]):
         o = owner[i]
         if o >= 0 and d[i] < gradient_below:
-            _local(C, i, R, t_local, o, p)
-            _face_gaps(p, half[o], code[o], q)
-            _unit_gradient(p, q, code[o], g)
+            px, py, pz = _local(C, i, R, t_local, o)
+            q0, q1, q2 = _face_gaps(px, py, pz, half, o, code[o])
+            gx, gy, gz = _unit_gradient(px, py, pz, q0, q1, q2, code[o])
             for j in range(3):
-                grad[i, j] = R[o, j, 0] * g[0] + R[o, j, 1] * g[1] + R[o, j, 2] * g[2]
+                grad[i, j] = R[o, j, 0] * gx + R[o, j, 1] * gy + R[o, j, 2] * gz
 
 
 @njit(cache=True)
@@ -121,22 +127,10 @@ def near_pairs(L, radius, run_start, run_size, keep, M, R, t_local, half, cutoff
         for m in range(run_start[k], run_start[k] + run_size[k]):
             kept[k] += keep[m]
     count = 0
-    p = np.empty(3)
     for s in range(S):
         for k in range(n_links):
             for o in range(n_obj):
-                gap = 0.0
-                for j in range(3):
-                    p[j] = (
-                        L[s, k, 0] * R[o, 0, j]
-                        + L[s, k, 1] * R[o, 1, j]
-                        + L[s, k, 2] * R[o, 2, j]
-                        - t_local[o, j]
-                    )
-                    e = abs(p[j]) - half[o, j]
-                    if e > 0.0:
-                        gap += e * e
-                if math.sqrt(gap) - radius[k] < cutoff:
+                if _box_distance(L[s], k, R, t_local, half, o) - radius[k] < cutoff:
                     near[s, k, o] = True
                     count += kept[k]
     sphere = np.empty(count, dtype=np.int64)
@@ -202,29 +196,15 @@ def link_bounds(C, r, L, radius, run_start, run_size, R, t_local, half, code, ne
     (centres C (S, M, 3), radii r) to the object itself."""
     S, n_links, n_obj = L.shape[0], L.shape[1], R.shape[0]
     out = np.empty((S, n_links, n_obj))
-    p, q = np.empty(3), np.empty(3)
     for s in range(S):
         for k in range(n_links):
             for o in range(n_obj):
-                gap = 0.0
-                for j in range(3):
-                    e = (
-                        abs(
-                            L[s, k, 0] * R[o, 0, j]
-                            + L[s, k, 1] * R[o, 1, j]
-                            + L[s, k, 2] * R[o, 2, j]
-                            - t_local[o, j]
-                        )
-                        - half[o, j]
-                    )
-                    if e > 0.0:
-                        gap += e * e
-                bound = math.sqrt(gap) - radius[k]
+                bound = _box_distance(L[s], k, R, t_local, half, o) - radius[k]
                 if bound < near:
                     bound = np.inf
                     for m in range(run_start[k], run_start[k] + run_size[k]):
-                        _local(C[s], m, R, t_local, o, p)
-                        _face_gaps(p, half[o], code[o], q)
-                        bound = min(bound, _signed(q) - r[m])
+                        px, py, pz = _local(C[s], m, R, t_local, o)
+                        q0, q1, q2 = _face_gaps(px, py, pz, half, o, code[o])
+                        bound = min(bound, _signed(q0, q1, q2) - r[m])
                 out[s, k, o] = bound
     return out
