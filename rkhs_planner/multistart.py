@@ -1,9 +1,12 @@
 """Multi-start: many cheap initial trajectories, optimized from the most promising one on.
 
 A low-dimensional trajectory space makes diverse seeds cheap (the paper's discussion):
-a seed is the minimum-RKHS-norm trajectory through a few random via-configurations.
-Seeds are scored on a coarse grid by the workspace cost and optimized from the least to
-the most penetrating; the first that passes the dense check is returned.
+a seed is the minimum-RKHS-norm trajectory through a few via-configurations (random, or
+backed off the start and goal along the hand's axis). Seeds are scored on a coarse grid
+by the workspace cost, weighted by their excess length, and optimized from the most
+promising on; paths found otherwise (an approach through a backed-off goal, CHOMP's,
+RRT-Connect's) are the last resorts. The first run that passes the dense check is
+returned.
 """
 
 from __future__ import annotations
@@ -41,7 +44,7 @@ class MultiStartOptions:
     explore_share: float = 0.5  # of the budget, for first rounds of new seeds
     score_samples: int = 24
     score_batch: int = 12  # seeds scored at a time, as the order needs them
-    sampling_after: int = 4  # seeds tried before the last resorts (extra seeds)...
+    last_resort_after: int = 4  # seeds tried before the last resorts (extra seeds)...
     hopeless_key: float = 5.0  # ...or none if even the best seed's key is above this
     rng_seed: int = 0
 
@@ -60,7 +63,7 @@ class MultiStartOptions:
             and self.time_budget > 0
             and 0 < self.explore_share <= 1
             and self.score_samples >= 2
-            and self.sampling_after >= 0
+            and self.last_resort_after >= 0
             and self.hopeless_key >= 0
             and all(0 < t < 1 for t in self.via_times)
         )
@@ -173,7 +176,7 @@ def plan_multistart(
     `seed_order` (least penetrating first, length-weighted), `quantum` iterations each
     while `explore_share` of the time budget lasts; `extra_seeds(planner)`, (kind,
     trajectory) pairs of paths found otherwise (`last_resort_seeds`), each anchored, come
-    after the first `sampling_after`, or first of all when even the best seed's key
+    after the first `last_resort_after`, or first of all when even the best seed's key
     exceeds `hopeless_key` (every seed starts deep in collision, as with an arm under a
     table, and rarely clears; CHOMP's path there does). A seed that clears at all clears
     within a few iterations; one that does not is usually stuck in a local minimum, so
@@ -226,7 +229,7 @@ def plan_multistart(
     done = False
     for n, (k, key) in enumerate(seed_order(planner, [seed for _, seed in seeds], ms)):
         hopeless = n == 0 and key > ms.hopeless_key  # every seed starts deep in collision
-        if (n == ms.sampling_after or hopeless) and last_resort():
+        if (n == ms.last_resort_after or hopeless) and last_resort():
             done = True
         if done or (n and spent(ms.explore_share)):
             break
