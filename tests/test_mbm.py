@@ -80,6 +80,8 @@ def test_chomp_path_becomes_a_seed_in_the_planners_kernel(mbm_dir):
     assert length[0] < 0.8 * length[1]
     run = planner.advance(planner.start(short, anchored=True), 30)
     assert run.status == "success"
+    (_, again), _ = waypoint_seeds(planner)  # the shortening is seeded: same seed again
+    assert np.array_equal(again.coeffs, short.coeffs)
 
 
 def test_cli_multistart_solves_an_mbm_problem_the_straight_line_does_not(mbm_dir, tmp_path, capsys):
