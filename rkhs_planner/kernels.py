@@ -6,11 +6,13 @@ call, `k(S, T)` -> Gram matrix (len(S), len(T)), with time derivatives on either
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 from math import comb
 
 import numpy as np
+from numba import njit
 from numpy.polynomial import hermite_e
 from scipy.interpolate import BSpline
 
@@ -60,8 +62,37 @@ class GaussianRBF(Kernel):
         coef[n] = 1.0
         return (-1.0) ** dt * (-1.0 / self.width) ** n * hermite_e.hermeval(x, coef) * k
 
+    def apply(self, s, t, A: np.ndarray, ds: int = 0) -> np.ndarray:
+        """sum_j d^ds/ds^ds k(s_i, t_j) A_j in one compiled pass (no Gram matrix), for
+        ds <= 2; higher orders through the Gram matrix."""
+        if ds > 2:
+            return super().apply(s, t, A, ds)
+        s, t = _grid(s, t)
+        A = np.ascontiguousarray(A, dtype=float).reshape(t.size, -1)
+        return _gaussian_apply(s, t, A, float(self.width), int(ds))
+
     def diag(self, t) -> np.ndarray:
         return np.ones(np.atleast_1d(t).shape)
+
+
+@njit(cache=True)
+def _gaussian_apply(s, t, A, width, ds):
+    """sum_j d^ds/ds^ds exp(-x^2 / 2) A_j, x = (s_i - t_j) / width: the derivative is
+    (-1/width)^ds He_ds(x) exp(-x^2 / 2) with He_0 = 1, He_1 = x, He_2 = x^2 - 1."""
+    out = np.zeros((s.size, A.shape[1]))
+    scale = (-1.0 / width) ** ds
+    for i in range(s.size):
+        for j in range(t.size):
+            x = (s[i] - t[j]) / width
+            k = math.exp(-0.5 * x * x)
+            if ds == 1:
+                k *= x
+            elif ds == 2:
+                k *= x * x - 1.0
+            k *= scale
+            for d in range(A.shape[1]):
+                out[i, d] += k * A[j, d]
+    return out
 
 
 def _grid(s, t) -> tuple[np.ndarray, np.ndarray]:
