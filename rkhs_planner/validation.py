@@ -69,16 +69,23 @@ class CollisionChecker:
         self.pair_a = np.array([a for a, _ in pairs], dtype=int)
         self.pair_b = np.array([b for _, b in pairs], dtype=int)
         self.is_self = self.pair_b < self.n_robot
+        n_scene = self.n_robot * len(scene)  # scene pairs come first, then the robot's own
+        self.scene_pairs, self.own_pairs = slice(0, n_scene), slice(n_scene, len(pairs))
         self.data = robot.model.createData()
         self.geometry_data = pin.GeometryData(gm)
         self._hulls: dict[int, object] = {}
         self._prepare_bounds()
 
     def _prepare_bounds(self) -> None:
-        """Each self-collision pair's group of sphere pairs, for the sphere lower bounds."""
+        """Where each pair's sphere lower bound comes from: a scene pair's (link, object)
+        cell of `sdf.link_bounds`, a self pair's group of sphere pairs."""
         robot = self.robot
         g = robot.geometry_links
         groups = robot.self_link_pairs
+        links = robot.geometry_links[self.pair_a[self.scene_pairs]]
+        self._scene_pair_cell = (
+            links * len(self.scene) + self.pair_b[self.scene_pairs] - self.n_robot
+        )
         self._self_pair_group = np.array(
             [
                 groups.index((int(g[a]), int(g[b])))
@@ -101,18 +108,16 @@ class CollisionChecker:
         r = spheres.radius
         out = np.empty((len(C), len(self.pair_a)))
         pad = spheres.padding
-        scene = ~self.is_self
-        if scene.any():
+        if self.scene_pairs.stop:
             start, size = robot.sphere_runs
             sc = self.scene
             per_link = sdf.link_bounds(
                 C, r, L, radius, start, size, *sc._boxes, sc._codes, float(near)
             )  # (S, links, O)
-            la = robot.geometry_links[self.pair_a[scene]]
-            out[:, scene] = per_link[:, la, self.pair_b[scene] - self.n_robot] - pad
-        if self.is_self.any():
+            out[:, self.scene_pairs] = per_link.reshape(len(C), -1)[:, self._scene_pair_cell] - pad
+        if self.own_pairs.stop > self.own_pairs.start:
             per_pair = robot.self_distances(C, L, near)[0]
-            out[:, self.is_self] = per_pair[:, self._self_pair_group] - 2.0 * pad
+            out[:, self.own_pairs] = per_pair[:, self._self_pair_group] - 2.0 * pad
         return out
 
     def place(self, q: np.ndarray) -> None:
@@ -237,7 +242,7 @@ class CollisionChecker:
                 last_hit = k
                 if len(hits) >= collect:
                     break
-        scene, own = ~self.is_self, self.is_self
+        scene, own = self.scene_pairs, self.own_pairs
         if hits:
             k, p = hits[0]
             what = "self-collision" if self.is_self[p] else "collision"
@@ -257,12 +262,16 @@ class CollisionChecker:
         clear_self, n2 = self._smallest(Q, bound, dist, exact, own)
         return ValidationReport(True, "", clear, clear_self, len(Q), queries + n1 + n2)
 
-    def _smallest(self, Q, bound, dist, exact, columns) -> tuple[float, int]:
-        """Smallest distance over the pairs `columns` (bool over pairs): exact if below
-        exact_below, else the smallest lower bound; and the number of mesh queries made."""
+    def _smallest(self, Q, bound, dist, exact, columns: slice) -> tuple[float, int]:
+        """Smallest distance over the pairs `columns`: exact if below exact_below, else the
+        smallest lower bound; and the number of mesh queries made. A checker with
+        exact_below 0 only decides: its clearance is the smallest bound or measured
+        distance."""
         bound, dist, exact = bound[:, columns], dist[:, columns], exact[:, columns]
+        if self.exact_below <= 0.0:
+            return float(dist.min(initial=np.inf)), 0
         best = float(dist[exact].min(initial=np.inf))
-        pair_index = np.flatnonzero(columns)
+        pair_index = np.arange(len(self.pair_a))[columns]
         k, p = np.nonzero(~exact & (bound < min(best, self.exact_below)))
         order = np.argsort(bound[k, p], kind="stable")
         measured = exact.copy()
