@@ -262,29 +262,27 @@ def plan_multistart(
     return result
 
 
-def waypoint_seeds(planner: Planner, iterations: int = 200) -> list[tuple[str, KernelTrajectory]]:
+def waypoint_seeds(
+    planner: Planner, iterations: int = 200
+) -> Iterator[tuple[str, KernelTrajectory]]:
     """CHOMP's path, as a seed in this planner's kernel: the same optimizer with the waypoint
     kernel (`chomp_options`), whose covariant steps move every waypoint at once and make
     the fine corrections near a tight grasp that a Gaussian of width 0.1 cannot. First
-    shortened (`sampling.shortened`: CHOMP keeps detours it no longer needs), then as it
-    is; empty unless CHOMP's trajectory passes the dense check within `iterations` (a
-    check that decides but does not measure the exact clearance: the seed's own run
-    reports that)."""
+    shortened (`sampling.shortened`: CHOMP keeps detours it no longer needs), then, if that
+    did not solve, as it is; none unless CHOMP's trajectory passes the dense check within
+    `iterations` (a check that decides but does not measure the exact clearance: the
+    seed's own run reports that)."""
     from .sampling import kernel_seed, shortened
 
     problem = planner.problem
     verdict_only = CollisionChecker(problem.robot, problem.scene, exact_below=0.0)
     result = Planner(problem, chomp_options(max_iterations=iterations), verdict_only).optimize()
     if not result.success:
-        return []
+        return
     _, q = result.trajectory.sample(64)
-    return [
-        (
-            "CHOMP path (shortened)",
-            kernel_seed(problem, shortened(problem, q, planner.checker), planner.kernel),
-        ),
-        ("CHOMP path", kernel_seed(problem, q, planner.kernel)),
-    ]
+    short = shortened(problem, q, planner.checker)
+    yield "CHOMP path (shortened)", kernel_seed(problem, short, planner.kernel)
+    yield "CHOMP path", kernel_seed(problem, q, planner.kernel)
 
 
 def approach_path_seeds(
