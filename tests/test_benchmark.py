@@ -59,7 +59,9 @@ def test_dask_local_cluster_gives_the_same_records_as_local_workers():
         for k, s, r in find_problems([COUNTER])[:2]
     ]
     local = run(tasks, workers=2, bar=False)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
         remote = run(tasks, scheduler=cluster.scheduler_address, bar=False)
 
     def strip(records):
