@@ -188,25 +188,23 @@ def limit_targets(traj: KernelTrajectory, lower, upper, margin: float) -> LimitT
     )
 
 
-def constrain(
-    traj: KernelTrajectory, lower, upper, margin: float, targets: LimitTargets | None = None
-) -> KernelTrajectory:
+def constrain(traj: KernelTrajectory, targets: LimitTargets) -> KernelTrajectory:
     """Restore start and goal exactly and bring joint-limit violations back inside.
 
-    Active set: the worst time of each run of violation per joint is held at the limit
-    less `margin` (less only what a start or goal closer to its limit leaves, growing to
-    the full margin within LIMIT_RAMP of it) together with the 2 D endpoint equalities;
-    repeated until no sample of a fine grid is more than half its margin past its target,
-    or a few rounds have passed. `targets` (`limit_targets`) saves recomputing them.
+    Active set: the worst time of each run of violation per joint is held at its target
+    in `targets` (`limit_targets`: the limit less the margin, less only what a start or
+    goal closer to its limit leaves, growing to the full margin within LIMIT_RAMP of it)
+    together with the 2 D endpoint equalities; repeated until no sample of the targets'
+    grid is more than half its margin past its target, or a few rounds have passed.
     """
     D = traj.dim
-    tg = targets or limit_targets(traj, lower, upper, margin)
-    grid, hi, lo, tol_hi, tol_lo = tg.grid, tg.hi, tg.lo, tg.tol_hi, tg.tol_lo
+    grid, hi, lo = targets.grid, targets.hi, targets.lo
+    tol_hi, tol_lo = targets.tol_hi, targets.tol_lo
     t_act = np.repeat([0.0, 1.0], D)
     j_act = np.tile(np.arange(D), 2)
     v_act = np.concatenate([traj.start, traj.goal])
     ends = np.array([0.0, 1.0])
-    traj = traj.added(ends, (tg.ends @ (v_act - traj(ends).reshape(-1))).reshape(2, D))
+    traj = traj.added(ends, (targets.ends @ (v_act - traj(ends).reshape(-1))).reshape(2, D))
     for round_ in range(8):
         if round_:
             traj = project(traj, t_act, j_act, v_act)
@@ -351,8 +349,7 @@ class Planner:
         line would otherwise drag back through them."""
         traj = self.straight()
         if seed is not None:  # a seed fitted elsewhere may pass a limit its path only touched
-            robot = self.problem.robot
-            traj = constrain(seed, robot.lower, robot.upper, self.options.limit_margin, self.limits)
+            traj = constrain(seed, self.limits)
         return Run(traj, prior=traj if anchored else None)
 
     def optimize(
@@ -531,7 +528,7 @@ class Planner:
         if run.prior is not None:
             traj = traj.added(run.prior.times, beta / lam * run.prior.coeffs)
         traj = traj.added(grad_times, -grads / lam)
-        run.traj = constrain(traj, robot.lower, robot.upper, options.limit_margin, self.limits)
+        run.traj = constrain(traj, self.limits)
         run.nit += 1
         run.clock.lap("update")
 

@@ -7,7 +7,7 @@ import pytest
 
 from rkhs_planner import PlannerOptions, load_problem, plan
 from rkhs_planner.cli import main
-from rkhs_planner.optimizer import Planner, chomp_options, constrain, make_kernel
+from rkhs_planner.optimizer import Planner, chomp_options, constrain, limit_targets, make_kernel
 from rkhs_planner.problem import SCENES_DIR, Problem
 from rkhs_planner.scene import Scene
 from rkhs_planner.trajectory import KernelTrajectory
@@ -77,7 +77,7 @@ def test_constraint_projection_keeps_ends_and_limits(robot):
         [0.0, 0.5, 1.0], np.array([[0.1] * 7, [0.0, 0.0, 0.0, 0.6, 0.0, 0.0, 0.0], [0.2] * 7])
     )
     assert traj(np.linspace(0, 1, 200))[:, 3].max() > robot.upper[3] + 0.1
-    fixed = constrain(traj, robot.lower, robot.upper, 1e-3)
+    fixed = constrain(traj, limit_targets(traj, robot.lower, robot.upper, 1e-3))
     Q = fixed(np.linspace(0, 1, 2000))
     assert np.all(Q <= robot.upper + 1e-6) and np.all(Q >= robot.lower - 1e-6)
     assert np.abs(fixed([0.0, 1.0]) - np.stack([start, goal])).max() < 1e-9
@@ -94,7 +94,7 @@ def test_start_on_its_limit_never_leaves_it(robot):
     push[:, 1] = [0.3, 0.2, 0.1]
     traj = KernelTrajectory.straight(start, goal, kernel).added([0.05, 0.1, 0.3], push)
     assert traj(np.linspace(0, 1, 200))[:, 1].max() > robot.upper[1] + 0.05
-    fixed = constrain(traj, robot.lower, robot.upper, 1e-3)
+    fixed = constrain(traj, limit_targets(traj, robot.lower, robot.upper, 1e-3))
     Q = fixed(np.linspace(0, 1, 5000))
     assert Q[:, 1].max() <= robot.upper[1] + 1e-9
     assert np.abs(fixed([0.0, 1.0]) - np.stack([start, goal])).max() < 1e-9
