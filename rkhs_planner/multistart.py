@@ -125,17 +125,16 @@ def approach_seeds(planner: Planner, distances=(0.06, 0.12), at: float = 0.15):
     return seeds
 
 
-def seed_scores(planner: Planner, seeds: Sequence[KernelTrajectory], n: int) -> np.ndarray:
-    """Total workspace cost of each seed on a coarse grid of n times (one batched
-    evaluation): how deep a seed starts in collision."""
-    if not seeds:
+def seed_scores(planner: Planner, Q: np.ndarray) -> np.ndarray:
+    """Total workspace cost of each seed from its configurations Q (seeds, n, D) at n
+    uniform times on [0, 1] (one batched evaluation): how deep a seed starts in
+    collision."""
+    k, n, D = Q.shape
+    if not k:
         return np.empty(0)
-    t = np.linspace(0.0, 1.0, n)
-    Q = np.concatenate([s(t) for s in seeds])
-    costs = planner.workspace.evaluate(
-        np.tile(t, len(seeds)), planner.problem.robot.joint_placements(Q)
-    )
-    return costs.cost.reshape(len(seeds), -1).sum(axis=1)
+    t = np.tile(np.linspace(0.0, 1.0, n), k)
+    costs = planner.workspace.evaluate(t, planner.problem.robot.joint_placements(Q.reshape(-1, D)))
+    return costs.cost.reshape(k, -1).sum(axis=1)
 
 
 def seed_order(
@@ -147,7 +146,8 @@ def seed_order(
     time: a seed's length alone bounds its key from below, so seeds far longer than a
     clear one are never scored unless the clear ones fail."""
     t = np.linspace(0.0, 1.0, options.score_samples)
-    length = np.array([np.linalg.norm(np.diff(s(t), axis=0), axis=1).sum() for s in seeds])
+    Q = np.stack([s(t) for s in seeds])  # (seeds, samples, D), for lengths and scores
+    length = np.linalg.norm(np.diff(Q, axis=1), axis=2).sum(axis=1)
     line = max(float(np.linalg.norm(planner.problem.goal - planner.problem.start)), 1e-9)
     bound = options.length_weight * np.maximum(length / line - 1.0, 0.0)
     key = np.full(len(seeds), np.inf)
@@ -156,7 +156,7 @@ def seed_order(
     while ready or unscored:
         if unscored and (not ready or bound[unscored[0]] < key[ready[0]]):
             batch, unscored = unscored[: options.score_batch], unscored[options.score_batch :]
-            key[batch] = bound[batch] + seed_scores(planner, [seeds[k] for k in batch], t.size)
+            key[batch] = bound[batch] + seed_scores(planner, Q[batch])
             ready = sorted(ready + batch, key=lambda k: (key[k], k))
             continue
         k = ready.pop(0)

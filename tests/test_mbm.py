@@ -106,7 +106,8 @@ def test_seed_order_scores_lazily_but_orders_as_if_all_were_scored(mbm_dir):
     t = np.linspace(0.0, 1.0, ms.score_samples)
     length = np.array([np.linalg.norm(np.diff(s(t), axis=0), axis=1).sum() for s in seeds])
     excess = length / np.linalg.norm(problem.goal - problem.start) - 1.0
-    key = seed_scores(planner, seeds, t.size) + ms.length_weight * np.maximum(excess, 0.0)
+    Q = np.stack([s(t) for s in seeds])
+    key = seed_scores(planner, Q) + ms.length_weight * np.maximum(excess, 0.0)
     order, keys = map(list, zip(*seed_order(planner, seeds, ms), strict=True))
     assert sorted(order) == list(range(len(seeds)))
     assert np.allclose(keys, key[order])
