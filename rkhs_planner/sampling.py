@@ -212,6 +212,13 @@ def _state(space: ob.RealVectorStateSpace, q: np.ndarray):
     return s
 
 
+def _seed_ompl(seed: int) -> None:
+    """Silence OMPL and reseed every RNG it creates from here on."""
+    ou.setLogLevel(ou.LOG_NONE)
+    ou.noOutputHandler()
+    ou.RNG.setSeed(int(seed))
+
+
 def _install_checks(si, states: StateChecker, dim: int) -> _MotionValidator:
     """Make `states` OMPL's judge of states and motions in `si`; keep the returned
     validator alive as long as `si`."""
@@ -228,9 +235,7 @@ def shortened(
     dropped wherever the straight motion that replaces them is free under the same
     checks as RRT-Connect's): an optimizer's path keeps detours it no longer needs.
     Deterministic for a given `seed`."""
-    ou.setLogLevel(ou.LOG_NONE)
-    ou.noOutputHandler()
-    ou.RNG.setSeed(int(seed))
+    _seed_ompl(seed)
     dim = problem.robot.dof
     space = _space(problem)
     si = ob.SpaceInformation(space)
@@ -279,9 +284,7 @@ def rrt_connect(
         if not free:
             raise PlanningInputError(f"{what} configuration is in collision ({pair})")
 
-    ou.setLogLevel(ou.LOG_NONE)
-    ou.noOutputHandler()
-    ou.RNG.setSeed(int(seed))  # reseeds every RNG OMPL creates from here on
+    _seed_ompl(seed)
     dim = robot.dof
     space = _space(problem)
     setup = og.SimpleSetup(space)
