@@ -16,6 +16,8 @@ from numba import njit
 from numpy.polynomial import hermite_e
 from scipy.interpolate import BSpline
 
+VECTOR_APPLY = 2048  # products (rows x support) from which the Gaussian applies via numpy
+
 
 class Kernel:
     """A scalar positive-definite kernel on [0, 1]."""
@@ -63,13 +65,21 @@ class GaussianRBF(Kernel):
         return (-1.0) ** dt * (-1.0 / self.width) ** n * hermite_e.hermeval(x, coef) * k
 
     def apply(self, s, t, A: np.ndarray, ds: int = 0) -> np.ndarray:
-        """sum_j d^ds/ds^ds k(s_i, t_j) A_j in one compiled pass (no Gram matrix), for
-        ds <= 2; higher orders through the Gram matrix."""
+        """sum_j d^ds/ds^ds k(s_i, t_j) A_j for ds <= 2 (higher orders through the Gram
+        matrix): small products in one compiled pass, whose calls cost a microsecond
+        where numpy's cost several; large ones through numpy, whose vectorized exp is
+        twice as fast as the compiled scalar one."""
         if ds > 2:
             return super().apply(s, t, A, ds)
         s, t = _grid(s, t)
         A = np.ascontiguousarray(A, dtype=float).reshape(t.size, -1)
-        return _gaussian_apply(s, t, A, float(self.width), int(ds))
+        if s.size * t.size < VECTOR_APPLY:
+            return _gaussian_apply(s, t, A, float(self.width), int(ds))
+        x = np.subtract.outer(s, t) / self.width
+        k = np.exp(-0.5 * x * x)
+        if ds:
+            k *= (-1.0 / self.width) ** ds * (x if ds == 1 else x * x - 1.0)
+        return k @ A
 
     def diag(self, t) -> np.ndarray:
         return np.ones(np.atleast_1d(t).shape)

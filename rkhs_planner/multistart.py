@@ -46,6 +46,8 @@ class MultiStartOptions:
     score_batch: int = 12  # seeds scored at a time, as the order needs them
     last_resort_after: int = 4  # seeds tried before the last resorts (extra seeds)...
     hopeless_key: float = 5.0  # ...or none if even the best seed's key is above this
+    bold_steps: tuple[float, ...] = (1.0, 0.6, 0.8, 1.25)  # lambdas of bold straight lines
+    bold_quantum: int = 12  # iterations each gets in the first round
     rng_seed: int = 0
 
     def __post_init__(self):
@@ -65,6 +67,8 @@ class MultiStartOptions:
             and self.score_samples >= 2
             and self.last_resort_after >= 0
             and self.hopeless_key >= 0
+            and all(np.isfinite(b) and b > 0 for b in self.bold_steps)
+            and self.bold_quantum >= 1
             and all(0 < t < 1 for t in self.via_times)
         )
         if not ok:
@@ -174,11 +178,16 @@ def plan_multistart(
 
     First round: the straight line, approach seeds and random via-point seeds in
     `seed_order` (least penetrating first, length-weighted), `quantum` iterations each
-    while `explore_share` of the time budget lasts; `extra_seeds(planner)`, (kind,
-    trajectory) pairs of paths found otherwise (`last_resort_seeds`), each anchored, come
-    after the first `last_resort_after`, or first of all when even the best seed's key
-    exceeds `hopeless_key` (every seed starts deep in collision, as with an arm under a
-    table, and rarely clears; CHOMP's path there does). A seed that clears at all clears
+    while `explore_share` of the time budget lasts. Right after the straight line come
+    *bold* runs of it, `bold_quantum` iterations each with the larger steps 1/lambda of
+    `bold_steps` (outside the count of `last_resort_after`): an arm that starts deep under
+    a table top gets out in a few large steps where the default step, tuned for shallow
+    contacts, stalls; which step escapes varies from problem to problem, so several are
+    tried. `extra_seeds(planner)`, (kind, trajectory) pairs of
+    paths found otherwise (`last_resort_seeds`), each anchored, come after the first
+    `last_resort_after` seeds; when even the best seed's key exceeds `hopeless_key`
+    (every seed starts deep in collision), the bold runs and then the extra seeds go
+    first of all. A seed that clears at all clears
     within a few iterations; one that does not is usually stuck in a local minimum, so
     later rounds continue only the `keep` runs of lowest obstacle cost, doubling their
     iterations each round, until the budget is spent. The extra seeds run even past the
@@ -205,10 +214,12 @@ def plan_multistart(
     def spent(share: float = 1.0) -> bool:
         return time.perf_counter() - t0 - aside[0] > share * ms.time_budget
 
-    seeds = [("straight", planner.straight())]
+    seeds: list[tuple[str, KernelTrajectory | None, float | None]] = [("straight", None, None)]
+    bolds = list(range(1, 1 + len(ms.bold_steps)))
+    seeds += [(f"straight (step {step:g})", None, step) for step in ms.bold_steps]
     if ms.n_seeds + ms.n_bends:
         vias = approach_seeds(planner) + random_seeds(planner, ms)
-        seeds += [(f"via-points #{k}", seed) for k, seed in enumerate(vias)]
+        seeds += [(f"via-points #{k}", seed, None) for k, seed in enumerate(vias)]
     last_resorts: Iterator[tuple[str, KernelTrajectory]] | None = None
 
     def last_resort() -> bool:
@@ -226,15 +237,30 @@ def plan_multistart(
         aside[0] += time.perf_counter() - t
         return found
 
+    runs: dict[int, Run] = {}
+
+    def attempt_seed(k: int, iterations: int) -> bool:
+        label, seed, step = seeds[k]
+        if k not in runs:
+            runs[k] = planner.start(seed, step=step)
+        return attempt(label, runs[k], iterations)
+
     done = False
-    for n, (k, key) in enumerate(seed_order(planner, [seed for _, seed in seeds], ms)):
-        hopeless = n == 0 and key > ms.hopeless_key  # every seed starts deep in collision
-        if (n == ms.last_resort_after or hopeless) and last_resort():
-            done = True
+    own = 0  # seeds tried, the bold runs aside
+    line = planner.straight()
+    order = seed_order(planner, [line if s is None else s for _, s, _ in seeds], ms)
+    for n, (k, key) in enumerate(order):
+        if n == 0 and key > ms.hopeless_key:  # every seed starts deep in collision
+            done = any(attempt_seed(b, ms.bold_quantum) for b in bolds) or last_resort()
+        elif own == ms.last_resort_after and seeds[k][2] is None:
+            done = last_resort()
         if done or (n and spent(ms.explore_share)):
             break
-        label, seed = seeds[k]
-        done = attempt(label, planner.start(None if k == 0 else seed), ms.quantum)
+        if k not in runs:
+            done = attempt_seed(k, ms.quantum if seeds[k][2] is None else ms.bold_quantum)
+            own += seeds[k][2] is None
+            if done:
+                break
     done = done or last_resort()  # the last resorts run even past the budget
     quantum = 2 * ms.quantum
     while not done and not spent():

@@ -147,7 +147,7 @@ def project_all(
     matrix, so n corrections cost one factorization."""
     c = np.arange(times.size)
     residual = targets - traj(times)[c, joints]
-    G = traj.kernel.block(times, times)[c[:, None], c[None, :], joints[:, None], joints[None, :]]
+    G = sum(k(times, times) * B[np.ix_(joints, joints)] for k, B in traj.kernel.terms)
     mu = np.linalg.lstsq(G, residual.T, rcond=None)[0]
     out = []
     for m in mu.T:
@@ -262,6 +262,7 @@ class Run:
 
     traj: KernelTrajectory
     prior: KernelTrajectory | None = None  # what the norm term pulls towards (None: the line)
+    step: float | None = None  # lambda of this run (None: the options'); beta scales with it
     nit: int = 0  # updates made
     status: str = "running"  # then success, collision or invalid
     message: str = ""
@@ -340,17 +341,25 @@ class Planner:
             grad += robot.point_jacobian(q, j2, p2, self.data).T @ n
         return t, d, grad
 
-    def start(self, seed: KernelTrajectory | None = None, anchored: bool = False) -> Run:
+    def start(
+        self,
+        seed: KernelTrajectory | None = None,
+        anchored: bool = False,
+        step: float | None = None,
+    ) -> Run:
         """A new optimization from `seed` (default: the straight line), not yet stepped.
 
         The RKHS-norm term pulls the trajectory towards the straight line (the paper's
         prior); `anchored` makes the seed itself the prior, for a seed that already knows
         the way round the obstacles (a sampling planner's path), which the pull towards the
-        line would otherwise drag back through them."""
+        line would otherwise drag back through them. `step` is this run's lambda (default:
+        the options'), beta scaled with it so the norm term shrinks by the same factor."""
         traj = self.straight()
         if seed is not None:  # a seed fitted elsewhere may pass a limit its path only touched
             traj = constrain(seed, self.limits)
-        return Run(traj, prior=traj if anchored else None)
+        if step is not None and not (np.isfinite(step) and step > 0):
+            raise PlanningInputError(f"impossible step {step!r} (need a positive step)")
+        return Run(traj, prior=traj if anchored else None, step=step)
 
     def optimize(
         self,
@@ -470,6 +479,8 @@ class Planner:
         data = self.data
         traj, costs, Q, t = run.traj, run.costs, run.Q, run.costs.t
         lam, beta = options.step, options.beta
+        if run.step is not None:
+            lam, beta = run.step, beta * run.step / lam
         if options.cost == "max":
             points = run.points
             grad_times = t[points.sample]

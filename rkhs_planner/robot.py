@@ -296,7 +296,9 @@ class Robot:
         """A configuration with `frame` moved `distance` back along its own z axis (the
         approach direction of a grasp), orientation kept: damped least squares from q, in
         steps of at most 0.1 rad (grasps sit near wrist singularities, where undamped steps
-        leap), held within the joint limits. None if that pose is not reached."""
+        leap), held within the joint limits. None if that pose is not reached, or once the
+        error has stalled (less than 1% smaller than 10 steps before, after the first 30:
+        held at a limit; on the MBM sample no retreat that stalled so went on to converge)."""
         if not self.model.existFrame(frame):
             return None
         data = self.model.createData()
@@ -305,12 +307,16 @@ class Robot:
         pin.framesForwardKinematics(self.model, data, qf)
         target = data.oMf[fid] * pin.SE3(np.eye(3), np.array([0.0, 0.0, -distance]))
         x = np.array(q, dtype=float)
-        for _ in range(iterations):
+        errors: list[float] = []
+        for k in range(iterations):
             qf = self.full_configuration(x)
             pin.framesForwardKinematics(self.model, data, qf)
             err = pin.log6(data.oMf[fid].actInv(target)).vector
-            if np.linalg.norm(err) < 1e-5:
+            errors.append(float(np.linalg.norm(err)))
+            if errors[-1] < 1e-5:
                 return x
+            if k >= 30 and errors[-1] > 0.99 * errors[-11]:
+                return None
             J = pin.computeFrameJacobian(self.model, data, qf, fid, pin.LOCAL)[:, : self.dof]
             step = J.T @ np.linalg.solve(J @ J.T + 1e-3 * np.eye(6), err)
             step *= min(1.0, 0.1 / max(np.abs(step).max(), 1e-12))

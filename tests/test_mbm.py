@@ -1,6 +1,8 @@
 """The MotionBenchMaker sample as users run it: every file loads, bad requests are
 rejected with the reason, and multi-start is deterministic."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -94,7 +96,9 @@ def test_cli_multistart_solves_an_mbm_problem_the_straight_line_does_not(mbm_dir
     capsys.readouterr()
     assert main([*files, "--finger", "0.065", "--out", out, "--multistart"]) == 0
     text = capsys.readouterr().out
-    assert "status: success" in text and "seed: " in text and "seed: straight" not in text
+    seed = next(line for line in text.splitlines() if line.startswith("seed: "))
+    assert "status: success" in text
+    assert not re.fullmatch(r"seed: straight \(\d+ tried\)", seed), seed  # not the plain line
 
 
 def test_seed_order_scores_lazily_but_orders_as_if_all_were_scored(mbm_dir):

@@ -1,11 +1,12 @@
 """End to end on the counter-top problems: solved, verified, written."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from rkhs_planner import PlannerOptions, load_problem, plan
+from rkhs_planner import PlannerOptions, PlanningInputError, load_problem, plan
 from rkhs_planner.cli import main
 from rkhs_planner.optimizer import Planner, chomp_options, constrain, limit_targets, make_kernel
 from rkhs_planner.problem import SCENES_DIR, Problem
@@ -122,6 +123,24 @@ def test_anchored_run_is_pulled_towards_its_seed_not_the_line():
     shrink = (1 - planner.options.beta / planner.options.step) ** 5
     assert np.allclose(free(t)[:, 0] - line(t)[:, 0], shrink * (seed(t) - line(t))[:, 0], atol=1e-3)
     assert np.allclose(anchored(t), seed(t), atol=1e-3)
+
+
+def test_a_run_with_its_own_step_is_the_planner_with_that_step():
+    """Planner.start(step=s) runs as a planner whose options have step s and beta scaled
+    with it (the bold multi-start runs share one planner's set-up)."""
+    problem = load_problem(request=REQUESTS[1])
+    planner = Planner(problem, PlannerOptions(stop_when_clear=False))
+    o = planner.options
+    bold = planner.advance(planner.start(step=2.0), 6)
+    alone = Planner(problem, replace(o, step=2.0, beta=o.beta * 2.0 / o.step))
+    reference = alone.advance(alone.start(), 6)
+    assert bold.nit == reference.nit
+    t = np.linspace(0.0, 1.0, 200)
+    assert np.allclose(bold.traj(t), reference.traj(t), atol=1e-12)
+    assert not np.allclose(bold.traj(t), planner.advance(planner.start(), 6).traj(t))
+    for bad in (0.0, -1.0, np.nan):
+        with pytest.raises(PlanningInputError, match="step"):
+            planner.start(step=bad)
 
 
 def test_cli_default_problem_writes_trajectory(tmp_path, capsys):
