@@ -8,6 +8,7 @@ import numpy as np
 from numba import njit, vectorize
 
 from . import sdf
+from .arrays import scatter_add
 
 
 @vectorize(["float64(float64, float64)"], cache=True)
@@ -238,9 +239,9 @@ def chomp_gradient(
         grad_c = samples.dcost[s, tt, None] * samples.direction[s, tt]
         kappa = along(ddX[kk, tt]) / speed**2
         gx = speed * (along(grad_c) - samples.cost[s, tt, None] * kappa)
-        np.add.at(out, kk, np.einsum("nij,ni->nj", J, gx))
+        scatter_add(out, kk, np.einsum("nij,ni->nj", J, gx))
     kk, tt = k[~scene], term[~scene]
     if kk.size:
         g = workspace.gradients(samples, rows[kk], tt, Q[kk], data)
-        np.add.at(out, kk, np.linalg.norm(dQ[kk], axis=1)[:, None] * g)
+        scatter_add(out, kk, np.linalg.norm(dQ[kk], axis=1)[:, None] * g)
     return weight * out

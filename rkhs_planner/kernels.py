@@ -16,6 +16,8 @@ from numba import njit
 from numpy.polynomial import hermite_e
 from scipy.interpolate import BSpline
 
+from .arrays import scatter_add
+
 VECTOR_APPLY = 2048  # products (rows x support) from which the Gaussian applies via numpy
 
 
@@ -203,28 +205,16 @@ class WaypointMetric(Kernel):
         """For each time, the waypoint (index into the padded ends-included grid) at or
         before it and the linear-interpolation weights (or their time derivative) of it
         and the next."""
-        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, 1.0)
-        n = self.n_waypoints
-        x = t * (n + 1)  # 0 and n + 1 are the fixed ends
-        i = np.minimum(np.floor(x).astype(int), n)
-        frac = x - i
-        if order == 0:
-            return i, 1.0 - frac, frac
-        if order == 1:
-            return i, np.full(t.size, -(n + 1.0)), np.full(t.size, n + 1.0)
-        return i, np.zeros(t.size), np.zeros(t.size)
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        return _waypoint_nodes(t, self.n_waypoints, order)
 
     def apply(self, s, t, A: np.ndarray, ds: int = 0) -> np.ndarray:
         """W(s) A^-1 (W(t)^T A): the coefficients spread onto the waypoints, through
         A^-1, interpolated at s; (n^2 D) work however many times s and t hold."""
-        i, a0, a1 = self._nodes(t, 0)
-        A = np.asarray(A, dtype=float)
-        spread = np.zeros((self.n_waypoints + 2, A.shape[1]))
-        np.add.at(spread, i, a0[:, None] * A)
-        np.add.at(spread, i + 1, a1[:, None] * A)
-        V = self._padded_inverse @ spread
-        j, b0, b1 = self._nodes(s, ds)
-        return b0[:, None] * V[j] + b1[:, None] * V[j + 1]
+        s, t = _grid(s, t)
+        A = np.ascontiguousarray(A, dtype=float).reshape(t.size, -1)
+        V = self._padded_inverse @ _waypoint_spread(t, A, self.n_waypoints)
+        return _waypoint_interpolate(s, V, self.n_waypoints, ds)
 
     def __call__(self, s, t, ds: int = 0, dt: int = 0) -> np.ndarray:
         """W(s) A^-1 W(t)^T for the interpolation weights W: a bilinear interpolation of
@@ -235,6 +225,45 @@ class WaypointMetric(Kernel):
         near, far = G[i], G[i + 1]  # (len(s), n + 2)
         rows = a0[:, None] * near + a1[:, None] * far
         return rows[:, j] * b0 + rows[:, j + 1] * b1
+
+
+@njit(cache=True)
+def _waypoint_nodes(t, n, order):
+    """`WaypointMetric._nodes`: t clipped to [0, 1], on the grid of n interior waypoints."""
+    i = np.empty(t.size, dtype=np.int64)
+    w0, w1 = np.empty(t.size), np.empty(t.size)
+    for k in range(t.size):
+        x = min(max(t[k], 0.0), 1.0) * (n + 1)  # 0 and n + 1 are the fixed ends
+        i[k] = min(int(math.floor(x)), n)
+        if order == 0:
+            frac = x - i[k]
+            w0[k], w1[k] = 1.0 - frac, frac
+        elif order == 1:
+            w0[k], w1[k] = -(n + 1.0), n + 1.0
+        else:
+            w0[k], w1[k] = 0.0, 0.0
+    return i, w0, w1
+
+
+@njit(cache=True)
+def _waypoint_spread(t, A, n):
+    """W(t)^T A: each coefficient split onto the two waypoints around its time."""
+    i, a0, a1 = _waypoint_nodes(t, n, 0)
+    out = np.zeros((n + 2, A.shape[1]))
+    scatter_add(out, i, a0.reshape(-1, 1) * A)
+    scatter_add(out, i + 1, a1.reshape(-1, 1) * A)
+    return out
+
+
+@njit(cache=True)
+def _waypoint_interpolate(s, V, n, ds):
+    """W(s) V, or its ds-th time derivative: linear interpolation between waypoints."""
+    j, b0, b1 = _waypoint_nodes(s, n, ds)
+    out = np.empty((s.size, V.shape[1]))
+    for k in range(s.size):
+        for d in range(V.shape[1]):
+            out[k, d] = b0[k] * V[j[k], d] + b1[k] * V[j[k] + 1, d]
+    return out
 
 
 @dataclass(frozen=True)

@@ -214,12 +214,13 @@ def plan_multistart(
     def spent(share: float = 1.0) -> bool:
         return time.perf_counter() - t0 - aside[0] > share * ms.time_budget
 
-    seeds: list[tuple[str, KernelTrajectory | None, float | None]] = [("straight", None, None)]
-    bolds = list(range(1, 1 + len(ms.bold_steps)))
-    seeds += [(f"straight (step {step:g})", None, step) for step in ms.bold_steps]
+    line = planner.straight()
+    seeds: list[tuple[str, KernelTrajectory, float | None]] = [("straight", line, None)]
     if ms.n_seeds + ms.n_bends:
         vias = approach_seeds(planner) + random_seeds(planner, ms)
         seeds += [(f"via-points #{k}", seed, None) for k, seed in enumerate(vias)]
+    bolds = list(range(len(seeds), len(seeds) + len(ms.bold_steps)))
+    seeds += [(f"straight (step {step:g})", line, step) for step in ms.bold_steps]
     last_resorts: Iterator[tuple[str, KernelTrajectory]] | None = None
 
     def last_resort() -> bool:
@@ -242,14 +243,19 @@ def plan_multistart(
     def attempt_seed(k: int, iterations: int) -> bool:
         label, seed, step = seeds[k]
         if k not in runs:
-            runs[k] = planner.start(seed, step=step)
+            runs[k] = planner.start(None if seed is line else seed, step=step)
         return attempt(label, runs[k], iterations)
+
+    def order() -> Iterator[tuple[int, float]]:
+        """`seed_order` of the own seeds, the bold runs (the line's key) after the line."""
+        for k, key in seed_order(planner, [s for _, s, _ in seeds[: len(seeds) - len(bolds)]], ms):
+            yield k, key
+            if k == 0:
+                yield from ((b, key) for b in bolds)
 
     done = False
     own = 0  # seeds tried, the bold runs aside
-    line = planner.straight()
-    order = seed_order(planner, [line if s is None else s for _, s, _ in seeds], ms)
-    for n, (k, key) in enumerate(order):
+    for n, (k, key) in enumerate(order()):
         if n == 0 and key > ms.hopeless_key:  # every seed starts deep in collision
             done = any(attempt_seed(b, ms.bold_quantum) for b in bolds) or last_resort()
         elif own == ms.last_resort_after and seeds[k][2] is None:
@@ -312,7 +318,7 @@ def waypoint_seeds(
 
 
 def approach_path_seeds(
-    planner: Planner, distances=(0.06, 0.1, 0.15), time_budget: float = 1.0
+    planner: Planner, distances=(0.06, 0.1, 0.15), time_budget: float = 0.5
 ) -> Iterator[tuple[str, KernelTrajectory]]:
     """Seeds for a tight goal entered along the hand's axis: for each distance, the
     configuration with the hand backed off the goal by that much (`Robot.retreat`); if the

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .arrays import scatter_add
 from .kernels import MatrixKernel
 
 MERGE_TOL = 1e-12
@@ -84,7 +85,7 @@ class KernelTrajectory:
         new = np.concatenate([[True], np.diff(all_t) > MERGE_TOL])
         group = np.cumsum(new) - 1
         merged = np.zeros((group[-1] + 1, self.dim))
-        np.add.at(merged, group, all_c)
+        scatter_add(merged, group, np.ascontiguousarray(all_c))
         return KernelTrajectory(self.start, self.goal, self.kernel, all_t[new], merged)
 
     def sample(self, n: int = 100) -> tuple[np.ndarray, np.ndarray]:

@@ -153,6 +153,18 @@ class CollisionChecker:
         sides (world) and the unit normal from the first geometry towards the second: moving
         the first point along -normal (or the second along +normal) separates them."""
         self.place(q)
+        d, result = self._hull_query(pair)
+        n = np.asarray(result.normal, dtype=float)
+        n = n / max(np.linalg.norm(n), 1e-12)
+        return float(d), result.getNearestPoint1().copy(), result.getNearestPoint2().copy(), n
+
+    def _hull_distance(self, pair: int) -> float:
+        """Signed distance of a pair's convex hulls where the last `place` put the robot:
+        a lower bound on the meshes' distance."""
+        return float(self._hull_query(pair)[0])
+
+    def _hull_query(self, pair: int):
+        """coal's signed distance between the pair's convex stand-ins, and its result."""
         gm, gd = self.geometry_model, self.geometry_data
         a, b = int(self.pair_a[pair]), int(self.pair_b[pair])
         shape_b = self._hull(b) if b < self.n_robot else gm.geometryObjects[b].geometry
@@ -161,10 +173,7 @@ class CollisionChecker:
         result = coal.DistanceResult()
         ta = coal.Transform3s(gd.oMg[a].rotation, gd.oMg[a].translation)
         tb = coal.Transform3s(gd.oMg[b].rotation, gd.oMg[b].translation)
-        d = coal.distance(self._hull(a), ta, shape_b, tb, request, result)
-        n = np.asarray(result.normal, dtype=float)
-        n = n / max(np.linalg.norm(n), 1e-12)
-        return float(d), result.getNearestPoint1().copy(), result.getNearestPoint2().copy(), n
+        return coal.distance(self._hull(a), ta, shape_b, tb, request, result), result
 
     def pair_collides(self, pair: int) -> bool:
         """Exact collision test of one pair where the last `place` put the robot."""
@@ -227,15 +236,14 @@ class CollisionChecker:
                 float(t[k]),
             )
         bound = self.lower_bounds(Q, near=self.exact_below)
-        dist = bound.copy()
         queries = 0
         hits: list[tuple[int, int]] = []  # (state, pair) opening each run of colliding states
         last_hit = -2
         for k in np.flatnonzero((bound <= 0.0).any(axis=1)):
             pairs = np.flatnonzero(bound[k] <= 0.0)
-            dist[k, pairs] = self.pair_distances(Q[k], pairs)
+            self.place(Q[k])
             queries += pairs.size
-            hit = next((p for p in pairs[dist[k, pairs] <= 0.0] if self.pair_collides(p)), None)
+            hit = next((p for p in pairs if self._pair_hits(p)), None)
             if hit is not None:
                 if k > last_hit + 1:
                     hits.append((int(k), int(hit)))
@@ -249,37 +257,53 @@ class CollisionChecker:
             return ValidationReport(
                 False,
                 f"{what} at t={t[k]:.3f} ({self.pair_name(p)}) under the dense mesh check",
-                float(dist[:k, scene].min(initial=np.inf)),
-                float(dist[:k, own].min(initial=np.inf)),
+                float(bound[:k, scene].min(initial=np.inf)),
+                float(bound[:k, own].min(initial=np.inf)),
                 k,
                 queries,
                 float(t[k]),
                 p,
                 tuple((float(t[i]), j) for i, j in hits),
             )
-        exact = bound <= 0.0
-        clear, n1 = self._smallest(Q, bound, dist, exact, scene)
-        clear_self, n2 = self._smallest(Q, bound, dist, exact, own)
+        clear, n1 = self._smallest(Q, bound, scene)
+        clear_self, n2 = self._smallest(Q, bound, own)
         return ValidationReport(True, "", clear, clear_self, len(Q), queries + n1 + n2)
 
-    def _smallest(self, Q, bound, dist, exact, columns: slice) -> tuple[float, int]:
-        """Smallest distance over the pairs `columns`: exact if below exact_below, else the
-        smallest lower bound; and the number of mesh queries made. A checker with
-        exact_below 0 only decides: its clearance is the smallest bound or measured
-        distance."""
-        bound, dist, exact = bound[:, columns], dist[:, columns], exact[:, columns]
+    def _pair_hits(self, pair: int) -> bool:
+        """Whether a pair collides where the last `place` put the robot: coal's collision
+        test, confirmed by its distance (not positive) as the check always has."""
+        if not self.pair_collides(pair):
+            return False
+        gm, gd = self.geometry_model, self.geometry_data
+        return pin.computeDistance(gm, gd, int(pair)).min_distance <= 0.0
+
+    def _smallest(self, Q, bound, columns: slice) -> tuple[float, int]:
+        """Smallest distance over the pairs `columns` on a collision-free grid: exact if
+        below exact_below, else the smallest lower bound; and the number of mesh queries
+        made. Branch and bound: pairs are taken from the lowest sphere bound up until it
+        passes the smallest distance found; each is first bounded by its convex hulls (a
+        few microseconds; hulls hold the meshes, so their distance is a lower bound) and
+        measured on the meshes (a hundred) only if that is below the smallest yet. A
+        checker with exact_below 0 only decides: its clearance is the smallest bound."""
+        bound = bound[:, columns]
         if self.exact_below <= 0.0:
-            return float(dist.min(initial=np.inf)), 0
-        best = float(dist[exact].min(initial=np.inf))
+            return float(bound.min(initial=np.inf)), 0
         pair_index = np.arange(len(self.pair_a))[columns]
-        k, p = np.nonzero(~exact & (bound < min(best, self.exact_below)))
+        k, p = np.nonzero(bound < self.exact_below)
         order = np.argsort(bound[k, p], kind="stable")
-        measured = exact.copy()
+        best, queries, placed = np.inf, 0, -1
+        unmeasured = bound.copy()
         for i in order:
-            if bound[k[i], p[i]] >= best:
+            state, pair = int(k[i]), int(pair_index[p[i]])
+            if bound[state, p[i]] >= min(best, self.exact_below):
                 break
-            best = min(best, float(self.pair_distances(Q[k[i]], pair_index[[p[i]]])[0]))
-            measured[k[i], p[i]] = True
-        return min(best, float(bound[~measured].min(initial=np.inf))), int(
-            measured.sum() - exact.sum()
-        )
+            if state != placed:
+                self.place(Q[state])
+                placed = state
+            unmeasured[state, p[i]] = np.inf
+            if self._hull_distance(pair) >= best:
+                continue
+            gm, gd = self.geometry_model, self.geometry_data
+            best = min(best, float(pin.computeDistance(gm, gd, pair).min_distance))
+            queries += 1
+        return min(best, float(unmeasured.min(initial=np.inf))), queries
