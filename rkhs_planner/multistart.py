@@ -1,8 +1,8 @@
 """Multi-start: many cheap initial trajectories, optimized from the most promising one on.
 
 A low-dimensional trajectory space makes diverse seeds cheap (the paper's discussion):
-a seed is the minimum-RKHS-norm trajectory through a few via-configurations (random, or
-backed off the start and goal along the hand's axis). Seeds are scored on a coarse grid
+a seed is the minimum-RKHS-norm trajectory through a few random via-configurations, or
+the straight line optimized with a bolder step. Seeds are scored on a coarse grid
 by the workspace cost, weighted by their excess length, and optimized from the most
 promising on; paths found otherwise (an approach through a backed-off goal, CHOMP's,
 RRT-Connect's) are the last resorts. The first run that passes the dense check is
@@ -111,24 +111,6 @@ def random_seeds(planner: Planner, options: MultiStartOptions) -> list[KernelTra
     return via_point_seeds(planner, times, q) if len(q) else []
 
 
-def approach_seeds(planner: Planner, distances=(0.06, 0.12), at: float = 0.15):
-    """Seeds that leave the start and reach the goal straight along the hand's axis: via
-    configurations with the hand backed off its start and goal poses, at times `at` and
-    1 - `at`. Grasp-like goals with millimetres of clearance are entered this way."""
-    robot, problem = planner.problem.robot, planner.problem
-    seeds = []
-    for d in distances:
-        post = robot.retreat(problem.start, d)
-        pre = robot.retreat(problem.goal, d)
-        vias = [(t, q) for t, q in ((at, post), (1.0 - at, pre)) if q is not None]
-        if vias:
-            times = np.array([t for t, _ in vias])
-            seeds += via_point_seeds(planner, times, np.stack([q for _, q in vias])[None])
-        if pre is not None:
-            seeds += via_point_seeds(planner, np.array([1.0 - at]), pre[None, None])
-    return seeds
-
-
 def seed_scores(planner: Planner, Q: np.ndarray) -> np.ndarray:
     """Total workspace cost of each seed from its configurations Q (seeds, n, D) at n
     uniform times on [0, 1] (one batched evaluation): how deep a seed starts in
@@ -176,7 +158,7 @@ def plan_multistart(
     """Share iterations among many seeds, first come first served, until one passes the
     dense check.
 
-    First round: the straight line, approach seeds and random via-point seeds in
+    First round: the straight line and random via-point seeds in
     `seed_order` (least penetrating first, length-weighted), `quantum` iterations each
     while `explore_share` of the time budget lasts. Right after the straight line come
     *bold* runs of it, `bold_quantum` iterations each with the larger steps 1/lambda of
@@ -217,7 +199,7 @@ def plan_multistart(
     line = planner.straight()
     seeds: list[tuple[str, KernelTrajectory, float | None]] = [("straight", line, None)]
     if ms.n_seeds + ms.n_bends:
-        vias = approach_seeds(planner) + random_seeds(planner, ms)
+        vias = random_seeds(planner, ms)
         seeds += [(f"via-points #{k}", seed, None) for k, seed in enumerate(vias)]
     bolds = list(range(len(seeds), len(seeds) + len(ms.bold_steps)))
     seeds += [(f"straight (step {step:g})", line, step) for step in ms.bold_steps]

@@ -10,7 +10,6 @@ from rkhs_planner import PlanningInputError, load_problem
 from rkhs_planner.multistart import (
     MultiStartOptions,
     approach_path_seeds,
-    approach_seeds,
     plan_multistart,
     random_seeds,
     seed_order,
@@ -106,7 +105,7 @@ def test_seed_order_scores_lazily_but_orders_as_if_all_were_scored(mbm_dir):
     problem = load_problem(cls / "scene0003.yaml", cls / "request0003.yaml", finger=0.065)
     planner = Planner(problem)
     ms = MultiStartOptions(score_batch=5)
-    seeds = [planner.straight(), *approach_seeds(planner), *random_seeds(planner, ms)]
+    seeds = [planner.straight(), *random_seeds(planner, ms)]
     t = np.linspace(0.0, 1.0, ms.score_samples)
     length = np.array([np.linalg.norm(np.diff(s(t), axis=0), axis=1).sum() for s in seeds])
     excess = length / np.linalg.norm(problem.goal - problem.start) - 1.0
