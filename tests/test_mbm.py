@@ -62,6 +62,33 @@ def test_multistart_is_deterministic(mbm_dir, cls):
     assert not any(np.allclose(x, s(t)) for x, s in zip(three, four, strict=True))
 
 
+def test_an_arm_under_the_table_is_planned_by_a_bold_run_first(mbm_dir):
+    """Every seed of table_under_pick/request0015 starts deep in collision (the hopeless
+    case): the bold large-step runs of the straight line go first and one passes, before
+    any last resort is made; without them the plain multi-start does not solve it."""
+    cls = mbm_dir / "table_under_pick"
+    problem = load_problem(cls / "scene0015.yaml", cls / "request0015.yaml", finger=0.065)
+    made = []
+
+    def extra(planner):
+        made.append(True)
+        yield from ()
+
+    result = plan_multistart(problem, None, MultiStartOptions(), extra_seeds=extra)
+    assert result.success and result.seed_kind.startswith("straight (step ")
+    assert not made  # the last resorts were never asked for
+    plain = plan_multistart(problem, None, MultiStartOptions(bold_steps=(), time_budget=0.3))
+    assert not plain.success
+
+
+@pytest.mark.parametrize(
+    "changes", [{"bold_steps": (0.0,)}, {"bold_steps": (-1.0, 1.0)}, {"bold_quantum": 0}]
+)
+def test_impossible_bold_settings_are_refused(changes):
+    with pytest.raises(PlanningInputError, match="impossible multi-start settings"):
+        MultiStartOptions(**changes)
+
+
 def test_chomp_path_becomes_a_seed_in_the_planners_kernel(mbm_dir):
     """The waypoint (CHOMP) optimization's verified path, shortened and as it is, refitted
     in the Gaussian kernel: both start and end where the problem does, the shortened one
