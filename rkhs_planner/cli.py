@@ -42,9 +42,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--multistart",
         action="store_true",
-        help="rkhs: many seeds (via points, approach poses, then CHOMP's and RRT-Connect's "
-        "paths) until one passes the dense check; for hard problems such as MotionBenchMaker",
+        help="rkhs: many seeds (via points, bold large-step runs, then the approach path, "
+        "CHOMP's and RRT-Connect's paths) until one passes the dense check; for hard "
+        "problems such as MotionBenchMaker",
     )
+    p.add_argument("--seeds", type=int, help="multi-start: random via-point seeds (default 48)")
+    p.add_argument(
+        "--time-budget", type=float, help="multi-start: seconds for its own seeds (default 2)"
+    )
+    p.add_argument("--rng-seed", type=int, help="multi-start: seed of the random seeds (default 0)")
     p.add_argument("--kernel", choices=KERNELS, help="scalar kernel (default: gaussian)")
     p.add_argument("--cost", choices=("max", "quadrature", "integral"), help="obstacle reduce")
     p.add_argument("--max-iterations", type=int, help="iteration budget (default 200)")
@@ -70,6 +76,23 @@ def planner_options(args: argparse.Namespace) -> PlannerOptions:
     return chomp_options(**given) if args.planner == "chomp" else PlannerOptions(**given)
 
 
+def multistart_options(args: argparse.Namespace):
+    """MultiStartOptions with the --seeds, --time-budget and --rng-seed given (a third of
+    the seeds through independent via points, the rest bends of the line, as by default)."""
+    from .multistart import MultiStartOptions
+
+    given = {}
+    if args.seeds is not None and args.seeds < 0:
+        raise PlanningInputError(f"--seeds must be at least 0, got {args.seeds}")
+    if args.seeds is not None:
+        given.update(n_seeds=args.seeds // 3, n_bends=args.seeds - args.seeds // 3)
+    if args.time_budget is not None:
+        given["time_budget"] = args.time_budget
+    if args.rng_seed is not None:
+        given["rng_seed"] = args.rng_seed
+    return MultiStartOptions(**given)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; any failure is one line on stderr and a non-zero exit code."""
     args = build_parser().parse_args(argv)
@@ -91,12 +114,17 @@ def _run(args: argparse.Namespace) -> int:
     try:
         if args.multistart and args.planner != "rkhs":
             raise PlanningInputError(f"--multistart plans with rkhs, not {args.planner}")
+        only = [f"--{f.replace('_', '-')}" for f in ("seeds", "time_budget", "rng_seed")]
+        given = [o for o in only if getattr(args, o[2:].replace("-", "_")) is not None]
+        if given and not args.multistart:
+            raise PlanningInputError(f"{', '.join(given)} only apply with --multistart")
         options = planner_options(args)
         problem = load_problem(args.scene, args.request, finger=args.finger)
         if args.multistart:
             from .multistart import last_resort_seeds, plan_multistart
 
-            result = plan_multistart(problem, options, extra_seeds=last_resort_seeds)
+            ms = multistart_options(args)
+            result = plan_multistart(problem, options, ms, extra_seeds=last_resort_seeds)
         else:
             result = plan(problem, options)
     except PlanningInputError as exc:

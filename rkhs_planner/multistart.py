@@ -51,28 +51,29 @@ class MultiStartOptions:
     rng_seed: int = 0
 
     def __post_init__(self):
-        ok = (
-            self.n_seeds >= 0
-            and self.spread >= 0
-            and self.quantum >= 1
-            and self.n_bends >= 0
-            and len(self.bend_spreads) >= 1
-            and min(self.bend_spreads) >= 0
-            and self.length_weight >= 0
-            and self.score_batch >= 1
-            and self.keep >= 1
-            and self.run_iterations >= self.quantum
-            and self.time_budget > 0
-            and 0 < self.explore_share <= 1
-            and self.score_samples >= 2
-            and self.last_resort_after >= 0
-            and self.hopeless_key >= 0
-            and all(np.isfinite(b) and b > 0 for b in self.bold_steps)
-            and self.bold_quantum >= 1
-            and all(0 < t < 1 for t in self.via_times)
-        )
-        if not ok:
-            raise PlanningInputError(f"impossible multi-start settings: {self}")
+        checks = {
+            "n_seeds": self.n_seeds >= 0,
+            "spread": self.spread >= 0,
+            "quantum": self.quantum >= 1,
+            "n_bends": self.n_bends >= 0,
+            "bend_spreads": len(self.bend_spreads) >= 1 and min(self.bend_spreads) >= 0,
+            "length_weight": self.length_weight >= 0,
+            "score_batch": self.score_batch >= 1,
+            "keep": self.keep >= 1,
+            "run_iterations": self.run_iterations >= self.quantum,
+            "time_budget": self.time_budget > 0,
+            "explore_share": 0 < self.explore_share <= 1,
+            "score_samples": self.score_samples >= 2,
+            "last_resort_after": self.last_resort_after >= 0,
+            "hopeless_key": self.hopeless_key >= 0,
+            "bold_steps": all(np.isfinite(b) and b > 0 for b in self.bold_steps),
+            "bold_quantum": self.bold_quantum >= 1,
+            "via_times": all(0 < t < 1 for t in self.via_times),
+        }
+        bad = [k for k, ok in checks.items() if not ok]
+        if bad:
+            values = ", ".join(f"{k}={getattr(self, k)!r}" for k in bad)
+            raise PlanningInputError(f"impossible multi-start settings: {values}")
 
 
 def via_point_seeds(

@@ -127,6 +127,23 @@ def test_cli_multistart_solves_an_mbm_problem_the_straight_line_does_not(mbm_dir
     assert not re.fullmatch(r"seed: straight \(\d+ tried\)", seed), seed  # not the plain line
 
 
+def test_cli_multistart_settings(mbm_dir, tmp_path, capsys):
+    from rkhs_planner.cli import main
+
+    cls = mbm_dir / "table_under_pick"
+    files = ["--scene", str(cls / "scene0015.yaml"), "--request", str(cls / "request0015.yaml")]
+    common = [*files, "--finger", "0.065", "--out", str(tmp_path / "t.json")]
+    ms = ["--multistart", "--seeds", "6", "--time-budget", "0.5", "--rng-seed", "2"]
+    assert main([*common, *ms]) == 0
+    assert "status: success" in capsys.readouterr().out
+    assert main([*common, "--seeds", "6"]) == 2
+    assert "--seeds only apply with --multistart" in capsys.readouterr().err
+    assert main([*common, "--multistart", "--seeds", "-1"]) == 2
+    assert "--seeds must be at least 0" in capsys.readouterr().err
+    assert main([*common, "--multistart", "--time-budget", "0"]) == 2
+    assert "time_budget=0" in capsys.readouterr().err
+
+
 def test_seed_order_scores_lazily_but_orders_as_if_all_were_scored(mbm_dir):
     cls = mbm_dir / "box"
     problem = load_problem(cls / "scene0003.yaml", cls / "request0003.yaml", finger=0.065)
