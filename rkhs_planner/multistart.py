@@ -159,23 +159,24 @@ def plan_multistart(
     """Share iterations among many seeds, first come first served, until one passes the
     dense check.
 
-    First round: the straight line and random via-point seeds in
-    `seed_order` (least penetrating first, length-weighted), `quantum` iterations each
-    while `explore_share` of the time budget lasts. Right after the straight line come
-    *bold* runs of it, `bold_quantum` iterations each with the larger steps 1/lambda of
-    `bold_steps` (outside the count of `last_resort_after`): an arm that starts deep under
-    a table top gets out in a few large steps where the default step, tuned for shallow
-    contacts, stalls; which step escapes varies from problem to problem, so several are
-    tried. `extra_seeds(planner)`, (kind, trajectory) pairs of
-    paths found otherwise (`last_resort_seeds`), each anchored, come after the first
-    `last_resort_after` seeds; when even the best seed's key exceeds `hopeless_key`
-    (every seed starts deep in collision), the bold runs and then the extra seeds go
-    first of all. A seed that clears at all clears
-    within a few iterations; one that does not is usually stuck in a local minimum, so
-    later rounds continue only the `keep` runs of lowest obstacle cost, doubling their
-    iterations each round, until the budget is spent. The extra seeds run even past the
-    budget, and their time does not count against it: they are the last resort, with
-    limits of their own (CHOMP's iterations, RRT-Connect's time).
+    First round: the straight line and the random via-point seeds in `seed_order` (least
+    penetrating first, length-weighted), `quantum` iterations each while `explore_share`
+    of the time budget lasts. Right after the straight line come *bold* runs of it,
+    `bold_quantum` iterations each with the larger steps 1/lambda of `bold_steps`, outside
+    the count of `last_resort_after`: an arm that starts deep under a table top gets out
+    in a few large steps where the default step, tuned for shallow contacts, stalls; which
+    step escapes varies from problem to problem, so several are tried.
+    `extra_seeds(planner)`, (kind, trajectory) pairs of paths found otherwise
+    (`last_resort_seeds`), each anchored, come after the first `last_resort_after` seeds.
+    When even the best seed's key exceeds `hopeless_key` (every seed starts deep in
+    collision), the bold runs and then the extra seeds go first of all.
+
+    A seed that clears at all clears within a few iterations; one that does not is usually
+    stuck in a local minimum, so later rounds continue only the `keep` runs of lowest
+    obstacle cost, doubling their iterations each round, until the budget is spent. The
+    extra seeds run even past the budget, and their time does not count against it: they
+    are the last resort, with limits of their own (CHOMP's iterations, RRT-Connect's
+    time).
 
     Deterministic for a given `multistart.rng_seed` (the time budget aside: a slower
     machine may stop earlier). On failure the result is the lowest-cost run's.
@@ -198,12 +199,11 @@ def plan_multistart(
         return time.perf_counter() - t0 - aside[0] > share * ms.time_budget
 
     line = planner.straight()
+    own = [line, *random_seeds(planner, ms)]  # ordered by seed_order
     seeds: list[tuple[str, KernelTrajectory, float | None]] = [("straight", line, None)]
-    if ms.n_seeds + ms.n_bends:
-        vias = random_seeds(planner, ms)
-        seeds += [(f"via-points #{k}", seed, None) for k, seed in enumerate(vias)]
-    bolds = list(range(len(seeds), len(seeds) + len(ms.bold_steps)))
+    seeds += [(f"via-points #{k}", seed, None) for k, seed in enumerate(own[1:])]
     seeds += [(f"straight (step {step:g})", line, step) for step in ms.bold_steps]
+    bolds = range(len(own), len(seeds))
     last_resorts: Iterator[tuple[str, KernelTrajectory]] | None = None
 
     def last_resort() -> bool:
@@ -231,23 +231,24 @@ def plan_multistart(
 
     def order() -> Iterator[tuple[int, float]]:
         """`seed_order` of the own seeds, the bold runs (the line's key) after the line."""
-        for k, key in seed_order(planner, [s for _, s, _ in seeds[: len(seeds) - len(bolds)]], ms):
+        for k, key in seed_order(planner, own, ms):
             yield k, key
             if k == 0:
                 yield from ((b, key) for b in bolds)
 
     done = False
-    own = 0  # seeds tried, the bold runs aside
+    tried_own = 0  # seeds tried, the bold runs aside
     for n, (k, key) in enumerate(order()):
+        bold = k in bolds
         if n == 0 and key > ms.hopeless_key:  # every seed starts deep in collision
             done = any(attempt_seed(b, ms.bold_quantum) for b in bolds) or last_resort()
-        elif own == ms.last_resort_after and seeds[k][2] is None:
+        elif tried_own == ms.last_resort_after and not bold:
             done = last_resort()
         if done or (n and spent(ms.explore_share)):
             break
         if k not in runs:
-            done = attempt_seed(k, ms.quantum if seeds[k][2] is None else ms.bold_quantum)
-            own += seeds[k][2] is None
+            done = attempt_seed(k, ms.bold_quantum if bold else ms.quantum)
+            tried_own += not bold
             if done:
                 break
     done = done or last_resort()  # the last resorts run even past the budget
