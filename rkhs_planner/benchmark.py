@@ -93,10 +93,31 @@ def _solve(name: str, problem, settings: dict):
     return result, seeds, kind, clearance
 
 
+_warm = False
+
+
+def warm_up() -> None:
+    """Run each planner once on the default counter-top problem, once per process: numba
+    compiles the inner loops on their first call (seconds on a fresh machine, then loaded
+    from its cache), which no record's planning time should hold."""
+    global _warm
+    if _warm:
+        return
+    _warm = True
+    from .sampling import rrt_connect
+
+    problem = load_problem()
+    plan(problem)
+    plan(problem, chomp_options(max_iterations=5))
+    rrt_connect(problem, time_limit=0.5)
+
+
 def run_task(task: tuple) -> Record:
     """One (class, scene, request, planner, finger, settings) task; never raises for a
-    problem's own faults: a rejected request or a failed plan is a record with its reason."""
+    problem's own faults: a rejected request or a failed plan is a record with its reason.
+    The first task in a process warms the planners up (`warm_up`), untimed."""
     klass, scene, request, name, finger, settings = task
+    warm_up()
     problem_name = Path(request).stem
     try:
         problem = load_problem(scene, request, finger=finger)
