@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from rkhs_planner import kernels
 from rkhs_planner.kernels import GaussianRBF, MatrixKernel, correlation
 from rkhs_planner.trajectory import KernelTrajectory, waypoint_smoothness
 
@@ -35,6 +36,25 @@ def test_gaussian_derivatives_match_finite_differences(ds, dt):
     else:
         fd = (k(s, t + h, ds, dt - 1) - k(s, t - h, ds, dt - 1)) / (2 * h)
     assert np.allclose(k(s, t, ds, dt), fd, atol=1e-5 * np.abs(fd).max())
+
+
+@pytest.mark.parametrize(
+    "kernel",
+    [
+        GaussianRBF(0.1),
+        kernels.LaplacianRBF(0.1),
+        kernels.CubicBSpline(12),
+        kernels.WaypointMetric(),
+    ],
+)
+@pytest.mark.parametrize("rows", [3, kernels.VECTOR_APPLY])  # the compiled and the numpy Gaussian
+@pytest.mark.parametrize("ds", [0, 1, 2])
+def test_apply_is_the_kernel_times_the_coefficients(kernel, rows, ds):
+    """How every trajectory is evaluated: k.apply(s, t, A, ds) = k(s, t, ds) @ A, however
+    it is computed (compiled loops, numpy, through A^-1 for the waypoint kernel)."""
+    s, t = RNG.uniform(0, 1, rows), RNG.uniform(0, 1, 9)
+    A = RNG.normal(size=(9, 7))
+    assert np.allclose(kernel.apply(s, t, A, ds), kernel(s, t, ds) @ A, rtol=1e-10, atol=1e-10)
 
 
 def test_matrix_kernel_gram_is_symmetric_psd(coupled):
