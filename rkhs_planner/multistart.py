@@ -169,7 +169,8 @@ def plan_multistart(
     `extra_seeds(planner)`, (kind, trajectory) pairs of paths found otherwise
     (`last_resort_seeds`), each anchored, come after the first `last_resort_after` seeds.
     When even the best seed's key exceeds `hopeless_key` (every seed starts deep in
-    collision), the bold runs and then the extra seeds go first of all.
+    collision), the bold runs go first of all, the one of lowest obstacle cost then
+    gets a second quantum, and then come the extra seeds.
 
     A seed that clears at all clears within a few iterations; one that does not is usually
     stuck in a local minimum, so later rounds continue only the `keep` runs of lowest
@@ -241,7 +242,11 @@ def plan_multistart(
     for n, (k, key) in enumerate(order()):
         bold = k in bolds
         if n == 0 and key > ms.hopeless_key:  # every seed starts deep in collision
-            done = any(attempt_seed(b, ms.bold_quantum) for b in bolds) or last_resort()
+            done = any(attempt_seed(b, ms.bold_quantum) for b in bolds)
+            going = [b for b in bolds if b in runs and runs[b].status == "running"]
+            if not done and going:  # the closest to clear gets a second quantum
+                done = attempt_seed(min(going, key=lambda b: runs[b].obstacle), ms.bold_quantum)
+            done = done or last_resort()
         elif tried_own == ms.last_resort_after and not bold:
             done = last_resort()
         if done or (n and spent(ms.explore_share)):
@@ -279,7 +284,7 @@ def plan_multistart(
 
 
 def waypoint_seeds(
-    planner: Planner, iterations: int = 200
+    planner: Planner, iterations: int = 100
 ) -> Iterator[tuple[str, KernelTrajectory]]:
     """CHOMP's path, as a seed in this planner's kernel: the same optimizer with the waypoint
     kernel (`chomp_options`), whose covariant steps move every waypoint at once and make
@@ -287,7 +292,8 @@ def waypoint_seeds(
     shortened (`sampling.shortened`: CHOMP keeps detours it no longer needs), then, if that
     did not solve, as it is; none unless CHOMP's trajectory passes the dense check within
     `iterations` (a check that decides but does not measure the exact clearance: the
-    seed's own run reports that)."""
+    seed's own run reports that). 100 iterations, about 2 ms each: on the MBM sample a
+    longer CHOMP run cost more than RRT-Connect's path after it."""
     from .sampling import kernel_seed, shortened
 
     problem = planner.problem

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 from pathlib import Path
 
+import coal
 import example_robot_data
 import numpy as np
 import pinocchio as pin
@@ -226,6 +227,25 @@ class Robot:
         return np.searchsorted(sphere_link, np.arange(sphere_link.max() + 1)), np.bincount(
             sphere_link
         )
+
+    @cached_property
+    def hulls(self) -> tuple:
+        """The convex hull of each collision mesh (None for a primitive), as shapes of their
+        own: a mesh that carries its hull (coal's buildConvexRepresentation) answers its
+        queries about a micrometre differently, and pinocchio shares loaded meshes between
+        models, so hulls built on the meshes would make a plan depend on what the process
+        planned before."""
+        out = []
+        for geometry in self.collision_model.geometryObjects:
+            shape = geometry.geometry
+            if not hasattr(shape, "vertices"):
+                out.append(None)
+                continue
+            points = coal.StdVec_Vec3s()
+            for v in np.asarray(shape.vertices()):
+                points.append(v)
+            out.append(coal.Convex.convexHull(points, False, ""))
+        return tuple(out)
 
     @cached_property
     def geometry_links(self) -> np.ndarray:

@@ -25,6 +25,7 @@ MAX_STATES = 20000
 EXACT_BELOW = 0.02
 LIMIT_TOL = 1e-9
 ENDPOINT_TOL = 1e-6
+WITNESS_DECIMALS = 5  # witness distances, points and normals, rounded (m)
 
 
 @dataclass(frozen=True)
@@ -73,7 +74,6 @@ class CollisionChecker:
         self.scene_pairs, self.own_pairs = slice(0, n_scene), slice(n_scene, len(pairs))
         self.data = robot.model.createData()
         self.geometry_data = pin.GeometryData(gm)
-        self._hulls: dict[int, object] = {}
         self._prepare_bounds()
 
     def _prepare_bounds(self) -> None:
@@ -137,16 +137,11 @@ class CollisionChecker:
         return np.array([pin.computeDistance(gm, gd, int(p)).min_distance for p in pairs])
 
     def _hull(self, g: int):
-        """A convex stand-in for robot geometry g (the hull of a mesh, a primitive as is):
-        unlike a mesh it has a signed distance with a meaningful direction in contact."""
-        shape = self.geometry_model.geometryObjects[int(g)].geometry
-        if g not in self._hulls:
-            if hasattr(shape, "buildConvexRepresentation"):
-                shape.buildConvexRepresentation(False)
-                self._hulls[g] = shape.convex
-            else:
-                self._hulls[g] = shape
-        return self._hulls[g]
+        """A convex stand-in for robot geometry g (`Robot.hulls`; a primitive as is): unlike
+        a mesh it has a signed distance with a meaningful direction in contact, and it
+        bounds the mesh's distance from below."""
+        hull = self.robot.hulls[int(g)]
+        return self.geometry_model.geometryObjects[int(g)].geometry if hull is None else hull
 
     def witness(self, q: np.ndarray, pair: int) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
         """Signed distance of a pair through convex hulls at q, its witness points on both
@@ -156,7 +151,10 @@ class CollisionChecker:
         d, result = self._hull_query(pair)
         n = np.asarray(result.normal, dtype=float)
         n = n / max(np.linalg.norm(n), 1e-12)
-        return float(d), result.getNearestPoint1().copy(), result.getNearestPoint2().copy(), n
+        p1, p2 = result.getNearestPoint1(), result.getNearestPoint2()
+        # coal's GJK/EPA answers vary by ~1e-11 with the queries made before in the process;
+        # rounded to 10 micrometres, a plan does not depend on what was planned before it
+        return tuple(np.round(x, WITNESS_DECIMALS) for x in (float(d), p1, p2, n))
 
     def _hull_distance(self, pair: int) -> float:
         """Signed distance of a pair's convex hulls where the last `place` put the robot:
