@@ -208,3 +208,19 @@ def link_bounds(C, r, L, radius, run_start, run_size, R, t_local, half, code, ne
                         bound = min(bound, _signed(q0, q1, q2) - r[m])
                 out[s, k, o] = bound
     return out
+
+
+@njit(cache=True)
+def pair_bounds(per_link, cell, per_group, group, padding):
+    """Lower bounds (S, P) of a checker's pairs, scene pairs first: each scene pair's
+    (link, object) cell of `per_link` and each self pair's group of `per_group`, less the
+    spheres' padding (once for a scene pair, twice for a self pair). One compiled pass:
+    numpy's gather into the column slices took ten times as long."""
+    S, n_scene, n_self = per_link.shape[0], cell.size, group.size
+    out = np.empty((S, n_scene + n_self))
+    for s in range(S):
+        for c in range(n_scene):
+            out[s, c] = per_link[s, cell[c]] - padding
+        for g in range(n_self):
+            out[s, n_scene + g] = per_group[s, group[g]] - 2.0 * padding
+    return out

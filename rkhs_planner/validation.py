@@ -105,20 +105,20 @@ class CollisionChecker:
         C = robot.points(placements, spheres.joint, spheres.center)  # (S, M, 3)
         joint, centre, radius = robot.link_balls
         L = robot.points(placements, joint, centre)  # (S, links, 3)
-        r = spheres.radius
-        out = np.empty((len(C), len(self.pair_a)))
-        pad = spheres.padding
+        S = len(C)
+        per_link = np.empty((S, 0))
         if self.scene_pairs.stop:
             start, size = robot.sphere_runs
             sc = self.scene
             per_link = sdf.link_bounds(
-                C, r, L, radius, start, size, *sc._boxes, sc._codes, float(near)
-            )  # (S, links, O)
-            out[:, self.scene_pairs] = per_link.reshape(len(C), -1)[:, self._scene_pair_cell] - pad
+                C, spheres.radius, L, radius, start, size, *sc._boxes, sc._codes, float(near)
+            ).reshape(S, -1)  # (S, links x objects)
+        per_group = np.empty((S, 0))
         if self.own_pairs.stop > self.own_pairs.start:
-            per_pair = robot.self_distances(C, L, near)[0]
-            out[:, self.own_pairs] = per_pair[:, self._self_pair_group] - 2.0 * pad
-        return out
+            per_group = robot.self_distances(C, L, near)[0]
+        return sdf.pair_bounds(
+            per_link, self._scene_pair_cell, per_group, self._self_pair_group, spheres.padding
+        )
 
     def place(self, q: np.ndarray) -> None:
         """Put every robot geometry where arm configuration q holds it."""
