@@ -35,8 +35,8 @@ def straight_line_collisions(problem) -> tuple[int, int]:
     return sum(not checker.state_is_free(q)[0] for q in Q), len(Q)
 
 
-def raw_call_time(problem, trajectories, options: PlannerOptions, repeats: int = 1) -> float:
-    """Seconds that pinocchio's and coal's calls alone take for the optimizer's samples.
+def raw_calls(problem, trajectories, options: PlannerOptions):
+    """What pinocchio's and coal's calls alone are timed on, prepared once per problem.
 
     For each trajectory the optimizer evaluated: pinocchio forward kinematics at every
     sample, a coal distance query for every sphere-object pair within the margin of the
@@ -47,32 +47,35 @@ def raw_call_time(problem, trajectories, options: PlannerOptions, repeats: int =
     travel = np.abs(problem.goal - problem.start).max()
     n = max(options.min_samples, int(np.ceil(travel / options.sample_step)))
     t = (np.arange(n) + 0.5) / n
-    data = robot.create_data()
     r = robot.spheres.radius
-    spheres = [coal.Sphere(float(x)) for x in r]
-    tfs = [obj.transform for obj in scene.objects]
-    req, res = coal.DistanceRequest(), coal.DistanceResult()
-    probe = coal.Transform3s()
     work = []
     for traj in trajectories:
         Q = robot.full_configuration(traj(t))
         C = robot.sphere_centers(Q[:, : robot.dof])
         bound = scene.box_distances(C) - r[:, None]
         work.append((Q, C, list(zip(*np.nonzero(bound < options.margin), strict=True))))
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for Q, C, pairs in work:
-            for q in Q:
-                pin.forwardKinematics(robot.model, data.data, q)
-            for s, m, o in pairs:
-                probe.setTranslation(C[s, m])
-                res.clear()
-                coal.distance(spheres[m], probe, scene.objects[o].geometry, tfs[o], req, res)
-            for q in Q[: options.n_sections]:
-                pin.computeJointJacobians(robot.model, data.data, q)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+    return work
+
+
+def raw_call_time(problem, work, options: PlannerOptions) -> float:
+    """Seconds that pinocchio's and coal's calls alone take for `raw_calls`' work."""
+    robot, scene = problem.robot, problem.scene
+    data = robot.create_data()
+    spheres = [coal.Sphere(float(x)) for x in robot.spheres.radius]
+    tfs = [obj.transform for obj in scene.objects]
+    req, res = coal.DistanceRequest(), coal.DistanceResult()
+    probe = coal.Transform3s()
+    start = time.perf_counter()
+    for Q, C, pairs in work:
+        for q in Q:
+            pin.forwardKinematics(robot.model, data.data, q)
+        for s, m, o in pairs:
+            probe.setTranslation(C[s, m])
+            res.clear()
+            coal.distance(spheres[m], probe, scene.objects[o].geometry, tfs[o], req, res)
+        for q in Q[: options.n_sections]:
+            pin.computeJointJacobians(robot.model, data.data, q)
+    return time.perf_counter() - start
 
 
 def recorded_plan(problem, options):
@@ -89,7 +92,7 @@ def main() -> None:
     options = PlannerOptions()
     paths = sorted((SCENES_DIR / "countertop").glob("request*.yaml"))
     problems = [load_problem(request=p) for p in paths]
-    seen = {p.name: recorded_plan(p, options)[1] for p in problems}
+    work = {p.name: raw_calls(p, recorded_plan(p, options)[1], options) for p in problems}
     loop = ("kinematics", "distance", "jacobian", "update")
     runs = {p.name: [] for p in problems}
     ratios = {p.name: [] for p in problems}  # each run beside the raw calls for its problem
@@ -97,7 +100,7 @@ def main() -> None:
         r = plan(problem, options)
         runs[problem.name].append(r)
         per_it = sum(r.timings.get(k, 0.0) for k in loop) / max(r.nit, 1)
-        raw = raw_call_time(problem, seen[problem.name], options, 1) / len(seen[problem.name])
+        raw = raw_call_time(problem, work[problem.name], options) / len(work[problem.name])
         ratios[problem.name].append((per_it, raw))
 
     print(f"\n## Counter-top problems (median of {args.runs} runs)\n")
