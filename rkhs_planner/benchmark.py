@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, fields
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -93,17 +94,11 @@ def _solve(name: str, problem, settings: dict):
     return result, seeds, kind, clearance
 
 
-_warm = False
-
-
+@cache
 def warm_up() -> None:
     """Run each planner once on the default counter-top problem, once per process: numba
     compiles the inner loops on their first call (seconds on a fresh machine, then loaded
     from its cache), which no record's planning time should hold."""
-    global _warm
-    if _warm:
-        return
-    _warm = True
     from .sampling import rrt_connect
 
     problem = load_problem()

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from .api import load_problem
 from .errors import PlanningInputError
+from .multistart import MultiStartOptions, last_resort_seeds, plan_multistart
 from .optimizer import KERNELS, PlannerOptions, chomp_options, plan
 from .problem import DEFAULT_REQUEST, DEFAULT_SCENE
 from .robot import DEFAULT_FINGER
@@ -46,11 +47,22 @@ def build_parser() -> argparse.ArgumentParser:
         "CHOMP's and RRT-Connect's paths) until one passes the dense check; for hard "
         "problems such as MotionBenchMaker",
     )
-    p.add_argument("--seeds", type=int, help="multi-start: random via-point seeds (default 48)")
+    ms = MultiStartOptions()
     p.add_argument(
-        "--time-budget", type=float, help="multi-start: seconds for its own seeds (default 2)"
+        "--seeds",
+        type=int,
+        help=f"multi-start: random via-point seeds (default {ms.n_seeds + ms.n_bends})",
     )
-    p.add_argument("--rng-seed", type=int, help="multi-start: seed of the random seeds (default 0)")
+    p.add_argument(
+        "--time-budget",
+        type=float,
+        help=f"multi-start: seconds for its own seeds (default {ms.time_budget:g})",
+    )
+    p.add_argument(
+        "--rng-seed",
+        type=int,
+        help=f"multi-start: seed of the random seeds (default {ms.rng_seed})",
+    )
     p.add_argument("--kernel", choices=KERNELS, help="scalar kernel (default: gaussian)")
     p.add_argument("--cost", choices=("max", "quadrature", "integral"), help="obstacle reduce")
     p.add_argument("--max-iterations", type=int, help="iteration budget (default 200)")
@@ -76,11 +88,9 @@ def planner_options(args: argparse.Namespace) -> PlannerOptions:
     return chomp_options(**given) if args.planner == "chomp" else PlannerOptions(**given)
 
 
-def multistart_options(args: argparse.Namespace):
+def multistart_options(args: argparse.Namespace) -> MultiStartOptions:
     """MultiStartOptions with the --seeds, --time-budget and --rng-seed given (a third of
     the seeds through independent via points, the rest bends of the line, as by default)."""
-    from .multistart import MultiStartOptions
-
     given = {}
     if args.seeds is not None and args.seeds < 0:
         raise PlanningInputError(f"--seeds must be at least 0, got {args.seeds}")
@@ -114,15 +124,16 @@ def _run(args: argparse.Namespace) -> int:
     try:
         if args.multistart and args.planner != "rkhs":
             raise PlanningInputError(f"--multistart plans with rkhs, not {args.planner}")
-        only = [f"--{f.replace('_', '-')}" for f in ("seeds", "time_budget", "rng_seed")]
-        given = [o for o in only if getattr(args, o[2:].replace("-", "_")) is not None]
+        given = [
+            f"--{name.replace('_', '-')}"
+            for name in ("seeds", "time_budget", "rng_seed")
+            if getattr(args, name) is not None
+        ]
         if given and not args.multistart:
             raise PlanningInputError(f"{', '.join(given)} only apply with --multistart")
         options = planner_options(args)
         problem = load_problem(args.scene, args.request, finger=args.finger)
         if args.multistart:
-            from .multistart import last_resort_seeds, plan_multistart
-
             ms = multistart_options(args)
             result = plan_multistart(problem, options, ms, extra_seeds=last_resort_seeds)
         else:

@@ -180,7 +180,7 @@ class WorkspaceCost:
             np.concatenate([at, at[other]]), np.concatenate([a, b[other]]), data
         )
         g = np.einsum("kij,ki->kj", J[: rows.size], w)
-        np.subtract.at(g, other, np.einsum("kij,ki->kj", J[rows.size :], w[other]))
+        g[other] -= np.einsum("kij,ki->kj", J[rows.size :], w[other])  # `other` is unique
         return g
 
 

@@ -354,11 +354,11 @@ class Planner:
         the way round the obstacles (a sampling planner's path), which the pull towards the
         line would otherwise drag back through them. `step` is this run's lambda (default:
         the options'), beta scaled with it so the norm term shrinks by the same factor."""
+        if step is not None and not (np.isfinite(step) and step > 0):
+            raise PlanningInputError(f"impossible step {step!r} (need a positive step)")
         traj = self.straight()
         if seed is not None:  # a seed fitted elsewhere may pass a limit its path only touched
             traj = constrain(seed, self.limits)
-        if step is not None and not (np.isfinite(step) and step > 0):
-            raise PlanningInputError(f"impossible step {step!r} (need a positive step)")
         return Run(traj, prior=traj if anchored else None, step=step)
 
     def optimize(

@@ -133,8 +133,13 @@ class CollisionChecker:
     def pair_distances(self, q: np.ndarray, pairs: np.ndarray) -> np.ndarray:
         """Exact mesh distances of the given collision pairs at arm configuration q."""
         self.place(q)
-        gm, gd = self.geometry_model, self.geometry_data
-        return np.array([pin.computeDistance(gm, gd, int(p)).min_distance for p in pairs])
+        return np.array([self._mesh_distance(p) for p in pairs])
+
+    def _mesh_distance(self, pair: int) -> float:
+        """Exact mesh distance of one pair where the last `place` put the robot."""
+        return float(
+            pin.computeDistance(self.geometry_model, self.geometry_data, int(pair)).min_distance
+        )
 
     def _hull(self, g: int):
         """A convex stand-in for robot geometry g (`Robot.hulls`; a primitive as is): unlike
@@ -270,10 +275,7 @@ class CollisionChecker:
     def _pair_hits(self, pair: int) -> bool:
         """Whether a pair collides where the last `place` put the robot: coal's collision
         test, confirmed by its distance (not positive) as the check always has."""
-        if not self.pair_collides(pair):
-            return False
-        gm, gd = self.geometry_model, self.geometry_data
-        return pin.computeDistance(gm, gd, int(pair)).min_distance <= 0.0
+        return self.pair_collides(pair) and self._mesh_distance(pair) <= 0.0
 
     def _smallest(self, Q, bound, columns: slice) -> tuple[float, int]:
         """Smallest distance over the pairs `columns` on a collision-free grid: exact if
@@ -301,7 +303,6 @@ class CollisionChecker:
             unmeasured[state, p[i]] = np.inf
             if self._hull_distance(pair) >= best:
                 continue
-            gm, gd = self.geometry_model, self.geometry_data
-            best = min(best, float(pin.computeDistance(gm, gd, pair).min_distance))
+            best = min(best, self._mesh_distance(pair))
             queries += 1
         return min(best, float(unmeasured.min(initial=np.inf))), queries
