@@ -16,6 +16,7 @@ PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 SCENES_DIR = PACKAGE_ROOT / "scenes"
 DEFAULT_SCENE = SCENES_DIR / "countertop" / "scene.yaml"
 DEFAULT_REQUEST = SCENES_DIR / "countertop" / "request01.yaml"
+MBM_DIR = SCENES_DIR / "mbm_panda"  # the MotionBenchMaker sample (Apache-2.0, see its README)
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """MotionBenchMaker sweep: rkhs, chomp and RRT-Connect side by side in one run.
 
-    python scripts/bench_mbm.py ../shared/benchmarks/mbm_panda --workers 2 --out docs/mbm
+    python scripts/bench_mbm.py scenes/mbm_panda --workers 2 --out docs/mbm
 
 Writes records.csv (one row per planner and problem), summary.md (a table per class and
 planner) and times.png (success against planning time) into --out. Every planner's path

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Where one multi-start plan's time goes, phase by phase (ms, the median of several runs).
 
-    python scripts/profile_plan.py ../shared/benchmarks/mbm_panda box/0007 table_under_pick/0005
+    python scripts/profile_plan.py scenes/mbm_panda box/0007 table_under_pick/0005
 
 Each problem is CLASS/NNNN inside the folder (sceneNNNN.yaml, requestNNNN.yaml). The
 phases are those the planner clocks for its winning run: setup, kinematics, distance,

@@ -1,6 +1,6 @@
 import pytest
 
-from rkhs_planner.problem import DEFAULT_SCENE
+from rkhs_planner.problem import DEFAULT_SCENE, MBM_DIR
 from rkhs_planner.robot import load_panda
 from rkhs_planner.scene import load_scene
 
@@ -15,19 +15,7 @@ def countertop():
     return load_scene(DEFAULT_SCENE)
 
 
-def mbm_samples_dir():
-    """The MotionBenchMaker sample: MBM_PANDA_DIR, or shared/ beside the project."""
-    import os
-    from pathlib import Path
-
-    if os.environ.get("MBM_PANDA_DIR"):
-        return Path(os.environ["MBM_PANDA_DIR"])
-    return Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "mbm_panda"
-
-
 @pytest.fixture(scope="session")
 def mbm_dir():
-    path = mbm_samples_dir()
-    if not path.is_dir():
-        pytest.skip(f"MotionBenchMaker samples not found at {path}")
-    return path
+    """The MotionBenchMaker sample the repo ships (scenes/mbm_panda)."""
+    return MBM_DIR

@@ -18,7 +18,15 @@ from rkhs_planner.multistart import (
 )
 from rkhs_planner.optimizer import Planner
 
-CLASSES = ("bookshelf_small", "bookshelf_tall", "box", "table_pick", "table_under_pick")
+CLASSES = (
+    "bookshelf_small",
+    "bookshelf_tall",
+    "bookshelf_thin",
+    "box",
+    "cage",
+    "table_pick",
+    "table_under_pick",
+)
 
 
 def test_every_sample_file_loads_or_is_rejected_with_its_reason(mbm_dir):
@@ -33,13 +41,12 @@ def test_every_sample_file_loads_or_is_rejected_with_its_reason(mbm_dir):
                 continue
             assert 7 <= len(problem.scene) <= 21
             loaded += 1
-    assert loaded == 99
+    assert loaded == 417
+    why = "goal is out of joint limits: panda_joint4 = {} not in [-3.0718, -0.0698]"
     assert rejected == [
-        (
-            "table_under_pick",
-            "request0003",
-            "goal is out of joint limits: panda_joint4 = -0.0428 not in [-3.0718, -0.0698]",
-        )
+        ("table_pick", "request0031", why.format("-0.0680")),
+        ("table_pick", "request0049", why.format("0.0166")),
+        ("table_under_pick", "request0003", why.format("-0.0428")),
     ]
 
 

@@ -1,6 +1,6 @@
 """RRT-Connect (OMPL) on the planner's collision model, and kernel seeds from its paths.
 
-The MotionBenchMaker samples come from conftest's `mbm_dir` (skipped where they are absent).
+The MotionBenchMaker samples come from the repo (conftest's `mbm_dir`).
 """
 
 import numpy as np
