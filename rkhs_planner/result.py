@@ -58,8 +58,22 @@ class PlanResult:
             + f"\nseed: {self.seed_kind} ({self.seeds_tried} tried)"
         )
 
+    @property
+    def certified_clearance(self) -> float:
+        """Certified lower bound on the robot-scene distance over the continuous motion of
+        the written polyline (m); NaN unless the plan succeeded."""
+        return self.validation.certified_clearance if self.validation else float("nan")
+
+    def path(self, n: int = OUTPUT_SAMPLES) -> tuple[np.ndarray, np.ndarray]:
+        """The motion a user executes: for a success, the certified polyline's vertices
+        (normalized times, states; linear in between); otherwise n uniform samples."""
+        v = self.validation
+        if self.success and v is not None and v.path_states is not None:
+            return v.path_times, v.path_states
+        return self.sample(n)
+
     def to_dict(self, n: int = OUTPUT_SAMPLES) -> dict:
-        t, q = self.sample(n)
+        t, q = self.path(n)
         traj = self.trajectory
         return {
             "joint_names": list(self.joint_names),
@@ -70,7 +84,9 @@ class PlanResult:
             "message": self.message,
             "planning_time_s": self.planning_time,
             "iterations": self.nit,
-            "min_clearance_m": None if np.isnan(self.min_clearance) else self.min_clearance,
+            "min_clearance_m": _number(self.min_clearance),
+            "certified_clearance_m": _number(self.certified_clearance),
+            "interpolation": "linear",
             "smoothness": self.final_smoothness(),
             "obstacle_cost": self.obstacle_cost,
             "smoothness_history": self.smoothness,
@@ -86,3 +102,7 @@ class PlanResult:
 
     def save_json(self, path: str | Path, n: int = OUTPUT_SAMPLES) -> None:
         Path(path).write_text(json.dumps(self.to_dict(n), indent=1))
+
+
+def _number(x: float) -> float | None:
+    return None if np.isnan(x) else float(x)

@@ -248,6 +248,15 @@ class Robot:
         return tuple(out)
 
     @cached_property
+    def motion_radii(self) -> np.ndarray:
+        """(dof, G) bounds on each collision geometry's distance from each joint axis
+        (`certificate.motion_radii`), the fingers held where this robot holds them."""
+        from .certificate import motion_radii
+
+        q = self.full_configuration(np.zeros(self.dof))
+        return motion_radii(self.model, self.collision_model, q, self.dof)
+
+    @cached_property
     def geometry_links(self) -> np.ndarray:
         """For each collision geometry, the index of its link among sphere_links."""
         links, _ = self.sphere_links

@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import sdf
+from .certificate import certify, pair_weights, segment_motion
 from .robot import Robot
 from .scene import Scene
 
@@ -41,6 +42,11 @@ class ValidationReport:
     collision_time: float | None = None
     collision_pair: int | None = None  # index into CollisionChecker's pairs
     collisions: tuple[tuple[float, int], ...] = ()  # (time, pair) opening each colliding run
+    certified_clearance: float = np.nan  # lower bound over the continuous motion (m)
+    certified_self_clearance: float = np.nan
+    splits: int = 0  # states the certificate added between grid states
+    path_times: np.ndarray | None = None  # the certified polyline: its vertices' times...
+    path_states: np.ndarray | None = None  # ...and configurations (linear in between)
 
 
 def _failure(reason: str, states: int = 0, at: float | None = None) -> ValidationReport:
@@ -70,6 +76,9 @@ class CollisionChecker:
         self.pair_a = np.array([a for a, _ in pairs], dtype=int)
         self.pair_b = np.array([b for _, b in pairs], dtype=int)
         self.is_self = self.pair_b < self.n_robot
+        self.motion_weights = pair_weights(
+            robot.motion_radii, self.pair_a, self.pair_b, self.n_robot
+        )
         n_scene = self.n_robot * len(scene)  # scene pairs come first, then the robot's own
         self.scene_pairs, self.own_pairs = slice(0, n_scene), slice(n_scene, len(pairs))
         self.data = robot.model.createData()
@@ -211,22 +220,40 @@ class CollisionChecker:
                 )
 
     def check(self, trajectory, max_step: float = MAX_STEP, collect: int = 1) -> ValidationReport:
-        """Validate a trajectory (callable t -> (len(t), 7), with start and goal) on [0, 1].
-
-        Pairs whose sphere bound is positive are clear; the others are measured on the
-        meshes. On collision, the first state and pair of up to `collect` separate colliding
-        runs are reported (the optimizer turns each into a correction term). On success the
-        smallest clearances are made exact where below the checker's `exact_below`: pairs are
-        measured from the lowest bound up until the bound passes the smallest distance found
-        (branch and bound; the bounds are lower bounds)."""
-        robot = self.robot
+        """Validate a trajectory (callable t -> (len(t), 7), with start and goal) on [0, 1]:
+        `check_path` of its dense grid, the polyline whose vertices are at most `max_step`
+        rad apart (the path a user executes, written to the trajectory file)."""
         try:
             t, Q = self.dense_grid(trajectory, max_step)
         except OverflowError as exc:
             return _failure(str(exc))
+        return self.check_path(t, Q, trajectory.start, trajectory.goal, collect)
+
+    def check_path(
+        self,
+        t: np.ndarray,
+        Q: np.ndarray,
+        start: np.ndarray,
+        goal: np.ndarray,
+        collect: int = 1,
+    ) -> ValidationReport:
+        """Validate the polyline through states Q (S, 7) at times t, linear in between: it
+        meets start and goal, its vertices are within the limits (so is every state between
+        them), and its continuous motion is certified collision-free (`certificate`).
+
+        Pairs whose sphere bound is positive at a vertex are clear there; the others are
+        measured on the meshes. On collision, the first state and pair of up to `collect`
+        separate colliding runs of vertices are reported (the optimizer turns each into a
+        correction term); a collision between vertices is found by the certificate's
+        bisection. On success the smallest clearances at the vertices are made exact where
+        below the checker's `exact_below`: pairs are measured from the lowest bound up until
+        the bound passes the smallest distance found (branch and bound; the bounds are
+        lower bounds), and the report holds the certified lower bound over the motion."""
+        t, Q = np.asarray(t, dtype=float), np.asarray(Q, dtype=float)
+        robot = self.robot
         if not np.all(np.isfinite(Q)):
             return _failure("trajectory has NaN states", len(Q))
-        ends = max(np.abs(Q[0] - trajectory.start).max(), np.abs(Q[-1] - trajectory.goal).max())
+        ends = max(np.abs(Q[0] - start).max(), np.abs(Q[-1] - goal).max())
         if ends > ENDPOINT_TOL:
             return _failure(f"trajectory misses start or goal by {ends:.2e} rad", len(Q))
         excess = np.maximum(Q - robot.upper, robot.lower - Q)
@@ -238,7 +265,8 @@ class CollisionChecker:
                 len(Q),
                 float(t[k]),
             )
-        bound = self.lower_bounds(Q, near=self.exact_below)
+        move = segment_motion(Q, self.motion_weights)
+        bound = self.lower_bounds(Q, near=max(self.exact_below, float(move.max(initial=0.0))))
         queries = 0
         hits: list[tuple[int, int]] = []  # (state, pair) opening each run of colliding states
         last_hit = -2
@@ -268,9 +296,37 @@ class CollisionChecker:
                 p,
                 tuple((float(t[i]), j) for i, j in hits),
             )
+        cert = certify(self, t, Q, bound, move)
+        queries += cert.exact_queries
+        if not cert.ok:
+            p = cert.collision_pair
+            return ValidationReport(
+                False,
+                f"{cert.reason} under the continuous certificate",
+                float(bound[:, scene].min(initial=np.inf)),
+                float(bound[:, own].min(initial=np.inf)),
+                len(Q),
+                queries,
+                cert.collision_time,
+                p,
+                ((cert.collision_time, p),),
+                splits=cert.splits,
+            )
         clear, n1 = self._smallest(Q, bound, scene)
         clear_self, n2 = self._smallest(Q, bound, own)
-        return ValidationReport(True, "", clear, clear_self, len(Q), queries + n1 + n2)
+        return ValidationReport(
+            True,
+            "",
+            clear,
+            clear_self,
+            len(Q),
+            queries + n1 + n2,
+            certified_clearance=cert.clearance,
+            certified_self_clearance=cert.self_clearance,
+            splits=cert.splits,
+            path_times=t,
+            path_states=Q,
+        )
 
     def _pair_hits(self, pair: int) -> bool:
         """Whether a pair collides where the last `place` put the robot: coal's collision

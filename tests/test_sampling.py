@@ -90,7 +90,8 @@ def test_plan_result_conversion(countertop_runs):
     t, Q = plan_result.sample(50)
     assert np.allclose(Q[0], problem.start) and np.allclose(Q[-1], problem.goal)
     data = plan_result.to_dict()
-    assert len(data["q"]) == 100 and data["status"] == "success"
+    assert data["status"] == "success" and len(data["q"]) >= 100  # the certified polyline
+    assert np.array_equal(np.asarray(data["q"]), plan_result.path()[1])
 
 
 def test_polyline_is_timed_by_joint_space_length():

@@ -1,0 +1,267 @@
+"""Continuous collision certificate of a joint-space polyline (conservative advancement).
+
+Between two states q_a and q_b of a polyline, linearly interpolated, a point of a body
+moves at most sum_j |dq_j| r_j, where r_j bounds the point's distance from joint j's axis
+over every configuration (`motion_radii`). A pair of bodies that is d_a apart at q_a and
+d_b apart at q_b, whose relative motion is bounded by m, therefore stays at least
+(d_a + d_b - m) / 2 apart along the whole segment: the segment is certified for that pair
+when d_a + d_b - m exceeds twice a tolerance for rounding. Any lower bounds on d serve:
+the body spheres' bound first, then the convex hulls', then coal's exact mesh distance;
+where even those do not certify, the segment is split at its midpoint and both halves are
+certified in turn. This is the continuous path validation of HPP (progressive/dichotomy),
+on pinocchio and coal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+TOLERANCE = 1e-5  # m: a certified clearance exceeds this, ten times coal's GJK tolerance
+MAX_DEPTH = 24  # bisections of one polyline segment: 2^-24 of a 0.01 rad step
+MAX_SPLITS = 20000  # states added by bisection in one certificate, at most
+TIGHTEN = 64  # (segment, pair) entries of lowest bound whose ends may be made exact
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """Outcome of certifying a polyline: `ok`, or the reason and where it failed.
+
+    `clearance` and `self_clearance` are certified lower bounds on the smallest
+    robot-scene and robot-robot distances over the whole continuous motion (m)."""
+
+    ok: bool
+    reason: str = ""
+    clearance: float = np.nan
+    self_clearance: float = np.nan
+    splits: int = 0  # states added by bisection
+    exact_queries: int = 0  # hull and mesh distances computed
+    collision_time: float | None = None
+    collision_pair: int | None = None
+
+
+def motion_radii(model: pin.Model, geometry_model: pin.GeometryModel, q: np.ndarray, dof: int):
+    """r (dof, G): for each planned joint j and geometry g, an upper bound on the distance of
+    any point of g from joint j's axis, over all configurations (0 where j does not move g;
+    1 for a prismatic joint, whose unit motion moves every point by one).
+
+    The joints after the first `dof` are held at the values in the full configuration `q`.
+    For g's own joint the bound is exact over the geometry's vertices (a mesh's points are
+    convex combinations of its vertices, a primitive lies in its bounding box, and the
+    distance from an axis is convex). For an earlier joint i whose child on the way to g is
+    c: r_i <= dist(o_c, axis_i) + max |p - o_c|, with max |p - o_c| bounded in turn by the
+    constant offsets of the joints below and g's reach about its own joint."""
+    data = model.createData()
+    pin.forwardKinematics(model, data, q)
+    out = np.zeros((dof, geometry_model.ngeoms))
+    for g, geometry in enumerate(geometry_model.geometryObjects):
+        joint = geometry.parentJoint
+        while joint > dof:  # a held joint: rigid on its parent at this configuration
+            joint = model.parents[joint]
+        if joint == 0:
+            continue
+        local = data.oMi[joint].actInv(data.oMi[geometry.parentJoint] * geometry.placement)
+        points = _outline(geometry.geometry) @ local.rotation.T + local.translation
+        reach = np.linalg.norm(points, axis=1).max()
+        out[joint - 1, g] = _axis_distance(model, joint, points).max()
+        child = joint
+        for i in _ancestors(model, joint):
+            offset = model.jointPlacements[child].translation
+            out[i - 1, g] = _axis_distance(model, i, offset[None])[0] + reach
+            reach += np.linalg.norm(offset)
+            child = i
+    return out
+
+
+def segment_motion(Q: np.ndarray, W: np.ndarray) -> np.ndarray:
+    """(S-1, P) bounds on each pair's relative motion over each segment of the polyline Q
+    (m), from the pair weights W (`pair_weights`)."""
+    return np.abs(np.diff(Q, axis=0)) @ W.T
+
+
+def pair_weights(radii: np.ndarray, pair_a: np.ndarray, pair_b: np.ndarray, n_robot: int):
+    """W (P, dof): a pair's relative motion along a segment is at most |dq| @ W[p].
+
+    A robot-scene pair moves with the robot geometry's radii. For two robot geometries,
+    seen from the one nearer the base, the other moves only by the joints between them:
+    the joints that move one of them and not the other, each with that one's radius."""
+    W = np.zeros((len(pair_a), radii.shape[0]))
+    scene = pair_b >= n_robot
+    W[scene] = radii[:, pair_a[scene]].T
+    a, b = radii[:, pair_a[~scene]].T, radii[:, pair_b[~scene]].T
+    moves_a, moves_b = a > 0, b > 0
+    W[~scene] = np.where(moves_a & ~moves_b, a, 0.0) + np.where(moves_b & ~moves_a, b, 0.0)
+    return W
+
+
+def _ancestors(model: pin.Model, joint: int):
+    j = model.parents[joint]
+    while j > 0:
+        yield j
+        j = model.parents[j]
+
+
+def _axis_distance(model: pin.Model, joint: int, points: np.ndarray) -> np.ndarray:
+    """Distances of points (k, 3), in joint's frame, from its axis (inf-safe: a prismatic
+    joint's motion is counted as 1 per unit, returned as 1)."""
+    name = model.joints[joint].shortname()
+    if "Revolute" not in name and name[-2] != "R":
+        return np.ones(len(points))
+    if name.endswith("Unaligned"):
+        axis = np.asarray(model.joints[joint].extract().axis, dtype=float)
+    else:
+        axis = np.eye(3)["XYZ".index(name[-1])]
+    along = points @ axis
+    return np.sqrt(np.maximum((points**2).sum(axis=1) - along**2, 0.0))
+
+
+def _outline(shape) -> np.ndarray:
+    """Points (k, 3) whose convex hull holds the shape, in its own frame."""
+    if hasattr(shape, "vertices"):
+        return np.asarray(shape.vertices(), dtype=float)
+    shape.computeLocalAABB()
+    lo, hi = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
+    corners = np.array(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij")).reshape(3, -1).T
+    return lo + corners * (hi - lo)
+
+
+class _Bounds:
+    """Lower bounds on pair distances at states of the polyline, tightened on demand: the
+    spheres' bound, then the convex hulls' (a few microseconds), then the meshes' exact
+    distance (about a hundred)."""
+
+    def __init__(self, checker, Q: np.ndarray, bound: np.ndarray):
+        self.checker = checker
+        self.Q = list(Q)
+        self.grid_value = bound.copy()  # the polyline's own states; rows shared with `value`
+        self.grid_level = np.zeros(bound.shape, np.int8)  # 0 spheres, 1 hull, 2 mesh
+        self.value, self.level = list(self.grid_value), list(self.grid_level)
+        self.queries = 0
+
+    def add(self, q: np.ndarray, near: float) -> int:
+        self.Q.append(q)
+        self.value.append(self.checker.lower_bounds(q[None], near=near)[0])
+        self.level.append(np.zeros(self.value[-1].size, np.int8))
+        return len(self.Q) - 1
+
+    def tighten(self, state: int, pairs: np.ndarray) -> None:
+        """One level tighter for each of `pairs` at `state` (hull, then mesh)."""
+        pairs = pairs[self.level[state][pairs] < 2]
+        if not pairs.size:
+            return
+        checker = self.checker
+        checker.place(self.Q[state])
+        value, level = self.value[state], self.level[state]
+        for p in pairs.tolist():
+            if level[p] == 0:
+                value[p] = max(value[p], checker._hull_distance(p))
+                level[p] = 1
+            else:  # exact; the max only guards against rounding below the hull's bound
+                value[p] = max(value[p], checker._mesh_distance(p))
+                level[p] = 2
+            self.queries += 1
+
+    def collides(self, state: int, pair: int) -> bool:
+        self.checker.place(self.Q[state])
+        return self.checker._pair_hits(pair)
+
+
+def certify(
+    checker, t: np.ndarray, Q: np.ndarray, bound: np.ndarray, move: np.ndarray
+) -> Certificate:
+    """Certify the polyline through states Q (S, D) at times t, whose states are already
+    known to be collision-free, given sphere lower bounds `bound` (S, P) at them, measured
+    on the spheres wherever below the largest segment motion in `move` (`segment_motion`)."""
+    W = checker.motion_weights
+    store = _Bounds(checker, Q, bound)
+    scene = np.arange(W.shape[0]) < checker.scene_pairs.stop
+    leaves = {True: np.inf, False: np.inf}  # smallest clearance of bisected parts
+
+    def failure(reason: str, at: float, pair: int) -> Certificate:
+        return Certificate(
+            False,
+            reason,
+            splits=splits,
+            exact_queries=store.queries,
+            collision_time=at,
+            collision_pair=pair,
+        )
+
+    free = bound[:-1] + bound[1:] - move > 2.0 * TOLERANCE
+    stack = [
+        (i, i + 1, float(t[i]), float(t[i + 1]), np.flatnonzero(~free[i]), 0)
+        for i in np.flatnonzero(~free.all(axis=1))[::-1].tolist()
+    ]
+    splits = 0
+    while stack:
+        a, b, ta, tb, pairs, depth = stack.pop()
+        m = np.abs(store.Q[b] - store.Q[a]) @ W[pairs].T
+        for _ in range(2):  # hull, then mesh distances where still short
+            short = store.value[a][pairs] + store.value[b][pairs] - m <= 2.0 * TOLERANCE
+            for s in (a, b):
+                store.tighten(s, pairs[short])
+        c = 0.5 * (store.value[a][pairs] + store.value[b][pairs] - m)
+        if depth:
+            for kind in (True, False):
+                mine = (scene[pairs] == kind) & (c > TOLERANCE)
+                if mine.any():
+                    leaves[kind] = min(leaves[kind], float(c[mine].min()))
+        pairs = pairs[c <= TOLERANCE]
+        if not pairs.size:
+            continue
+        if depth >= MAX_DEPTH or splits >= MAX_SPLITS:
+            return failure(
+                f"motion between t={ta:.4f} and t={tb:.4f} could not be certified "
+                f"({checker.pair_name(int(pairs[0]))}, {depth} bisections)",
+                ta,
+                int(pairs[0]),
+            )
+        m = np.abs(store.Q[b] - store.Q[a]) @ W[pairs].T
+        mid = store.add(0.5 * (store.Q[a] + store.Q[b]), near=float(m.max()))
+        tm = 0.5 * (ta + tb)
+        splits += 1
+        for p in pairs[store.value[mid][pairs] <= 0.0].tolist():
+            if store.collides(mid, p):
+                return failure(
+                    f"collision at t={tm:.4f} ({checker.pair_name(p)}) between two checked states",
+                    tm,
+                    p,
+                )
+        stack.append((mid, b, tm, tb, pairs, depth + 1))
+        stack.append((a, mid, ta, tm, pairs, depth + 1))
+    c = _tightened(store, move)
+    out = []
+    for kind in (True, False):
+        cols = scene if kind else ~scene
+        direct = c[:, cols][c[:, cols] > TOLERANCE]  # the others were bisected
+        out.append(min(float(direct.min(initial=np.inf)), leaves[kind]))
+    return Certificate(True, "", out[0], out[1], splits, store.queries)
+
+
+def _tightened(store: _Bounds, move: np.ndarray) -> np.ndarray:
+    """(S-1, P) clearance bounds (d_a + d_b - m) / 2 of the polyline's own segments, with the
+    smallest made less pessimistic: of the TIGHTEN candidates of lowest bound, the lowest
+    gets exact end distances until the lowest has exact ends (or passes the candidates'
+    ceiling, which bounds all the others)."""
+    value, level = store.grid_value, store.grid_level
+    c = 0.5 * (value[:-1] + value[1:] - move)
+    flat = np.where(c > TOLERANCE, c, np.inf).ravel()
+    if not flat.size:
+        return c
+    k = min(TIGHTEN, flat.size) - 1
+    candidates = np.argpartition(flat, k)[: k + 1]
+    ceiling = flat[candidates].max()
+    rows, cols = np.divmod(candidates, move.shape[1])
+    for _ in range(TIGHTEN):
+        now = 0.5 * (value[rows, cols] + value[rows + 1, cols] - move[rows, cols])
+        now = np.where(now > TOLERANCE, now, np.inf)
+        j = int(np.argmin(now))
+        i, p = int(rows[j]), int(cols[j])
+        if not now[j] < ceiling or (level[i, p] == 2 and level[i + 1, p] == 2):
+            break
+        for s in (i, i + 1):
+            for _ in range(2):
+                store.tighten(s, np.array([p]))
+    return 0.5 * (value[:-1] + value[1:] - move)

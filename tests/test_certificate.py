@@ -1,0 +1,107 @@
+"""The continuous certificate: its motion bound holds on the meshes, it rejects motions that
+collide only between checked states, and what the planner writes is certified."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from rkhs_planner import load_problem
+from rkhs_planner.certificate import _outline
+from rkhs_planner.multistart import last_resort_seeds, plan_multistart
+from rkhs_planner.robot import load_panda
+from rkhs_planner.scene import parse_scene
+from rkhs_planner.validation import CollisionChecker
+
+
+def _mesh_points(robot, q, data, geometry_data, outlines):
+    pin.updateGeometryPlacements(
+        robot.model, data, robot.collision_model, geometry_data, robot.full_configuration(q)
+    )
+    return [
+        outlines[g] @ geometry_data.oMg[g].rotation.T + geometry_data.oMg[g].translation
+        for g in range(len(outlines))
+    ]
+
+
+@pytest.mark.parametrize("finger", [0.04, 0.065])
+def test_no_mesh_point_moves_further_than_the_bound(finger):
+    """Random pairs of nearby configurations, each motion sampled at 50 states: no vertex of
+    any collision geometry gets further from where it started than the bound says."""
+    robot = load_panda(finger)
+    data, geometry_data = robot.model.createData(), pin.GeometryData(robot.collision_model)
+    outlines = [_outline(g.geometry) for g in robot.collision_model.geometryObjects]
+    rng = np.random.default_rng(1)
+    worst = 0.0
+    for _ in range(40):
+        qa = rng.uniform(robot.lower, robot.upper)
+        qb = np.clip(qa + rng.normal(0.0, 0.3, robot.dof), robot.lower, robot.upper)
+        bound = np.abs(qb - qa) @ robot.motion_radii  # (G,)
+        first = _mesh_points(robot, qa, data, geometry_data, outlines)
+        for s in np.linspace(0.0, 1.0, 50)[1:]:
+            now = _mesh_points(robot, qa + s * (qb - qa), data, geometry_data, outlines)
+            for g, (p0, p1) in enumerate(zip(first, now, strict=True)):
+                moved = np.linalg.norm(p1 - p0, axis=1).max()
+                assert moved <= bound[g] + 1e-12
+                if bound[g] > 0:
+                    worst = max(worst, moved / bound[g])
+    assert worst > 0.5  # the bound is not vacuous
+
+
+def test_a_collision_between_two_states_is_found():
+    """The arm swinging about joint 1 between two states on either side of a thin plate
+    (0.4 mm) that only the fingers reach: both states are clear, the motion is not."""
+    robot = load_panda()
+    start = np.array([-0.25, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8])
+    goal = start + np.array([0.5, 0, 0, 0, 0, 0, 0])
+    plate = {
+        "id": "plate",
+        "primitives": [{"type": "box", "dimensions": [0.1, 0.0004, 0.03]}],
+        "primitive_poses": [{"position": [0.485, 0.0, 0.5], "orientation": [0, 0, 0, 1]}],
+    }
+    checker = CollisionChecker(robot, parse_scene({"world": {"collision_objects": [plate]}}))
+    assert checker.state_is_free(start)[0] and checker.state_is_free(goal)[0]
+    report = checker.check_path(np.array([0.0, 1.0]), np.array([start, goal]), start, goal)
+    assert not report.ok
+    assert "between two checked states" in report.reason
+    assert checker.pair_name(report.collision_pair).endswith("scene/plate")
+    mid = start + report.collision_time * (goal - start)
+    assert not checker.state_is_free(mid)[0]
+    # the same motion with the plate moved out of reach is certified, with its clearance
+    plate["primitive_poses"][0]["position"] = [0.485, 0.0, 0.3]
+    checker = CollisionChecker(robot, parse_scene({"world": {"collision_objects": [plate]}}))
+    report = checker.check_path(np.array([0.0, 1.0]), np.array([start, goal]), start, goal)
+    assert report.ok and 0 < report.certified_clearance <= report.min_clearance
+
+
+def _certified_states_are_free(problem, result, step=0.001):
+    """The written polyline, densified to `step` rad per joint, state by state on the
+    exact meshes."""
+    checker = CollisionChecker(problem.robot, problem.scene)
+    _, q = result.path()
+    for a, b in zip(q[:-1], q[1:], strict=True):
+        n = max(1, int(np.ceil(np.abs(b - a).max() / step)))
+        for s in np.arange(n) / n:
+            free, pair = checker.state_is_free(a + s * (b - a))
+            if not free:
+                return False, pair
+    return True, ""
+
+
+@pytest.mark.parametrize("number", [33, 49])
+def test_former_false_successes_are_certified_or_failed(mbm_dir, number):
+    """bookshelf_tall 33 and 49 were reported successful with a finger inside a shelf side
+    between two grid states: now a success is the certified polyline, free at 0.001 rad."""
+    folder = mbm_dir / "bookshelf_tall"
+    problem = load_problem(
+        folder / f"scene{number:04d}.yaml", folder / f"request{number:04d}.yaml", finger=0.065
+    )
+    result = plan_multistart(problem, extra_seeds=lambda p: last_resort_seeds(p, 10.0))
+    assert result.success or "certif" in result.message or "collision" in result.message
+    if result.success:
+        assert result.certified_clearance > 0
+        assert result.certified_clearance <= result.min_clearance + 1e-9
+        free, pair = _certified_states_are_free(problem, result)
+        assert free, pair
+        written = result.to_dict()
+        assert np.array_equal(np.asarray(written["q"]), result.path()[1])
+        assert written["certified_clearance_m"] == result.certified_clearance
