@@ -17,4 +17,6 @@ def load_problem(
     """A Problem from a MoveIt planning-scene file and a motion-plan-request file."""
     robot = load_panda(finger)
     req = load_request(request, robot)
-    return Problem(robot, load_scene(scene), req.start, req.goal, name=req.name)
+    return Problem(
+        robot, load_scene(scene), req.start, req.goal, name=req.name, time_limit=req.time_limit
+    )

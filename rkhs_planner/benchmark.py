@@ -21,6 +21,7 @@ from .errors import PlanningInputError
 from .multistart import RRT_TIME, MultiStartOptions, last_resort_seeds, plan_multistart
 from .optimizer import chomp_options, plan
 from .progress import progress
+from .robot import DEFAULT_FINGER
 from .trajectory import waypoint_smoothness
 
 PLANNERS = ("rkhs", "chomp", "rrtconnect")
@@ -73,10 +74,13 @@ def _solve(name: str, problem, settings: dict):
     """Run one planner; returns (result, seeds tried, kind of the seed that ended it, min
     clearance)."""
     if name == "rkhs":
-        ms = MultiStartOptions(time_budget=settings.get("time_budget", 2.0))
         budget = settings.get("rrt_time", RRT_TIME)
         result = plan_multistart(
-            problem, None, ms, extra_seeds=lambda p: last_resort_seeds(p, budget)
+            problem,
+            None,
+            MultiStartOptions(),
+            extra_seeds=lambda p: last_resort_seeds(p, budget),
+            time_limit=settings.get("time_limit"),
         )
         seeds, kind = result.seeds_tried, result.seed_kind
     elif name == "chomp":
@@ -95,16 +99,20 @@ def _solve(name: str, problem, settings: dict):
 
 
 @cache
-def warm_up() -> None:
-    """Run each planner once on the default counter-top problem, once per process: numba
-    compiles the inner loops on their first call (seconds on a fresh machine, then loaded
-    from its cache), which no record's planning time should hold."""
+def warm_up(finger: float = DEFAULT_FINGER) -> None:
+    """Run each planner once on the default counter-top problem, once per process and
+    finger opening: numba compiles the inner loops on their first call (seconds on a fresh
+    machine, then loaded from its cache), and a robot computes its hulls and motion radii
+    once, which no record's planning time should hold."""
     from .sampling import rrt_connect
+    from .sphere_rrt import sphere_rrt_connect
 
-    problem = load_problem()
+    problem = load_problem(finger=finger)
     plan(problem)
     plan(problem, chomp_options(max_iterations=5))
     rrt_connect(problem, time_limit=0.5)
+    sphere_rrt_connect(problem)
+    problem.robot.hulls, problem.robot.motion_radii
 
 
 def run_task(task: tuple) -> Record:
@@ -112,7 +120,7 @@ def run_task(task: tuple) -> Record:
     problem's own faults: a rejected request or a failed plan is a record with its reason.
     The first task in a process warms the planners up (`warm_up`), untimed."""
     klass, scene, request, name, finger, settings = task
-    warm_up()
+    warm_up(finger)
     problem_name = Path(request).stem
     try:
         problem = load_problem(scene, request, finger=finger)

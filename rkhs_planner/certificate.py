@@ -14,6 +14,7 @@ on pinocchio and coal.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,6 +41,7 @@ class Certificate:
     exact_queries: int = 0  # hull and mesh distances computed
     collision_time: float | None = None
     collision_pair: int | None = None
+    timed_out: bool = False  # the deadline came first: neither certified nor refuted
 
 
 def motion_radii(model: pin.Model, geometry_model: pin.GeometryModel, q: np.ndarray, dof: int):
@@ -169,11 +171,18 @@ class _Bounds:
 
 
 def certify(
-    checker, t: np.ndarray, Q: np.ndarray, bound: np.ndarray, move: np.ndarray
+    checker,
+    t: np.ndarray,
+    Q: np.ndarray,
+    bound: np.ndarray,
+    move: np.ndarray,
+    deadline: float | None = None,
 ) -> Certificate:
     """Certify the polyline through states Q (S, D) at times t, whose states are already
     known to be collision-free, given sphere lower bounds `bound` (S, P) at them, measured
-    on the spheres wherever below the largest segment motion in `move` (`segment_motion`)."""
+    on the spheres wherever below the largest segment motion in `move` (`segment_motion`).
+    A `deadline` (time.perf_counter() value) passed during the bisection ends it
+    undecided; past it the certified clearance is not tightened."""
     W = checker.motion_weights
     store = _Bounds(checker, Q, bound)
     scene = np.arange(W.shape[0]) < checker.scene_pairs.stop
@@ -196,6 +205,11 @@ def certify(
     ]
     splits = 0
     while stack:
+        if deadline is not None and splits % 16 == 0 and time.perf_counter() > deadline:
+            return Certificate(
+                False, "time limit reached during the certificate", splits=splits,
+                exact_queries=store.queries, timed_out=True,
+            )  # fmt: skip
         a, b, ta, tb, pairs, depth = stack.pop()
         m = np.abs(store.Q[b] - store.Q[a]) @ W[pairs].T
         for _ in range(2):  # hull, then mesh distances where still short
@@ -231,7 +245,9 @@ def certify(
                 )
         stack.append((mid, b, tm, tb, pairs, depth + 1))
         stack.append((a, mid, ta, tm, pairs, depth + 1))
-    c = _tightened(store, move)
+    late = deadline is not None and time.perf_counter() > deadline
+    c = 0.5 * (store.grid_value[:-1] + store.grid_value[1:] - move) if late else None
+    c = _tightened(store, move) if c is None else c
     out = []
     for kind in (True, False):
         cols = scene if kind else ~scene

@@ -54,9 +54,10 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"multi-start: random via-point seeds (default {ms.n_seeds + ms.n_bends})",
     )
     p.add_argument(
-        "--time-budget",
+        "--time-limit",
         type=float,
-        help=f"multi-start: seconds for its own seeds (default {ms.time_budget:g})",
+        help="seconds the plan may take at most, set-up included (default: the request's "
+        "allowed_planning_time, else none); it only cuts the search short",
     )
     p.add_argument(
         "--rng-seed",
@@ -89,15 +90,13 @@ def planner_options(args: argparse.Namespace) -> PlannerOptions:
 
 
 def multistart_options(args: argparse.Namespace) -> MultiStartOptions:
-    """MultiStartOptions with the --seeds, --time-budget and --rng-seed given (a third of
-    the seeds through independent via points, the rest bends of the line, as by default)."""
+    """MultiStartOptions with the --seeds and --rng-seed given (a third of the seeds
+    through independent via points, the rest bends of the line, as by default)."""
     given = {}
     if args.seeds is not None and args.seeds < 0:
         raise PlanningInputError(f"--seeds must be at least 0, got {args.seeds}")
     if args.seeds is not None:
         given.update(n_seeds=args.seeds // 3, n_bends=args.seeds - args.seeds // 3)
-    if args.time_budget is not None:
-        given["time_budget"] = args.time_budget
     if args.rng_seed is not None:
         given["rng_seed"] = args.rng_seed
     return MultiStartOptions(**given)
@@ -126,7 +125,7 @@ def _run(args: argparse.Namespace) -> int:
             raise PlanningInputError(f"--multistart plans with rkhs, not {args.planner}")
         given = [
             f"--{name.replace('_', '-')}"
-            for name in ("seeds", "time_budget", "rng_seed")
+            for name in ("seeds", "rng_seed")
             if getattr(args, name) is not None
         ]
         if given and not args.multistart:
@@ -135,9 +134,11 @@ def _run(args: argparse.Namespace) -> int:
         problem = load_problem(args.scene, args.request, finger=args.finger)
         if args.multistart:
             ms = multistart_options(args)
-            result = plan_multistart(problem, options, ms, extra_seeds=last_resort_seeds)
+            result = plan_multistart(
+                problem, options, ms, extra_seeds=last_resort_seeds, time_limit=args.time_limit
+            )
         else:
-            result = plan(problem, options)
+            result = plan(problem, options, time_limit=args.time_limit)
     except PlanningInputError as exc:
         print(f"rkhs-plan: error: {exc}", file=sys.stderr)
         return 2

@@ -18,7 +18,14 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .errors import PlanningInputError
-from .optimizer import Planner, PlannerOptions, Run, chomp_options, project_all
+from .optimizer import (
+    Planner,
+    PlannerOptions,
+    Run,
+    chomp_options,
+    deadline_after,
+    project_all,
+)
 from .problem import Problem
 from .result import PlanResult
 from .trajectory import KernelTrajectory
@@ -40,7 +47,7 @@ class MultiStartOptions:
     quantum: int = 15  # iterations every seed gets in the first round
     keep: int = 4  # runs carried into each later round, lowest obstacle cost first
     run_iterations: int = 120  # at most this many iterations for any one run
-    time_budget: float = 2.0  # seconds for the own seeds' runs (checked between steps)
+    iteration_budget: int = 2400  # iterations of all runs together (the search's budget)
     explore_share: float = 0.5  # of the budget, for first rounds of new seeds
     score_samples: int = 24
     score_batch: int = 12  # seeds scored at a time, as the order needs them
@@ -61,7 +68,7 @@ class MultiStartOptions:
             "score_batch": self.score_batch >= 1,
             "keep": self.keep >= 1,
             "run_iterations": self.run_iterations >= self.quantum,
-            "time_budget": self.time_budget > 0,
+            "iteration_budget": self.iteration_budget >= self.quantum,
             "explore_share": 0 < self.explore_share <= 1,
             "score_samples": self.score_samples >= 2,
             "last_resort_after": self.last_resort_after >= 0,
@@ -155,13 +162,14 @@ def plan_multistart(
     options: PlannerOptions | None = None,
     multistart: MultiStartOptions | None = None,
     extra_seeds: Callable[[Planner], Iterable[tuple[str, KernelTrajectory]]] | None = None,
+    time_limit: float | None = None,
 ) -> PlanResult:
     """Share iterations among many seeds, first come first served, until one passes the
-    dense check.
+    dense check and its certificate.
 
     First round: the straight line and the random via-point seeds in `seed_order` (least
     penetrating first, length-weighted), `quantum` iterations each while `explore_share`
-    of the time budget lasts. Right after the straight line come *bold* runs of it,
+    of the iteration budget lasts. Right after the straight line come *bold* runs of it,
     `bold_quantum` iterations each with the larger steps 1/lambda of `bold_steps`, outside
     the count of `last_resort_after`: an arm that starts deep under a table top gets out
     in a few large steps where the default step, tuned for shallow contacts, stalls; which
@@ -174,30 +182,34 @@ def plan_multistart(
 
     A seed that clears at all clears within a few iterations; one that does not is usually
     stuck in a local minimum, so later rounds continue only the `keep` runs of lowest
-    obstacle cost, doubling their iterations each round, until the budget is spent. The
-    extra seeds run even past the budget, and their time does not count against it: they
-    are the last resort, with limits of their own (CHOMP's iterations, RRT-Connect's
-    time).
+    obstacle cost, doubling their iterations each round, until `iteration_budget`
+    iterations (all runs together) are spent.
 
-    Deterministic for a given `multistart.rng_seed` (the time budget aside: a slower
-    machine may stop earlier). On failure the result is the lowest-cost run's.
+    Budgets of iterations and seeds decide the search, so it is deterministic for a given
+    `multistart.rng_seed`. `time_limit` (s; and the problem's own, the request's
+    `allowed_planning_time`, whichever is shorter) may only cut it short, between
+    iterations or inside a check: the result then has status "time_limit". On failure the
+    result is the lowest-cost run's.
     """
     ms = multistart or MultiStartOptions()
     t0 = time.perf_counter()
+    deadline = deadline_after(t0, time_limit, problem.time_limit)
     planner = Planner(problem, options)
+    planner.deadline = deadline
     setup = planner.setup_time
     tried: list[tuple[str, Run]] = []
+    used = [0]  # iterations of all runs
 
     def attempt(label: str, run: Run, iterations: int) -> bool:
         if not any(r is run for _, r in tried):
             tried.append((label, run))
+        before = run.nit
         planner.advance(run, min(iterations, ms.run_iterations - run.nit))
+        used[0] += run.nit - before
         return run.status == "success"
 
-    aside = [0.0]  # time in the last resorts, which have limits of their own
-
     def spent(share: float = 1.0) -> bool:
-        return time.perf_counter() - t0 - aside[0] > share * ms.time_budget
+        return used[0] > share * ms.iteration_budget or planner.late()
 
     line = planner.straight()
     own = [line, *random_seeds(planner, ms)]  # ordered by seed_order
@@ -214,13 +226,12 @@ def plan_multistart(
             return False
         if last_resorts is None:
             last_resorts = iter(extra_seeds(planner))
-        t = time.perf_counter()
-        found = any(
-            attempt(kind, planner.start(traj, anchored=True), ms.quantum)
-            for kind, traj in last_resorts
-        )
-        aside[0] += time.perf_counter() - t
-        return found
+        for kind, traj in last_resorts:
+            if attempt(kind, planner.start(traj, anchored=True), ms.quantum):
+                return True
+            if planner.late():
+                break
+        return False
 
     runs: dict[int, Run] = {}
 
@@ -249,14 +260,14 @@ def plan_multistart(
             done = done or last_resort()
         elif tried_own == ms.last_resort_after and not bold:
             done = last_resort()
-        if done or (n and spent(ms.explore_share)):
+        if done or planner.late() or (n and spent(ms.explore_share)):
             break
         if k not in runs:
             done = attempt_seed(k, ms.bold_quantum if bold else ms.quantum)
             tried_own += not bold
             if done:
                 break
-    done = done or last_resort()  # the last resorts run even past the budget
+    done = done or (not planner.late() and last_resort())
     quantum = 2 * ms.quantum
     while not done and not spent():
         alive = [r for _, r in tried if r.status == "running" and r.nit < ms.run_iterations]
@@ -270,14 +281,24 @@ def plan_multistart(
 
     if done:
         label, run = next((lab, r) for lab, r in tried if r.status == "success")
-    else:
+    elif tried:
         label, run = min(tried, key=lambda x: (x[1].status != "running", x[1].obstacle))
+    else:  # the time limit came before the first run
+        label, run = "straight", planner.start()
     result = planner.finish(run)
     result.seeds_tried, result.seed_kind = len(tried), label
+    result.total_iterations = used[0]
     if not result.success:
-        result.message = (
-            f"no seed passed the dense check ({len(tried)} tried); best: {result.message}"
-        )
+        if planner.late():
+            result.status = "time_limit"
+            result.message = (
+                f"time limit of {deadline - t0:g} s reached ({len(tried)} seeds tried); "
+                f"best: {result.message}"
+            )
+        else:
+            result.message = (
+                f"no seed passed the dense check ({len(tried)} tried); best: {result.message}"
+            )
     result.timings["setup"] = setup
     result.planning_time = time.perf_counter() - t0
     return result
@@ -298,7 +319,9 @@ def waypoint_seeds(
 
     problem = planner.problem
     verdict_only = CollisionChecker(problem.robot, problem.scene, exact_below=0.0)
-    result = Planner(problem, chomp_options(max_iterations=iterations), verdict_only).optimize()
+    chomp = Planner(problem, chomp_options(max_iterations=iterations), verdict_only)
+    chomp.deadline = planner.deadline
+    result = chomp.optimize()
     if not result.success:
         return
     _, q = result.trajectory.sample(64)
@@ -308,12 +331,13 @@ def waypoint_seeds(
 
 
 def approach_path_seeds(
-    planner: Planner, distances=(0.06, 0.1, 0.15), time_budget: float = 0.5
+    planner: Planner, distances=(0.06, 0.1, 0.15), iteration_budget: int = 600
 ) -> Iterator[tuple[str, KernelTrajectory]]:
     """Seeds for a tight goal entered along the hand's axis: for each distance, the
     configuration with the hand backed off the goal by that much (`Robot.retreat`); if the
     joint path from it to the goal passes the dense check, a multi-start plans from the
-    start to it (within `time_budget`), and that plan joined to the approach, refitted in
+    start to it (within `iteration_budget` iterations and the planner's deadline), and
+    that plan joined to the approach, refitted in
     this planner's kernel, is the seed. Reaching a pose in front of a shelf slot is far
     easier than threading the slot; the optimizer then only smooths the join. A generator:
     each distance is tried only if the seed before did not solve, and none after a plan to
@@ -332,7 +356,8 @@ def approach_path_seeds(
             to_pre = plan_multistart(
                 replace(problem, goal=pre),
                 planner.options,
-                MultiStartOptions(time_budget=time_budget),
+                MultiStartOptions(iteration_budget=iteration_budget),
+                time_limit=planner.remaining(),
             )
         except PlanningInputError:  # the backed-off pose is in collision
             continue
@@ -355,7 +380,8 @@ def last_resort_seeds(planner: Planner, rrt_time: float = RRT_TIME, roomier: flo
     if start >= goal + roomier:
         yield from approach_path_seeds(planner)
     yield from waypoint_seeds(planner)
-    if rrt_time > 0:
-        found = rrt_connect(planner.problem, time_limit=rrt_time, checker=planner.checker)
+    if rrt_time > 0 and not planner.late():
+        limit = min(rrt_time, planner.remaining() or rrt_time)
+        found = rrt_connect(planner.problem, time_limit=limit, checker=planner.checker)
         if found.solved:
             yield "RRT-Connect path", kernel_seed(planner.problem, found.waypoints, planner.kernel)

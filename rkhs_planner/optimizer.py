@@ -321,7 +321,18 @@ class Planner:
             self.cost_weights = np.full(self.cost_times.size, 1.0 / (options.n_waypoints + 1))
         else:
             self.cost_times, self.cost_weights = np.empty(0), np.empty(0)
+        self.deadline: float | None = None  # time.perf_counter() value past which runs stop
         self.setup_time = time.perf_counter() - t0
+
+    def late(self) -> bool:
+        """Whether the deadline has passed."""
+        return self.deadline is not None and time.perf_counter() > self.deadline
+
+    def remaining(self) -> float | None:
+        """Seconds to the deadline (None without one; at least a microsecond)."""
+        if self.deadline is None:
+            return None
+        return max(self.deadline - time.perf_counter(), 1e-6)
 
     def straight(self) -> KernelTrajectory:
         """Algorithm 1's seed: the straight line from start to goal."""
@@ -380,10 +391,13 @@ class Planner:
         callback: Callable[[int, KernelTrajectory, dict], bool | None] | None = None,
     ) -> Run:
         """Up to `iterations` more updates of `run`, fewer if the dense check passes (or
-        finds the trajectory invalid) on the way. Runs can be resumed in any order."""
+        finds the trajectory invalid) on the way, or the deadline passes. Runs can be
+        resumed in any order."""
         t0 = time.perf_counter()
         run.clock.resume()
         for _ in range(iterations):
+            if self.late():
+                break
             if not self._evaluate(run, validate=self.options.stop_when_clear):
                 break
             self._update(run)
@@ -396,11 +410,15 @@ class Planner:
         """The verdict on `run` as it stands: the dense check decides."""
         t0 = time.perf_counter()
         run.clock.resume()
+        if run.status == "running" and self.late():
+            run.status, run.message = "time_limit", f"time limit reached after {run.nit} iterations"
         if run.status == "running":
             self._evaluate(run, validate=False)  # the final costs, for the history
-            run.report = report = self.checker.check(run.traj)
+            run.report = report = self.checker.check(run.traj, deadline=self.deadline)
             run.clock.lap("validation")
-            if report.ok:
+            if report.timed_out:
+                run.status, run.message = "time_limit", report.reason
+            elif report.ok:
                 run.status, run.message = "success", ""
             else:
                 run.status = "collision" if report.collision_pair is not None else "invalid"
@@ -461,8 +479,11 @@ class Planner:
         due = worst >= 0.0 or (slack_ok and it % options.validate_every == 0)
         if not (witnessed and due):
             return True
-        run.report = report = self.checker.check(traj, collect=WITNESS_RUNS)
+        run.report = report = self.checker.check(traj, collect=WITNESS_RUNS, deadline=self.deadline)
         clock.lap("validation")
+        if report.timed_out:
+            run.message = report.reason
+            return False
         if report.ok:
             run.status, run.message = "success", ""
             return False
@@ -549,15 +570,29 @@ def plan(
     options: PlannerOptions | None = None,
     callback: Callable[[int, KernelTrajectory, dict], bool | None] | None = None,
     seed: KernelTrajectory | None = None,
+    time_limit: float | None = None,
 ) -> PlanResult:
     """Plan from problem.start to problem.goal from one seed (default: the straight line);
-    success means the dense exact check passed. The planning time includes the set-up."""
+    success means the dense exact check and the certificate passed. The planning time
+    includes the set-up; `time_limit` (s; and the problem's own, whichever is shorter)
+    cuts the optimization short, status "time_limit"."""
     t0 = time.perf_counter()
+    limit = deadline_after(t0, time_limit, problem.time_limit)
     planner = Planner(problem, options)
+    planner.deadline = limit
     result = planner.optimize(seed, callback=callback)
     result.timings["setup"] = planner.setup_time
     result.planning_time = time.perf_counter() - t0
     return result
+
+
+def deadline_after(t0: float, *limits: float | None) -> float | None:
+    """The time.perf_counter() value `min(limits)` seconds after t0 (None without limits)."""
+    given = [x for x in limits if x is not None]
+    for x in given:
+        if isinstance(x, bool) or not (np.isfinite(x) and x > 0):
+            raise PlanningInputError(f"impossible time limit {x!r} (need a positive time)")
+    return t0 + min(given) if given else None
 
 
 def chomp_options(eta: float = 1000.0, smoothness: float = 25.0, **changes) -> PlannerOptions:

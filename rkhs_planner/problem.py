@@ -26,6 +26,7 @@ class Request:
     start: np.ndarray
     goal: np.ndarray
     name: str = ""
+    time_limit: float | None = None  # allowed_planning_time (s)
 
 
 @dataclass(frozen=True)
@@ -37,10 +38,26 @@ class Problem:
     start: np.ndarray
     goal: np.ndarray
     name: str = ""
+    time_limit: float | None = None  # s of wall time a plan may take (None: no limit)
 
     def __post_init__(self):
         object.__setattr__(self, "start", self.robot.check_configuration(self.start, "start"))
         object.__setattr__(self, "goal", self.robot.check_configuration(self.goal, "goal"))
+        if self.time_limit is not None:
+            object.__setattr__(self, "time_limit", _time_limit(self.time_limit))
+
+
+def _time_limit(value) -> float:
+    """A positive, finite number of seconds, or PlanningInputError."""
+    if isinstance(value, bool):
+        raise PlanningInputError(f"time limit must be a number of seconds, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as exc:
+        raise PlanningInputError(f"time limit must be a number of seconds, got {value!r}") from exc
+    if not (np.isfinite(v) and v > 0):
+        raise PlanningInputError(f"time limit must be positive and finite, got {value!r}")
+    return v
 
 
 def _joint_values(names, values, what: str, robot: Robot, required: bool) -> np.ndarray:
@@ -90,7 +107,8 @@ def parse_request(spec, robot: Robot, name: str = "") -> Request:
     except (KeyError, TypeError) as exc:
         raise PlanningInputError("each joint constraint needs joint_name and position") from exc
     goal = _joint_values(names, values, "goal_constraints", robot, True)
-    return Request(start, goal, name)
+    limit = spec.get("allowed_planning_time")
+    return Request(start, goal, name, None if limit is None else _time_limit(limit))
 
 
 def load_request(path: str | Path, robot: Robot) -> Request:

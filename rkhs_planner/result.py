@@ -22,7 +22,7 @@ class PlanResult:
     """
 
     success: bool
-    status: str  # "success", "collision", "invalid_trajectory" or "stopped"
+    status: str  # "success", "collision", "invalid_trajectory", "time_limit" or "stopped"
     message: str
     trajectory: KernelTrajectory
     joint_names: tuple[str, ...]
@@ -36,6 +36,7 @@ class PlanResult:
     support_points: list[tuple[float, int]] = field(default_factory=list)
     seeds_tried: int = 1
     seed_kind: str = "straight"
+    total_iterations: int | None = None  # of every run (multi-start); None: `nit`
 
     @property
     def min_clearance(self) -> float:

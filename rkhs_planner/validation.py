@@ -10,6 +10,7 @@ meshes. The smallest clearance is exact when below `exact_below`.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import coal
@@ -45,6 +46,7 @@ class ValidationReport:
     certified_clearance: float = np.nan  # lower bound over the continuous motion (m)
     certified_self_clearance: float = np.nan
     splits: int = 0  # states the certificate added between grid states
+    timed_out: bool = False  # the deadline ended the check undecided
     path_times: np.ndarray | None = None  # the certified polyline: its vertices' times...
     path_states: np.ndarray | None = None  # ...and configurations (linear in between)
 
@@ -219,7 +221,13 @@ class CollisionChecker:
                     f"trajectory needs more than {MAX_STATES} states at {max_step} rad steps"
                 )
 
-    def check(self, trajectory, max_step: float = MAX_STEP, collect: int = 1) -> ValidationReport:
+    def check(
+        self,
+        trajectory,
+        max_step: float = MAX_STEP,
+        collect: int = 1,
+        deadline: float | None = None,
+    ) -> ValidationReport:
         """Validate a trajectory (callable t -> (len(t), 7), with start and goal) on [0, 1]:
         `check_path` of its dense grid, the polyline whose vertices are at most `max_step`
         rad apart (the path a user executes, written to the trajectory file)."""
@@ -227,7 +235,7 @@ class CollisionChecker:
             t, Q = self.dense_grid(trajectory, max_step)
         except OverflowError as exc:
             return _failure(str(exc))
-        return self.check_path(t, Q, trajectory.start, trajectory.goal, collect)
+        return self.check_path(t, Q, trajectory.start, trajectory.goal, collect, deadline)
 
     def check_path(
         self,
@@ -236,6 +244,7 @@ class CollisionChecker:
         start: np.ndarray,
         goal: np.ndarray,
         collect: int = 1,
+        deadline: float | None = None,
     ) -> ValidationReport:
         """Validate the polyline through states Q (S, 7) at times t, linear in between: it
         meets start and goal, its vertices are within the limits (so is every state between
@@ -248,7 +257,9 @@ class CollisionChecker:
         bisection. On success the smallest clearances at the vertices are made exact where
         below the checker's `exact_below`: pairs are measured from the lowest bound up until
         the bound passes the smallest distance found (branch and bound; the bounds are
-        lower bounds), and the report holds the certified lower bound over the motion."""
+        lower bounds), and the report holds the certified lower bound over the motion.
+        Past `deadline` (a time.perf_counter() value) the certificate stops undecided
+        (`timed_out`) and the vertex clearances are not made exact."""
         t, Q = np.asarray(t, dtype=float), np.asarray(Q, dtype=float)
         robot = self.robot
         if not np.all(np.isfinite(Q)):
@@ -296,8 +307,12 @@ class CollisionChecker:
                 p,
                 tuple((float(t[i]), j) for i, j in hits),
             )
-        cert = certify(self, t, Q, bound, move)
+        cert = certify(self, t, Q, bound, move, deadline)
         queries += cert.exact_queries
+        if cert.timed_out:
+            return ValidationReport(
+                False, cert.reason, np.nan, np.nan, len(Q), queries, timed_out=True
+            )
         if not cert.ok:
             p = cert.collision_pair
             return ValidationReport(
@@ -312,8 +327,9 @@ class CollisionChecker:
                 ((cert.collision_time, p),),
                 splits=cert.splits,
             )
-        clear, n1 = self._smallest(Q, bound, scene)
-        clear_self, n2 = self._smallest(Q, bound, own)
+        late = deadline is not None and time.perf_counter() > deadline
+        clear, n1 = self._smallest(Q, bound, scene, late)
+        clear_self, n2 = self._smallest(Q, bound, own, late)
         return ValidationReport(
             True,
             "",
@@ -333,16 +349,17 @@ class CollisionChecker:
         test, confirmed by its distance (not positive) as the check always has."""
         return self.pair_collides(pair) and self._mesh_distance(pair) <= 0.0
 
-    def _smallest(self, Q, bound, columns: slice) -> tuple[float, int]:
+    def _smallest(self, Q, bound, columns: slice, bounds_only: bool = False) -> tuple[float, int]:
         """Smallest distance over the pairs `columns` on a collision-free grid: exact if
         below exact_below, else the smallest lower bound; and the number of mesh queries
         made. Branch and bound: pairs are taken from the lowest sphere bound up until it
         passes the smallest distance found; each is first bounded by its convex hulls (a
         few microseconds; hulls hold the meshes, so their distance is a lower bound) and
         measured on the meshes (a hundred) only if that is below the smallest yet. A
-        checker with exact_below 0 only decides: its clearance is the smallest bound."""
+        checker with exact_below 0 only decides, as does `bounds_only`: the clearance is then
+        the smallest bound."""
         bound = bound[:, columns]
-        if self.exact_below <= 0.0:
+        if self.exact_below <= 0.0 or bounds_only:
             return float(bound.min(initial=np.inf)), 0
         pair_index = np.arange(len(self.pair_a))[columns]
         k, p = np.nonzero(bound < self.exact_below)

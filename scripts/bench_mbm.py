@@ -29,7 +29,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=1, help="local worker processes")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address")
     p.add_argument("--limit", type=int, default=None, help="first N problems per class")
-    p.add_argument("--time-budget", type=float, default=2.0, help="rkhs multi-start budget (s)")
+    p.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        help="rkhs: seconds a plan may take (default: each request's allowed_planning_time)",
+    )
     p.add_argument(
         "--rrt-time",
         type=float,
@@ -52,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     except PlanningInputError as exc:
         print(f"bench_mbm: error: {exc}", file=sys.stderr)
         return 2
-    settings = {"time_budget": args.time_budget, "rrt_time": args.rrt_time}
+    settings = {"time_limit": args.time_limit, "rrt_time": args.rrt_time}
     tasks = [
         (klass, str(scene), str(request), name, args.finger, settings)
         for klass, scene, request in problems

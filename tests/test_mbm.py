@@ -54,7 +54,7 @@ def test_every_sample_file_loads_or_is_rejected_with_its_reason(mbm_dir):
 def test_multistart_is_deterministic(mbm_dir, cls):
     scene, request = mbm_dir / cls / "scene0001.yaml", mbm_dir / cls / "request0001.yaml"
     problem = load_problem(scene, request, finger=0.065)
-    ms = MultiStartOptions(time_budget=60.0, rng_seed=3)
+    ms = MultiStartOptions(rng_seed=3)
     a, b = plan_multistart(problem, None, ms), plan_multistart(problem, None, ms)
     assert a.success and a.seeds_tried > 1  # the straight line alone does not solve it
     assert a.seeds_tried == b.seeds_tried and a.seed_kind == b.seed_kind
@@ -84,7 +84,7 @@ def test_an_arm_under_the_table_is_planned_by_a_bold_run_first(mbm_dir):
     result = plan_multistart(problem, None, MultiStartOptions(), extra_seeds=extra)
     assert result.success and result.seed_kind.startswith("straight (step ")
     assert not made  # the last resorts were never asked for
-    plain = plan_multistart(problem, None, MultiStartOptions(bold_steps=(), time_budget=0.3))
+    plain = plan_multistart(problem, None, MultiStartOptions(bold_steps=(), iteration_budget=400))
     assert not plain.success
 
 
@@ -140,15 +140,15 @@ def test_cli_multistart_settings(mbm_dir, tmp_path, capsys):
     cls = mbm_dir / "table_under_pick"
     files = ["--scene", str(cls / "scene0015.yaml"), "--request", str(cls / "request0015.yaml")]
     common = [*files, "--finger", "0.065", "--out", str(tmp_path / "t.json")]
-    ms = ["--multistart", "--seeds", "6", "--time-budget", "0.5", "--rng-seed", "2"]
+    ms = ["--multistart", "--seeds", "6", "--time-limit", "30", "--rng-seed", "2"]
     assert main([*common, *ms]) == 0
     assert "status: success" in capsys.readouterr().out
     assert main([*common, "--seeds", "6"]) == 2
     assert "--seeds only apply with --multistart" in capsys.readouterr().err
     assert main([*common, "--multistart", "--seeds", "-1"]) == 2
     assert "--seeds must be at least 0" in capsys.readouterr().err
-    assert main([*common, "--multistart", "--time-budget", "0"]) == 2
-    assert "time_budget=0" in capsys.readouterr().err
+    assert main([*common, "--multistart", "--time-limit", "0"]) == 2
+    assert "impossible time limit 0.0" in capsys.readouterr().err
 
 
 def test_seed_order_scores_lazily_but_orders_as_if_all_were_scored(mbm_dir):

@@ -1,0 +1,399 @@
+"""RRT-Connect over the body spheres, compiled: a seed path in milliseconds, no mesh query.
+
+The sampler sees the robot as its body spheres (which cover the collision meshes) and the
+scene as its primitives: a state is free when no sphere enters an object and no two
+spheres of a self-collision pair overlap. A whole edge is checked in one compiled call,
+at states close enough that no sphere centre moves more than `WORKSPACE_STEP` between
+them (from the joints' motion radii), the idea of VAMP without its SIMD. The search
+itself, its trees and its random numbers, runs compiled too, in chunks of iterations, so
+a time limit can stop it between chunks without changing what it finds before.
+
+Its path is a seed, not a result: the RKHS optimizer refits it in its kernel and refines it
+against the exact meshes until the certificate passes. Near a tight grasp the spheres
+(a few mm larger than the meshes) may overlap the scene where the meshes do not; within
+`RELAX` rad of the start or goal each sphere may penetrate as deep as it does there,
+fading to zero at that distance.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from . import chain, sdf
+from .problem import Problem
+
+WORKSPACE_STEP = 0.01  # m: most a sphere centre moves between checked states (< min radius)
+RELAX = 0.3  # rad (max-norm): how far from an end its spheres' penetration is tolerated
+RANGE_SHARE = 0.2  # extension range as a share of the joint box's diagonal (OMPL's default)
+MAX_SAMPLES = 20000  # random samples before the search gives up
+CHUNK = 256  # samples per compiled call between time-limit checks
+SHORTCUTS = 200  # random shortcut attempts on the found path
+
+
+@dataclass(frozen=True)
+class SpherePath:
+    """A path of the sphere sampler: `waypoints` (N, dof) from start to goal when `found`."""
+
+    found: bool
+    waypoints: np.ndarray
+    samples: int
+    nodes: int
+    time: float
+    message: str = ""
+
+
+class SphereModel:
+    """The compiled sampler's view of one problem: arrays for the kinematics, the spheres,
+    the scene and the per-sphere penetration allowed at the ends."""
+
+    def __init__(self, problem: Problem):
+        robot, scene = problem.robot, problem.scene
+        self.problem = problem
+        sph = robot.spheres
+        ball_joint, ball_centre, ball_radius = robot.link_balls
+        run_start, run_size = robot.sphere_runs
+        a, b = robot._self_links
+        ia, ib, group_start = robot.self_sphere_pairs
+        R, t_local, half = scene._boxes
+        self.kinematics = robot._chain
+        self.fixed = np.asarray(robot.fixed_values, dtype=float)
+        self.spheres = (sph.joint.astype(np.int64), np.ascontiguousarray(sph.center), sph.radius)
+        self.links = (
+            ball_joint.astype(np.int64),
+            np.ascontiguousarray(ball_centre),
+            ball_radius,
+            run_start.astype(np.int64),
+            run_size.astype(np.int64),
+        )
+        self.scene = (R, t_local, half, scene._codes)
+        self.self_pairs = (a, b, ia, ib, group_start)
+        self.lower, self.upper = robot.lower.copy(), robot.upper.copy()
+        self.speed = robot.motion_radii.max(axis=1)  # (dof,) m per rad of any geometry
+        self.start, self.goal = problem.start.copy(), problem.goal.copy()
+        self.allow_start = self._allowance(self.start)
+        self.allow_goal = self._allowance(self.goal)
+
+    def _allowance(self, q: np.ndarray) -> np.ndarray:
+        """Per sphere, how deep it is inside an object at q (0 where clear, <= 0)."""
+        d = _sphere_depths(self._q9(q), *self.kinematics, *self.spheres, *self.links, *self.scene)
+        return np.minimum(d, 0.0) - 1e-9
+
+    def _q9(self, q: np.ndarray) -> np.ndarray:
+        return np.concatenate([q, self.fixed])
+
+    def args(self) -> tuple:
+        return (
+            *self.kinematics,
+            self.fixed,
+            *self.spheres,
+            *self.links,
+            *self.scene,
+            *self.self_pairs,
+            self.start,
+            self.goal,
+            self.allow_start,
+            self.allow_goal,
+            RELAX,
+            self.speed,
+            WORKSPACE_STEP,
+        )
+
+    def state_free(self, q: np.ndarray) -> bool:
+        return bool(_state_free(np.asarray(q, dtype=float), *self.args()))
+
+    def edge_free(self, qa: np.ndarray, qb: np.ndarray) -> bool:
+        return bool(_edge_free(np.asarray(qa, float), np.asarray(qb, float), *self.args()))
+
+
+def sphere_rrt_connect(
+    problem: Problem,
+    seed: int = 1,
+    max_samples: int = MAX_SAMPLES,
+    deadline: float | None = None,
+    model: SphereModel | None = None,
+) -> SpherePath:
+    """RRT-Connect from start to goal over the body spheres, then random shortcuts.
+
+    Deterministic for a given `seed`; `deadline` (time.perf_counter() value) may only cut
+    the search short between chunks of CHUNK samples."""
+    t0 = time.perf_counter()
+    model = model or SphereModel(problem)
+    dof = problem.robot.dof
+    extent = float(np.linalg.norm(model.upper - model.lower))
+    n_max = max_samples + 2
+    trees = np.zeros((2, n_max, dof))
+    parents = np.full((2, n_max), -1, dtype=np.int64)
+    trees[0, 0], trees[1, 0] = model.start, model.goal
+    sizes = np.ones(2, dtype=np.int64)
+    args = model.args()
+    _seed(seed)
+    if not model.state_free(model.start) or not model.state_free(model.goal):
+        return SpherePath(False, np.empty((0, dof)), 0, 2, time.perf_counter() - t0, "end blocked")
+    if model.edge_free(model.start, model.goal):
+        path = np.array([model.start, model.goal])
+        return SpherePath(True, path, 0, 2, time.perf_counter() - t0)
+    done, link, turn = 0, np.full(2, -1, dtype=np.int64), np.zeros(1, dtype=np.int64)
+    step = RANGE_SHARE * extent
+    while done < max_samples:
+        n = min(CHUNK, max_samples - done)
+        found = _search(trees, parents, sizes, link, turn, n, step, model.lower, model.upper, *args)
+        done += n
+        if found:
+            path = _shortcut(_join(trees, parents, link), SHORTCUTS, *args)
+            return SpherePath(True, path, done, int(sizes.sum()), time.perf_counter() - t0)
+        if deadline is not None and time.perf_counter() > deadline:
+            return SpherePath(
+                False,
+                np.empty((0, dof)),
+                done,
+                int(sizes.sum()),
+                time.perf_counter() - t0,
+                "time limit reached",
+            )
+    return SpherePath(
+        False,
+        np.empty((0, dof)),
+        done,
+        int(sizes.sum()),
+        time.perf_counter() - t0,
+        f"no path in {max_samples} samples",
+    )
+
+
+def _join(trees: np.ndarray, parents: np.ndarray, link: np.ndarray) -> np.ndarray:
+    """The path start -> goal through the nodes link[0] of the start tree and link[1] of
+    the goal tree, which the search connected."""
+    out = []
+    for side in (0, 1):
+        k, branch = int(link[side]), []
+        while k >= 0:
+            branch.append(trees[side, k])
+            k = int(parents[side, k])
+        out.append(branch[::-1] if side == 0 else branch)
+    return np.array(out[0] + out[1][1:])  # the joined nodes are the same configuration
+
+
+@njit(cache=True)
+def _seed(seed):
+    np.random.seed(seed)  # noqa: NPY002 (numba compiles only the legacy generator)
+
+
+@njit(cache=True)
+def _sphere_depths(
+    q9, iq, parent, R0, p0, kind, axis, sj, sc, sr, bj, bc, br, rs, rn, R, tl, h, code
+):
+    """Each sphere's smallest signed distance to the scene's objects at q9."""
+    Rj, pj = chain.placements(q9.reshape(1, -1), iq, parent, R0, p0, kind, axis)
+    C = chain.points(Rj, pj, sj, sc)[0]
+    out = np.full(sr.size, np.inf)
+    for m in range(sr.size):
+        for o in range(R.shape[0]):
+            px, py, pz = sdf._local(C, m, R, tl, o)
+            q0, q1, q2 = sdf._face_gaps(px, py, pz, h, o, code[o])
+            out[m] = min(out[m], sdf._signed(q0, q1, q2) - sr[m])
+    return out
+
+
+@njit(cache=True)
+def _work(iq, sr, br, fixed, qs):
+    """Scratch for one state check: full configuration, joint placements, sphere and
+    link-ball centres, and which links' sphere centres are computed."""
+    nj = iq.size
+    return (
+        np.empty(qs.size + fixed.size),
+        np.empty((nj, 3, 3)),
+        np.empty((nj, 3)),
+        np.empty((sr.size, 3)),
+        np.empty((br.size, 3)),
+        np.zeros(br.size, dtype=np.bool_),
+    )
+
+
+@njit(cache=True)
+def _state_free(q, *args):
+    iq, fixed, sr, br = args[0], args[6], args[9], args[12]
+    return _free(q, _work(iq, sr, br, fixed, args[25]), *args)
+
+
+@njit(cache=True)
+def _free(
+    q, work, iq, parent, R0, p0, kind, axis, fixed, sj, sc, sr, bj, bc, br, rs, rn, R, tl, h,
+    code, la, lb, ia, ib, gs, qs, qg, allow_s, allow_g, relax, speed, wstep,
+):  # fmt: skip
+    """No sphere inside an object (beyond what it is allowed near an end), no two spheres
+    of a self pair overlapping. Sphere centres are placed only for links whose ball
+    reaches an object's box or another link's ball."""
+    q9, Rj, pj, C, L, have = work
+    dof = q.size
+    q9[:dof] = q
+    q9[dof:] = fixed
+    chain.place(q9, iq, parent, R0, p0, kind, axis, Rj, pj)
+    for k in range(br.size):
+        chain.point(Rj, pj, bj[k], bc, k, L, k)
+        have[k] = False
+    ds, dg = 0.0, 0.0
+    for j in range(dof):
+        ds = max(ds, abs(q[j] - qs[j]))
+        dg = max(dg, abs(q[j] - qg[j]))
+    ws, wg = max(0.0, 1.0 - ds / relax), max(0.0, 1.0 - dg / relax)
+    for k in range(br.size):
+        for o in range(R.shape[0]):
+            if sdf._box_distance(L, k, R, tl, h, o) - br[k] > 0.0:
+                continue
+            _centres(Rj, pj, sj, sc, rs[k], rn[k], C, have, k)
+            for m in range(rs[k], rs[k] + rn[k]):
+                px, py, pz = sdf._local(C, m, R, tl, o)
+                q0, q1, q2 = sdf._face_gaps(px, py, pz, h, o, code[o])
+                allowed = min(ws * allow_s[m], wg * allow_g[m])
+                if sdf._signed(q0, q1, q2) - sr[m] < allowed:
+                    return False
+    for g in range(la.size):
+        ka, kb = la[g], lb[g]
+        dx, dy, dz = L[ka, 0] - L[kb, 0], L[ka, 1] - L[kb, 1], L[ka, 2] - L[kb, 2]
+        if math.sqrt(dx * dx + dy * dy + dz * dz) - br[ka] - br[kb] > 0.0:
+            continue
+        _centres(Rj, pj, sj, sc, rs[ka], rn[ka], C, have, ka)
+        _centres(Rj, pj, sj, sc, rs[kb], rn[kb], C, have, kb)
+        stop = gs[g + 1] if g + 1 < gs.size else ia.size
+        for n in range(gs[g], stop):
+            i, j = ia[n], ib[n]
+            dx, dy, dz = C[i, 0] - C[j, 0], C[i, 1] - C[j, 1], C[i, 2] - C[j, 2]
+            if math.sqrt(dx * dx + dy * dy + dz * dz) < sr[i] + sr[j]:
+                return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def _centres(Rj, pj, sj, sc, start, count, C, have, k):
+    if not have[k]:
+        for m in range(start, start + count):
+            chain.point(Rj, pj, sj[m], sc, m, C, m)
+        have[k] = True
+
+
+@njit(cache=True)
+def _edge_free(qa, qb, *args):
+    iq, fixed, sr, br = args[0], args[6], args[9], args[12]
+    return _edge(qa, qb, _work(iq, sr, br, fixed, args[25]), *args)
+
+
+@njit(cache=True)
+def _edge(qa, qb, work, *args):
+    """Every state from qa (excluded) to qb (included), no sphere centre moving more than
+    `wstep` between two of them, is free; coarse states first (bit-reversed order)."""
+    speed, wstep = args[-2], args[-1]
+    reach = 0.0
+    for j in range(qa.size):
+        reach += abs(qb[j] - qa[j]) * speed[j]
+    n = max(1, int(math.ceil(reach / wstep)))
+    levels = 0
+    while (1 << levels) < n:
+        levels += 1
+    q = np.empty(qa.size)
+    for k in range(1 << levels):
+        i = 0
+        for b in range(levels):  # bit reversal of k: n, n/2, n/4 ... first
+            if k & (1 << b):
+                i |= 1 << (levels - 1 - b)
+        i = (1 << levels) - i
+        if i > n:
+            continue
+        s = i / n
+        for j in range(qa.size):
+            q[j] = qa[j] + s * (qb[j] - qa[j])
+        if not _free(q, work, *args):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _nearest(tree, size, q):
+    best, arg = np.inf, 0
+    for k in range(size):
+        d = 0.0
+        for j in range(q.size):
+            d += (tree[k, j] - q[j]) ** 2
+        if d < best:
+            best, arg = d, k
+    return arg
+
+
+@njit(cache=True)
+def _extend(tree, parents, sizes, side, target, step, work, *args):
+    """Grow tree `side` from its nearest node towards target by at most `step`: the new
+    node's index, or -1 when the edge is blocked; `reached` when it is the target."""
+    size = sizes[side]
+    near = _nearest(tree[side], size, target)
+    q0 = tree[side, near]
+    gap = math.sqrt(((target - q0) ** 2).sum())
+    reached = gap <= step
+    q = target.copy() if reached else q0 + (target - q0) * (step / gap)
+    if size >= tree.shape[1] or not _edge(q0, q, work, *args):
+        return -1, False
+    tree[side, size] = q
+    parents[side, size] = near
+    sizes[side] = size + 1
+    return size, reached
+
+
+@njit(cache=True)
+def _search(trees, parents, sizes, link, turn, samples, step, lower, upper, *args):
+    """`samples` iterations of RRT-Connect: extend one tree towards a uniform sample, then
+    the other greedily towards the new node; the trees swap roles each iteration (`turn`
+    holds whose it is). True once they connect, link[0] and link[1] the joined nodes of
+    the start and goal tree."""
+    dof = lower.size
+    work = _work(args[0], args[9], args[12], args[6], args[25])
+    for _ in range(samples):
+        a = turn[0]
+        b = 1 - a
+        turn[0] = b
+        target = lower + np.random.random(dof) * (upper - lower)  # noqa: NPY002
+        new, _ = _extend(trees, parents, sizes, a, target, step, work, *args)
+        if new < 0:
+            continue
+        q = trees[a, new].copy()
+        while True:
+            other, reached = _extend(trees, parents, sizes, b, q, step, work, *args)
+            if other < 0:
+                break
+            if reached:
+                link[a], link[b] = new, other
+                return True
+    return False
+
+
+@njit(cache=True)
+def _shortcut(path, attempts, *args):
+    """Drop the vertices between two whose straight edge is free: greedily from the start
+    (each vertex to the farthest it sees), then `attempts` random pairs."""
+    pts = path.copy()
+    n = pts.shape[0]
+    work = _work(args[0], args[9], args[12], args[6], args[25])
+    i = 0
+    while i < n - 2:
+        for j in range(n - 1, i + 1, -1):
+            if _edge(pts[i], pts[j], work, *args):
+                gap = j - i - 1
+                pts[i + 1 : n - gap] = pts[j:n].copy()
+                n -= gap
+                break
+        i += 1
+    for _ in range(attempts):
+        if n <= 2:
+            break
+        i, j = np.random.randint(0, n), np.random.randint(0, n)  # noqa: NPY002
+        if i > j:
+            i, j = j, i
+        if j - i < 2:
+            continue
+        if _edge(pts[i], pts[j], work, *args):
+            gap = j - i - 1
+            pts[i + 1 : n - gap] = pts[j:n].copy()
+            n -= gap
+    return pts[:n].copy()
