@@ -112,7 +112,7 @@ def warm_up(finger: float = DEFAULT_FINGER) -> None:
     plan(problem, chomp_options(max_iterations=5))
     rrt_connect(problem, time_limit=0.5)
     sphere_rrt_connect(problem)
-    problem.robot.hulls, problem.robot.motion_radii
+    _ = problem.robot.hulls, problem.robot.motion_radii  # cached properties, computed once
 
 
 def run_task(task: tuple) -> Record:
