@@ -318,11 +318,13 @@ def waypoint_seeds(
     from .sampling import kernel_seed, shortened
 
     problem = planner.problem
+    if planner.late():
+        return
     verdict_only = CollisionChecker(problem.robot, problem.scene, exact_below=0.0)
     chomp = Planner(problem, chomp_options(max_iterations=iterations), verdict_only)
     chomp.deadline = planner.deadline
     result = chomp.optimize()
-    if not result.success:
+    if not result.success or planner.late():
         return
     _, q = result.trajectory.sample(64)
     short = shortened(problem, q, planner.checker)
@@ -346,11 +348,13 @@ def approach_path_seeds(
 
     problem = planner.problem
     for d in distances:
+        if planner.late():
+            return
         pre = problem.robot.retreat(problem.goal, d)
         if pre is None:
             continue
         approach = KernelTrajectory.straight(pre, problem.goal, planner.kernel)
-        if not planner.checker.check(approach).ok:
+        if not planner.checker.check(approach, deadline=planner.deadline).ok:
             continue
         try:
             to_pre = plan_multistart(
@@ -367,6 +371,27 @@ def approach_path_seeds(
         yield "approach path", kernel_seed(problem, path, planner.kernel)
 
 
+def sphere_path_seeds(
+    planner: Planner, seeds: Sequence[int] = (1, 2), max_samples: int = 1500
+) -> Iterator[tuple[str, KernelTrajectory]]:
+    """Paths of the compiled RRT-Connect over the body spheres (`sphere_rrt`), one per RNG
+    seed in `seeds` (a different seed, a different way round), each refitted in this
+    planner's kernel; each search stops after `max_samples` samples or at the planner's
+    deadline. A generator: each seed only if the path before did not solve."""
+    from .sampling import kernel_seed
+    from .sphere_rrt import SphereModel, sphere_rrt_connect
+
+    model = SphereModel(planner.problem)
+    for seed in seeds:
+        if planner.late():
+            return
+        found = sphere_rrt_connect(
+            planner.problem, seed, max_samples, deadline=planner.deadline, model=model
+        )
+        if found.found:
+            yield "sphere RRT path", kernel_seed(planner.problem, found.waypoints, planner.kernel)
+
+
 def last_resort_seeds(planner: Planner, rrt_time: float = RRT_TIME, roomier: float = 0.05):
     """(kind, trajectory) seeds for when the planner's own have failed: a path through a
     backed-off goal (`approach_path_seeds`) if the goal is the tight end (the start's body
@@ -376,6 +401,7 @@ def last_resort_seeds(planner: Planner, rrt_time: float = RRT_TIME, roomier: flo
     `plan_multistart(..., extra_seeds=last_resort_seeds)`."""
     from .sampling import kernel_seed, rrt_connect
 
+    yield from sphere_path_seeds(planner)
     start, goal = planner.workspace.end_clearance
     if start >= goal + roomier:
         yield from approach_path_seeds(planner)

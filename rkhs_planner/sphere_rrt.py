@@ -31,7 +31,7 @@ WORKSPACE_STEP = 0.01  # m: most a sphere centre moves between checked states (<
 RELAX = 0.3  # rad (max-norm): how far from an end its spheres' penetration is tolerated
 RANGE_SHARE = 0.2  # extension range as a share of the joint box's diagonal (OMPL's default)
 MAX_SAMPLES = 20000  # random samples before the search gives up
-CHUNK = 256  # samples per compiled call between time-limit checks
+CHUNK = 32  # samples per compiled call between time-limit checks (about 5 ms)
 SHORTCUTS = 200  # random shortcut attempts on the found path
 
 
@@ -78,10 +78,19 @@ class SphereModel:
         self.allow_start = self._allowance(self.start)
         self.allow_goal = self._allowance(self.goal)
 
+    def sphere_depths(self, q: np.ndarray) -> np.ndarray:
+        """Each sphere's smallest signed distance to the scene's objects at q (m)."""
+        return _sphere_depths(
+            self._q9(np.asarray(q, dtype=float)),
+            *self.kinematics,
+            *self.spheres,
+            *self.links,
+            *self.scene,
+        )
+
     def _allowance(self, q: np.ndarray) -> np.ndarray:
         """Per sphere, how deep it is inside an object at q (0 where clear, <= 0)."""
-        d = _sphere_depths(self._q9(q), *self.kinematics, *self.spheres, *self.links, *self.scene)
-        return np.minimum(d, 0.0) - 1e-9
+        return np.minimum(self.sphere_depths(q), 0.0) - 1e-9
 
     def _q9(self, q: np.ndarray) -> np.ndarray:
         return np.concatenate([q, self.fixed])

@@ -85,6 +85,9 @@ class CollisionChecker:
         self.scene_pairs, self.own_pairs = slice(0, n_scene), slice(n_scene, len(pairs))
         self.data = robot.model.createData()
         self.geometry_data = pin.GeometryData(gm)
+        self._hull_request = coal.DistanceRequest()
+        self._hull_request.enable_signed_distance = True
+        self._hull_result = coal.DistanceResult()
         self._prepare_bounds()
 
     def _prepare_bounds(self) -> None:
@@ -182,12 +185,13 @@ class CollisionChecker:
         gm, gd = self.geometry_model, self.geometry_data
         a, b = int(self.pair_a[pair]), int(self.pair_b[pair])
         shape_b = self._hull(b) if b < self.n_robot else gm.geometryObjects[b].geometry
-        request = coal.DistanceRequest()
-        request.enable_signed_distance = True
-        result = coal.DistanceResult()
-        ta = coal.Transform3s(gd.oMg[a].rotation, gd.oMg[a].translation)
-        tb = coal.Transform3s(gd.oMg[b].rotation, gd.oMg[b].translation)
-        return coal.distance(self._hull(a), ta, shape_b, tb, request, result), result
+        result = self._hull_result
+        result.clear()
+        ma, mb = gd.oMg[a], gd.oMg[b]
+        ta = coal.Transform3s(ma.rotation, ma.translation)
+        tb = coal.Transform3s(mb.rotation, mb.translation)
+        d = coal.distance(self._hull(a), ta, shape_b, tb, self._hull_request, result)
+        return d, result
 
     def pair_collides(self, pair: int) -> bool:
         """Exact collision test of one pair where the last `place` put the robot."""

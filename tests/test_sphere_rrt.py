@@ -1,0 +1,45 @@
+"""The compiled RRT-Connect over the body spheres: deterministic, and its paths collide with
+the exact meshes only where its own spheres do (near an end, where they may penetrate as
+deep as they do there)."""
+
+import numpy as np
+import pytest
+
+from rkhs_planner import load_problem
+from rkhs_planner.sphere_rrt import RELAX, SphereModel, sphere_rrt_connect
+from rkhs_planner.validation import CollisionChecker
+
+PROBLEMS = [("box", 30), ("box", 51), ("table_pick", 7), ("bookshelf_thin", 12)]
+
+
+def _problem(mbm_dir, cls, i):
+    folder = mbm_dir / cls
+    return load_problem(folder / f"scene{i:04d}.yaml", folder / f"request{i:04d}.yaml", 0.065)
+
+
+@pytest.mark.parametrize("cls, i", PROBLEMS)
+def test_sphere_paths_collide_with_the_meshes_only_where_their_spheres_do(mbm_dir, cls, i):
+    problem = _problem(mbm_dir, cls, i)
+    model = SphereModel(problem)
+    found = sphere_rrt_connect(problem, seed=1, model=model)
+    assert found.found, found.message
+    W = found.waypoints
+    assert np.allclose(W[0], problem.start) and np.allclose(W[-1], problem.goal)
+    assert all(model.edge_free(a, b) for a, b in zip(W[:-1], W[1:], strict=True))
+    checker = CollisionChecker(problem.robot, problem.scene)
+    ends = np.stack([problem.start, problem.goal])
+    for a, b in zip(W[:-1], W[1:], strict=True):
+        for s in np.linspace(0.0, 1.0, 40):
+            q = a + s * (b - a)
+            if not checker.state_is_free(q)[0]:
+                near_end = np.abs(q - ends).max(axis=1).min() < RELAX
+                assert near_end and model.sphere_depths(q).min() < 0.0
+
+
+def test_sphere_search_is_deterministic_and_stops_at_its_budget(mbm_dir):
+    problem = _problem(mbm_dir, "box", 30)
+    a, b = sphere_rrt_connect(problem, seed=4), sphere_rrt_connect(problem, seed=4)
+    assert a.found and np.array_equal(a.waypoints, b.waypoints) and a.samples == b.samples
+    hard = _problem(mbm_dir, "cage", 6)  # no sphere path: the spheres close the way in
+    capped = sphere_rrt_connect(hard, seed=1, max_samples=300)
+    assert not capped.found and capped.samples == 300 and "300 samples" in capped.message

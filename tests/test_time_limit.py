@@ -1,0 +1,61 @@
+"""Time limits: from the API and from the request's allowed_planning_time, they cut the
+search short and the result says so; impossible limits are refused."""
+
+import numpy as np
+import pytest
+import yaml
+
+from rkhs_planner import PlanningInputError, load_problem
+from rkhs_planner.benchmark import warm_up
+from rkhs_planner.multistart import last_resort_seeds, plan_multistart
+from rkhs_planner.optimizer import plan
+
+TOLERANCE = 0.02  # s past the limit a plan may end (the issue's target)
+
+
+def _hard(mbm_dir):
+    """cage/0006: no seed of its own clears it, and its last resorts search for seconds."""
+    folder = mbm_dir / "cage"
+    return folder / "scene0006.yaml", folder / "request0006.yaml"
+
+
+@pytest.mark.parametrize("limit", [0.05, 0.15])
+def test_a_hard_plan_stops_at_its_time_limit(mbm_dir, limit):
+    warm_up(0.065)  # numba's compilation and the robot's hulls are not this plan's time
+    problem = load_problem(*_hard(mbm_dir), finger=0.065)
+    result = plan_multistart(problem, extra_seeds=last_resort_seeds, time_limit=limit)
+    assert not result.success and result.status == "time_limit"
+    assert f"time limit of {limit:g} s reached" in result.message
+    assert result.planning_time <= limit + TOLERANCE
+    assert np.allclose(result.trajectory(np.array([0.0, 1.0])), [problem.start, problem.goal])
+
+
+def test_the_requests_allowed_planning_time_is_honoured(mbm_dir, tmp_path):
+    warm_up(0.065)
+    scene, request = _hard(mbm_dir)
+    spec = yaml.safe_load(request.read_text())
+    spec["allowed_planning_time"] = 0.05
+    short = tmp_path / "request.yaml"
+    short.write_text(yaml.safe_dump(spec))
+    problem = load_problem(scene, short, finger=0.065)
+    assert problem.time_limit == 0.05
+    result = plan_multistart(problem, extra_seeds=last_resort_seeds)
+    assert result.status == "time_limit" and result.planning_time <= 0.05 + TOLERANCE
+    single = plan(problem)  # the single run honours it too
+    assert single.planning_time <= 0.05 + TOLERANCE
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), float("inf"), True])
+def test_impossible_time_limits_are_refused(bad):
+    problem = load_problem()
+    with pytest.raises(PlanningInputError, match="time limit"):
+        plan_multistart(problem, time_limit=bad)
+    with pytest.raises(PlanningInputError, match="time limit"):
+        plan(problem, time_limit=bad)
+
+
+def test_a_generous_limit_changes_nothing():
+    problem = load_problem()
+    free, limited = plan_multistart(problem), plan_multistart(problem, time_limit=30.0)
+    assert free.success and limited.success
+    assert np.array_equal(free.trajectory.coeffs, limited.trajectory.coeffs)
