@@ -47,6 +47,12 @@ class Record:
     peak_acceleration: float = float("nan")
     peak_jerk: float = float("nan")
     min_clearance_m: float = float("nan")
+    certified_clearance_m: float = float("nan")  # lower bound over the continuous motion
+    time_limit_s: float = float("nan")  # the limit the plan ran under (nan: none)
+
+
+TUNING_CLASSES = ("bookshelf_small", "bookshelf_tall", "box", "table_pick", "table_under_pick")
+OVERRUN = 0.02  # s past its time limit that a plan may end (the robustness issue's target)
 
 
 def find_problems(folders: Iterable[str | Path]) -> list[tuple[str, Path, Path]]:
@@ -127,6 +133,11 @@ def run_task(task: tuple) -> Record:
         result, seeds, kind, clearance = _solve(name, problem, settings)
     except PlanningInputError as exc:
         return Record(klass, problem_name, name, "rejected", str(exc))
+    if settings.get("save_dir") and hasattr(result, "save_json"):
+        folder = Path(settings["save_dir"])
+        folder.mkdir(parents=True, exist_ok=True)
+        result.save_json(folder / f"{klass}_{problem_name}_{name}.json")
+    limits = [x for x in (settings.get("time_limit"), problem.time_limit) if x is not None]
     record = dict(
         problem_class=klass,
         problem=problem_name,
@@ -138,6 +149,8 @@ def run_task(task: tuple) -> Record:
         seeds=seeds,
         seed=kind if result.success else "",
         min_clearance_m=clearance,
+        certified_clearance_m=result.certified_clearance,
+        time_limit_s=min(limits) if limits else float("nan"),
     )
     if result.success:
         traj = result.trajectory
@@ -214,7 +227,7 @@ SUMMARY_COLUMNS = (
     "p95 time (ms)",
     "median iterations",
     "median seeds",
-    "solved from CHOMP / RRT seed",
+    "solved from sphere RRT / CHOMP / RRT-Connect seed",
     "median path length (rad)",
     "median smoothness",
     "median motion time (s)",
@@ -247,14 +260,80 @@ def summary(records: Sequence[Record]) -> str:
             f"{np.percentile(times, 95):.0f}" if times.size else "-",
             med("iterations", fmt="{:.0f}"),
             med("seeds", fmt="{:.0f}"),
-            f"{sum(r.seed.startswith('CHOMP path') for r in ok)} / "
-            f"{sum(r.seed == 'RRT-Connect path' for r in ok)}",
+            _seed_counts(ok),
             med("path_length"),
             med("smoothness", fmt="{:.1f}"),
             med("motion_time_s"),
             med("min_clearance_m", 1e3, "{:.1f}"),
         ]
         lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _seed_counts(ok: Sequence[Record]) -> str:
+    return (
+        f"{sum(r.seed == 'sphere RRT path' for r in ok)} / "
+        f"{sum(r.seed.startswith('CHOMP path') for r in ok)} / "
+        f"{sum(r.seed == 'RRT-Connect path' for r in ok)}"
+    )
+
+
+OVERVIEW_COLUMNS = (
+    "classes",
+    "planner",
+    "success",
+    "failed",
+    "median time (ms)",
+    "p95 (ms)",
+    "p99 (ms)",
+    "slowest (ms)",
+    "worst class median (ms)",
+    f"past the limit by > {OVERRUN * 1e3:.0f} ms",
+    "solved from sphere RRT / CHOMP / RRT-Connect seed",
+)
+
+
+def overview(records: Sequence[Record]) -> str:
+    """A markdown table per planner over the tuning classes (TUNING_CLASSES), the classes
+    kept for checking (all others) and all of them: success, the planning-time
+    percentiles over every planned problem, the slowest class median, and the plans that
+    ran past their time limit."""
+    lines = ["| " + " | ".join(OVERVIEW_COLUMNS) + " |", "|---" * len(OVERVIEW_COLUMNS) + "|"]
+    groups = {
+        "tuning (" + ", ".join(TUNING_CLASSES) + ")": lambda c: c in TUNING_CLASSES,
+        "checking (the others)": lambda c: c not in TUNING_CLASSES,
+        "all": lambda c: True,
+    }
+    for name in sorted({r.planner for r in records}):
+        for label, member in groups.items():
+            planned = [
+                r
+                for r in records
+                if r.planner == name and r.status != "rejected" and member(r.problem_class)
+            ]
+            if not planned:
+                continue
+            ok = [r for r in planned if r.status == "success"]
+            t = np.array([r.planning_time_s for r in planned]) * 1e3
+            per_class = [
+                np.median([r.planning_time_s for r in planned if r.problem_class == c]) * 1e3
+                for c in sorted({r.problem_class for r in planned})
+            ]
+            late = sum(r.planning_time_s > r.time_limit_s + OVERRUN for r in planned)
+            cells = [
+                label,
+                name,
+                f"{len(ok)}/{len(planned)}",
+                str(len(planned) - len(ok)),
+                f"{np.median(t):.0f}",
+                f"{np.percentile(t, 95):.0f}",
+                f"{np.percentile(t, 99):.0f}",
+                f"{t.max():.0f}",
+                f"{max(per_class):.0f}",
+                str(late),
+                _seed_counts(ok),
+            ]
+            lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

@@ -15,7 +15,15 @@ import sys
 import time
 from pathlib import Path
 
-from rkhs_planner.benchmark import PLANNERS, find_problems, plot_times, run, summary, write_csv
+from rkhs_planner.benchmark import (
+    PLANNERS,
+    find_problems,
+    overview,
+    plot_times,
+    run,
+    summary,
+    write_csv,
+)
 from rkhs_planner.errors import PlanningInputError
 from rkhs_planner.multistart import RRT_TIME
 
@@ -41,6 +49,7 @@ def main(argv: list[str] | None = None) -> int:
         default=RRT_TIME,
         help="RRT-Connect's time limit, as a planner and as rkhs's last-resort seed (s)",
     )
+    p.add_argument("--save", type=Path, default=None, help="write every trajectory here")
     args = p.parse_args(argv)
     planners = [x.strip() for x in args.planners.split(",") if x.strip()]
     try:
@@ -58,6 +67,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"bench_mbm: error: {exc}", file=sys.stderr)
         return 2
     settings = {"time_limit": args.time_limit, "rrt_time": args.rrt_time}
+    if args.save is not None:
+        settings["save_dir"] = str(args.save)
     tasks = [
         (klass, str(scene), str(request), name, args.finger, settings)
         for klass, scene, request in problems
@@ -67,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     records = run(tasks, workers=args.workers, scheduler=args.scheduler)
     args.out.mkdir(parents=True, exist_ok=True)
     write_csv(records, args.out / "records.csv")
-    table = summary(records)
+    table = overview(records) + "\n\n" + summary(records)
     (args.out / "summary.md").write_text(table + "\n")
     plot_times(records, args.out / "times.png")
     print(table)
