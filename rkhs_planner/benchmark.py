@@ -48,7 +48,7 @@ class Record:
     peak_jerk: float = float("nan")
     min_clearance_m: float = float("nan")
     certified_clearance_m: float = float("nan")  # lower bound over the continuous motion
-    time_limit_s: float = float("nan")  # the limit the plan ran under (nan: none)
+    time_limit_s: float = float("inf")  # the limit the plan ran under (inf: none)
 
 
 TUNING_CLASSES = ("bookshelf_small", "bookshelf_tall", "box", "table_pick", "table_under_pick")
@@ -150,7 +150,7 @@ def run_task(task: tuple) -> Record:
         seed=kind if result.success else "",
         min_clearance_m=clearance,
         certified_clearance_m=result.certified_clearance,
-        time_limit_s=min(limits) if limits else float("nan"),
+        time_limit_s=min(limits) if limits else float("inf"),
     )
     if result.success:
         traj = result.trajectory

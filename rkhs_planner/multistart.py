@@ -36,25 +36,46 @@ RRT_TIME = 10.0  # RRT-Connect's time limit as the last resort, as when it plans
 
 @dataclass(frozen=True)
 class MultiStartOptions:
-    """How many seeds, how they are drawn, and how the iterations are shared among them."""
+    """How many seeds, how they are drawn, and how the iterations are shared among them.
 
-    n_seeds: int = 16  # random seeds through independent via-configurations
-    via_times: tuple[float, ...] = (0.25, 0.5, 0.75)
-    spread: float = 0.7  # standard deviation of those about the line (rad)
-    n_bends: int = 32  # random seeds that bend the whole line one way, split over...
-    bend_spreads: tuple[float, ...] = (0.2, 0.35, 0.5, 0.7)  # ...these sizes (rad)
-    length_weight: float = 16.0  # seed order: score + this * relative excess length
-    quantum: int = 15  # iterations every seed gets in the first round
-    keep: int = 4  # runs carried into each later round, lowest obstacle cost first
-    run_iterations: int = 120  # at most this many iterations for any one run
-    iteration_budget: int = 2400  # iterations of all runs together (the search's budget)
+    Provenance: every value below was set on the five tuning classes (bookshelf_small,
+    bookshelf_tall, box, table_pick, table_under_pick; their problems 1-20 at first, then
+    1-60) by `scripts/bench_mbm.py`; cage and bookshelf_thin were never tuned on and serve
+    as the check (`docs/mbm/summary.md` reports both groups apart). None was chosen for a
+    single problem: each trades the cost of a plan that succeeds early against the success
+    of the hard ones, as its comment says.
+    """
+
+    # random seeds through independent via-configurations: more find more homotopies,
+    # each costs one scoring sample set and, if tried, a quantum of iterations
+    n_seeds: int = 16
+    via_times: tuple[float, ...] = (0.25, 0.5, 0.75)  # normalized times of the via points
+    spread: float = 0.7  # rad: standard deviation of the via points about the line
+    # seeds bending the whole line one way, shortest first: the usual winners
+    n_bends: int = 32
+    bend_spreads: tuple[float, ...] = (0.2, 0.35, 0.5, 0.7)  # rad: bend sizes, split evenly
+    # seed order: score (m of summed hinge cost) + this * relative excess length; 16 ranks
+    # a seed 6% longer as one penetrating about 1 m-sample more (short paths stay short)
+    length_weight: float = 16.0
+    quantum: int = 15  # iterations a seed gets in the first round: a seed that clears at
+    # all cleared within about 10 on the tuning classes; more wastes time on stuck ones
+    keep: int = 4  # runs carried into later rounds, lowest obstacle cost first
+    run_iterations: int = 120  # most iterations of one run: past ~100 none cleared
+    # iterations of all runs together: the search's budget (deterministic, unlike a clock;
+    # about 2 s of iterations at ~0.8 ms each, the old time budget)
+    iteration_budget: int = 2400
     explore_share: float = 0.5  # of the budget, for first rounds of new seeds
-    score_samples: int = 24
+    score_samples: int = 24  # times at which a seed's cost is scored (of [0, 1])
     score_batch: int = 12  # seeds scored at a time, as the order needs them
-    last_resort_after: int = 4  # seeds tried before the last resorts (extra seeds)...
-    hopeless_key: float = 5.0  # ...or none if even the best seed's key is above this
-    bold_steps: tuple[float, ...] = (1.0, 0.6, 0.8, 1.25)  # lambdas of bold straight lines
-    bold_quantum: int = 12  # iterations each gets in the first round
+    # seeds tried before the last resorts: the own seeds' wins fall off after about 4
+    last_resort_after: int = 4
+    # ... or none if even the best seed's key is above this (m-samples of hinge cost: every
+    # seed starts deep in collision, as under a table top)
+    hopeless_key: float = 5.0
+    # lambdas of bold straight-line runs (the default is 8): which escapes from under a
+    # table varies by problem, so four are tried, the one that escaped most often first
+    bold_steps: tuple[float, ...] = (1.0, 0.6, 0.8, 1.25)
+    bold_quantum: int = 12  # iterations each bold run gets in the first round
     rng_seed: int = 0
 
     def __post_init__(self):
@@ -395,16 +416,17 @@ def sphere_path_seeds(
 def last_resort_seeds(planner: Planner, rrt_time: float = RRT_TIME, roomier: float = 0.05):
     """(kind, trajectory) seeds for when the planner's own have failed: a path through a
     backed-off goal (`approach_path_seeds`) if the goal is the tight end (the start's body
-    spheres are at least `roomier` m farther from the scene), CHOMP's path, then
-    RRT-Connect's (searched for up to `rrt_time` s, none if 0). A generator, so each is
+    spheres are at least `roomier` m farther from the scene), the sphere sampler's paths
+    (`sphere_path_seeds`), CHOMP's path, then RRT-Connect's (searched for up to
+    `rrt_time` s, none if 0; both stop at the planner's deadline). A generator, so each is
     only computed if the one before did not solve. Pass as
     `plan_multistart(..., extra_seeds=last_resort_seeds)`."""
     from .sampling import kernel_seed, rrt_connect
 
-    yield from sphere_path_seeds(planner)
     start, goal = planner.workspace.end_clearance
     if start >= goal + roomier:
         yield from approach_path_seeds(planner)
+    yield from sphere_path_seeds(planner)
     yield from waypoint_seeds(planner)
     if rrt_time > 0 and not planner.late():
         limit = min(rrt_time, planner.remaining() or rrt_time)

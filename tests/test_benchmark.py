@@ -5,7 +5,7 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-from rkhs_planner.benchmark import SUMMARY_COLUMNS, find_problems, run
+from rkhs_planner.benchmark import OVERVIEW_COLUMNS, SUMMARY_COLUMNS, find_problems, run
 from rkhs_planner.problem import SCENES_DIR
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
@@ -34,8 +34,9 @@ def test_benchmark_command_with_all_three_planners(tmp_path, capsys):
             )
     rkhs = [r for r in rows if r["planner"] == "rkhs"]
     assert all(r["status"] == "success" for r in rkhs)
-    summary = (out / "summary.md").read_text()
-    assert all(c in summary.splitlines()[0] for c in SUMMARY_COLUMNS)
+    lines = (out / "summary.md").read_text().splitlines()
+    assert all(c in lines[0] for c in OVERVIEW_COLUMNS)  # the groups of classes first
+    assert any(all(c in line for c in SUMMARY_COLUMNS) for line in lines)  # then per class
     assert (out / "times.png").stat().st_size > 1000
 
 
