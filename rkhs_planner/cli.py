@@ -1,24 +1,50 @@
-"""`rkhs-plan`: plan one problem from MoveIt scene and request files, write the trajectory."""
+"""`rkhs-plan`: plan one problem from MoveIt scene and request files, write the trajectory.
+
+Exit codes: 0 planned, 1 planning failed (the reason on stderr), 2 bad input or an output
+that cannot be written, 3 an internal error, 130 interrupted (Ctrl-C).
+"""
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import tempfile
+import threading
+import time
+import warnings
+from contextlib import contextmanager
 from pathlib import Path
 
 from .api import load_problem
-from .errors import PlanningInputError
+from .errors import PlanningInputError, PlanningWarning
 from .multistart import MultiStartOptions, last_resort_seeds, plan_multistart
 from .optimizer import KERNELS, PlannerOptions, chomp_options, plan
 from .problem import DEFAULT_REQUEST, DEFAULT_SCENE
-from .robot import DEFAULT_FINGER
+
+PROGRESS_AFTER = 1.0  # s of planning before the first progress line on stderr
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
+
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Defaults shown where a flag has one and its help does not already say it."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if action.default in (None, False, argparse.SUPPRESS) or "default" in text:
+            return text
+        return super()._get_help_string(action)
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="rkhs-plan",
         description="Plan a smooth collision-free Panda trajectory by functional gradient "
-        "descent in an RKHS. With no arguments, plans the default counter-top problem.",
+        "descent in an RKHS. With no arguments, plans the default counter-top problem. "
+        "Exit codes: 0 planned, 1 planning failed, 2 bad input or unwritable output, "
+        "3 internal error, 130 interrupted.",
+        formatter_class=_Help,
     )
     p.add_argument("--scene", type=Path, default=DEFAULT_SCENE, help="MoveIt planning-scene YAML")
     p.add_argument(
@@ -26,13 +52,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", type=Path, default=Path("trajectory.json"), help="trajectory JSON")
     p.add_argument(
+        "--out-failed",
+        type=Path,
+        default=None,
+        help="where a failed plan's trajectory goes (default: OUT with .failed.json)",
+    )
+    p.add_argument(
         "--html", type=Path, default=None, help="also write a self-contained HTML playback"
     )
     p.add_argument(
         "--show", action="store_true", help="play the plan in meshcat (prints its URL) until Ctrl-C"
     )
     p.add_argument(
-        "--finger", type=float, default=DEFAULT_FINGER, help="finger opening in m (MBM: 0.065)"
+        "--finger",
+        type=float,
+        default=None,
+        help="finger opening in m (default: the request's start state, else 0.04)",
     )
     p.add_argument(
         "--planner",
@@ -41,11 +76,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="rkhs (Gaussian kernels, max cost) or the CHOMP baseline (waypoints, integral cost)",
     )
     p.add_argument(
-        "--multistart",
+        "--single",
         action="store_true",
-        help="rkhs: many seeds (via points, bold large-step runs, then the approach path, "
-        "CHOMP's and RRT-Connect's paths) until one passes the dense check; for hard "
-        "problems such as MotionBenchMaker",
+        help="rkhs: the paper's single run from the straight line, instead of the default "
+        "multi-start (many seeds, bold runs, then the approach path, the sphere sampler's, "
+        "CHOMP's and RRT-Connect's paths)",
     )
     ms = MultiStartOptions()
     p.add_argument(
@@ -66,11 +101,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--kernel", choices=KERNELS, help="scalar kernel (default: gaussian)")
     p.add_argument("--cost", choices=("max", "quadrature", "integral"), help="obstacle reduce")
-    p.add_argument("--max-iterations", type=int, help="iteration budget (default 200)")
-    p.add_argument("--step", type=float, help="lambda: larger is a smaller step")
-    p.add_argument("--beta", type=float, help="weight of the RKHS norm")
-    p.add_argument("--width", type=float, help="Gaussian/Laplacian kernel width")
-    p.add_argument("--sections", type=int, dest="n_sections", help="N_x max points")
+    p.add_argument(
+        "--max-iterations",
+        type=int,
+        help=f"iterations of a single run (default {PlannerOptions.max_iterations})",
+    )
+    p.add_argument("--step", type=float, help=f"lambda (default {PlannerOptions.step:g})")
+    p.add_argument("--beta", type=float, help=f"RKHS norm weight (default {PlannerOptions.beta:g})")
+    p.add_argument("--width", type=float, help=f"kernel width (default {PlannerOptions.width:g})")
+    p.add_argument(
+        "--sections",
+        type=int,
+        dest="n_sections",
+        help=f"N_x max points (default {PlannerOptions.n_sections})",
+    )
     p.add_argument("--coupling", choices=("inertia", "identity"), help="joint coupling B")
     p.add_argument(
         "--time-parameterize",
@@ -78,8 +122,49 @@ def build_parser() -> argparse.ArgumentParser:
         help="time the plan under the Panda's velocity, acceleration and jerk limits and "
         'write it in seconds (time_unit "s")',
     )
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
     return p
+
+
+FLAG_CHECKS = (  # (flag, attribute, test, what it needs)
+    ("--sections", "n_sections", lambda v: v >= 1, "at least 1"),
+    ("--max-iterations", "max_iterations", lambda v: v >= 0, "at least 0"),
+    ("--step", "step", lambda v: v > 0, "positive"),
+    ("--beta", "beta", lambda v: v >= 0, "at least 0"),
+    ("--width", "width", lambda v: v >= 1e-4, "at least 1e-4 (normalized time)"),
+    ("--seeds", "seeds", lambda v: v >= 0, "at least 0"),
+    ("--rng-seed", "rng_seed", lambda v: v >= 0, "at least 0"),
+    ("--time-limit", "time_limit", lambda v: v > 0, "positive"),
+    ("--finger", "finger", lambda v: 0 <= v <= 0.1, "in [0, 0.1] m"),
+)
+
+
+def check_flags(args: argparse.Namespace) -> None:
+    """Each numeric flag within its range, named as the user typed it."""
+    import math
+
+    for flag, attr, test, need in FLAG_CHECKS:
+        value = getattr(args, attr)
+        if value is not None and not (math.isfinite(value) and test(value)):
+            raise PlanningInputError(f"{flag} must be {need}, got {value:.6g}")
+    if args.beta is not None and args.step is not None and args.beta >= args.step:
+        raise PlanningInputError(f"--beta must be below --step, got {args.beta:g} >= {args.step:g}")
+    given = [
+        f"--{n.replace('_', '-')}" for n in ("seeds", "rng_seed") if getattr(args, n) is not None
+    ]
+    if given and (args.single or args.planner != "rkhs"):
+        raise PlanningInputError(f"{', '.join(given)} only apply to the multi-start")
+    if args.single and args.planner != "rkhs":
+        raise PlanningInputError(f"--single plans with rkhs, not {args.planner}")
+    inputs = {args.scene.resolve(), args.request.resolve()}
+    for flag, path in (
+        ("--out", args.out),
+        ("--html", args.html),
+        ("--out-failed", args.out_failed),
+    ):
+        if path is not None and path.resolve() in inputs:
+            raise PlanningInputError(f"{flag} {path} is one of the input files")
 
 
 def planner_options(args: argparse.Namespace) -> PlannerOptions:
@@ -93,8 +178,6 @@ def multistart_options(args: argparse.Namespace) -> MultiStartOptions:
     """MultiStartOptions with the --seeds and --rng-seed given (a third of the seeds
     through independent via points, the rest bends of the line, as by default)."""
     given = {}
-    if args.seeds is not None and args.seeds < 0:
-        raise PlanningInputError(f"--seeds must be at least 0, got {args.seeds}")
     if args.seeds is not None:
         given.update(n_seeds=args.seeds // 3, n_bends=args.seeds - args.seeds // 3)
     if args.rng_seed is not None:
@@ -106,7 +189,13 @@ def main(argv: list[str] | None = None) -> int:
     """Run the CLI; any failure is one line on stderr and a non-zero exit code."""
     args = build_parser().parse_args(argv)
     try:
-        return _run(args)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # numpy's, from extreme inputs
+            warnings.showwarning = _one_line_warning
+            return _run(args)
+    except KeyboardInterrupt:
+        print("rkhs-plan: interrupted", file=sys.stderr)
+        return 130
     except BrokenPipeError:  # output piped into a command that stopped reading
         sys.stderr.close()
         return 1
@@ -119,52 +208,66 @@ def main(argv: list[str] | None = None) -> int:
         return 3
 
 
+def _one_line_warning(message, category, *_args, **_kwargs) -> None:
+    label = "warning" if issubclass(category, PlanningWarning) else category.__name__
+    print(f"rkhs-plan: {label}: {message}", file=sys.stderr)
+
+
+@contextmanager
+def _progress(quiet: bool):
+    """A line on stderr every second once planning has taken PROGRESS_AFTER seconds."""
+    done = threading.Event()
+    start = time.perf_counter()
+
+    def report():
+        while not done.wait(PROGRESS_AFTER):
+            print(f"rkhs-plan: planning ({time.perf_counter() - start:.0f} s) ...", file=sys.stderr)
+
+    thread = None if quiet else threading.Thread(target=report, daemon=True)
+    if thread is not None:
+        thread.start()
+    try:
+        yield
+    finally:
+        done.set()
+        if thread is not None:
+            thread.join()
+
+
 def _run(args: argparse.Namespace) -> int:
     try:
-        if args.multistart and args.planner != "rkhs":
-            raise PlanningInputError(f"--multistart plans with rkhs, not {args.planner}")
-        given = [
-            f"--{name.replace('_', '-')}"
-            for name in ("seeds", "rng_seed")
-            if getattr(args, name) is not None
-        ]
-        if given and not args.multistart:
-            raise PlanningInputError(f"{', '.join(given)} only apply with --multistart")
+        check_flags(args)
         options = planner_options(args)
         problem = load_problem(args.scene, args.request, finger=args.finger)
-        if args.multistart:
-            ms = multistart_options(args)
-            result = plan_multistart(
-                problem, options, ms, extra_seeds=last_resort_seeds, time_limit=args.time_limit
-            )
-        else:
-            result = plan(problem, options, time_limit=args.time_limit)
+        with _progress(args.quiet):
+            if args.planner == "rkhs" and not args.single:
+                result = plan_multistart(
+                    problem,
+                    options,
+                    multistart_options(args),
+                    extra_seeds=last_resort_seeds,
+                    time_limit=args.time_limit,
+                )
+            else:
+                result = plan(problem, options, time_limit=args.time_limit)
     except PlanningInputError as exc:
         print(f"rkhs-plan: error: {exc}", file=sys.stderr)
         return 2
     print(result.summary())
+    out = args.out if result.success else _failed_path(args)
     try:
-        if args.time_parameterize and result.success:
-            from . import timing
-
-            limits = (timing.PANDA_ACCELERATION_LIMIT, timing.PANDA_JERK_LIMIT)
-            timed = timing.time_parameterize(
-                result.trajectory, problem.robot.velocity_limit, *limits
-            )
-            timing.save_timed_json(args.out, result, timed)
-            v, a, j = timed.peak_ratios()
-            print(f"motion time: {timed.duration:.3f} s (peak v {v:.3f}, a {a:.3f}, j {j:.3f})")
-        else:
-            result.save_json(args.out)
-        print(f"trajectory: {args.out}")
+        outputs = {out: lambda path: _write_trajectory(path, args, problem, result)}
         if args.html is not None:
             from .visualize import export_html
 
-            export_html(problem, result, args.html)
-            print(f"playback: {args.html}")
+            outputs[args.html] = lambda path: export_html(problem, result, path)
+        _write_all(outputs)
     except OSError as exc:
         print(f"rkhs-plan: error: cannot write output: {exc}", file=sys.stderr)
         return 2
+    print(f"trajectory: {out}" + ("" if result.success else " (failed plan)"))
+    if args.html is not None:
+        print(f"playback: {args.html}")
     if args.show:
         from .visualize import show
 
@@ -173,6 +276,47 @@ def _run(args: argparse.Namespace) -> int:
         print(f"rkhs-plan: planning failed: {result.message}", file=sys.stderr)
         return 1
     return 0
+
+
+def _failed_path(args: argparse.Namespace) -> Path:
+    """Where a failed plan is written: --out-failed, or OUT's name with .failed.json; the
+    last good trajectory at --out is left as it was."""
+    if args.out_failed is not None:
+        return args.out_failed
+    return args.out.with_name(args.out.name.removesuffix(".json") + ".failed.json")
+
+
+def _write_trajectory(path: Path, args, problem, result) -> None:
+    if args.time_parameterize and result.success:
+        from . import timing
+
+        limits = (timing.PANDA_ACCELERATION_LIMIT, timing.PANDA_JERK_LIMIT)
+        timed = timing.time_parameterize(result.trajectory, problem.robot.velocity_limit, *limits)
+        timing.save_timed_json(path, result, timed)
+        v, a, j = timed.peak_ratios()
+        print(f"motion time: {timed.duration:.3f} s (peak v {v:.3f}, a {a:.3f}, j {j:.3f})")
+    else:
+        result.save_json(path)
+
+
+def _write_all(outputs: dict) -> None:
+    """Write every output to a temporary file beside it (folders made as needed), then
+    rename them all into place: a failure leaves no output half written or alone."""
+    staged = []
+    try:
+        for path, write in outputs.items():
+            path = Path(path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+            os.close(fd)
+            os.chmod(tmp, 0o666 & ~_UMASK)  # as a plain open() would have made it
+            staged.append((Path(tmp), path))
+            write(Path(tmp))
+        for tmp, path in staged:
+            os.replace(tmp, path)
+    finally:
+        for tmp, _ in staged:
+            tmp.unlink(missing_ok=True)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .errors import PlanningInputError
+from .errors import PlanningInputError, check_field_types
 from .optimizer import (
     Planner,
     PlannerOptions,
@@ -79,7 +79,9 @@ class MultiStartOptions:
     rng_seed: int = 0
 
     def __post_init__(self):
+        check_field_types(self)
         checks = {
+            "rng_seed": self.rng_seed >= 0,
             "n_seeds": self.n_seeds >= 0,
             "spread": self.spread >= 0,
             "quantum": self.quantum >= 1,

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .cost import WorkspaceCost, chomp_gradient, gauss_legendre, hinge, max_points
-from .errors import PlanningInputError
+from .errors import PlanningInputError, check_field_types
 from .kernels import (
     CubicBSpline,
     GaussianRBF,
@@ -69,8 +69,9 @@ class PlannerOptions:
     stop_when_clear: bool = True  # False: run max_iterations, validate once (experiments)
 
     def __post_init__(self):
+        check_field_types(self)
         checks = {
-            "width": self.width > 0,
+            "width": self.width >= 1e-4,  # narrower Gaussians underflow between samples
             "step": self.step > 0,
             "beta": 0 <= self.beta < self.step,
             "n_sections": self.n_sections >= 1,
@@ -90,8 +91,9 @@ class PlannerOptions:
         }
         bad = [k for k, ok in checks.items() if not ok or not np.isfinite(getattr(self, k))]
         if bad:
-            values = ", ".join(f"{k}={getattr(self, k)!r}" for k in bad)
-            raise PlanningInputError(f"impossible planner settings: {values} (need beta < step)")
+            values = ", ".join(f"{k}={getattr(self, k):.6g}" for k in bad)
+            why = " (need 0 <= beta < step)" if "beta" in bad else ""
+            raise PlanningInputError(f"impossible planner settings: {values}{why}")
         choices = {
             "kernel": KERNELS,
             "cost": ("max", "quadrature", "integral"),

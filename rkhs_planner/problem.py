@@ -27,6 +27,7 @@ class Request:
     goal: np.ndarray
     name: str = ""
     time_limit: float | None = None  # allowed_planning_time (s)
+    finger: float | None = None  # the start state's panda_finger_joint1 (m), if given
 
 
 @dataclass(frozen=True)
@@ -60,24 +61,31 @@ def _time_limit(value) -> float:
     return v
 
 
-def _joint_values(names, values, what: str, robot: Robot, required: bool) -> np.ndarray:
+def _joint_values(
+    names, values, what: str, robot: Robot, required: bool, fingers: dict | None = None
+) -> np.ndarray:
     if not isinstance(names, list) or not isinstance(values, list):
         raise PlanningInputError(f"{what}: joint names and positions must be lists")
     if len(names) != len(values):
         raise PlanningInputError(f"{what}: {len(names)} joint names but {len(values)} positions")
     known = set(robot.joint_names) | set(FINGER_JOINTS)
     q = np.full(robot.dof, np.nan)
+    seen = set()
     for name, value in zip(names, values, strict=True):
         if name not in known:
             raise PlanningInputError(f"{what}: unknown joint name {name!r}")
-        try:
-            v = float(value)
-        except (TypeError, ValueError) as exc:
-            raise PlanningInputError(f"{what}: {name} has non-numeric value {value!r}") from exc
+        if name in seen:
+            raise PlanningInputError(f"{what}: joint {name} is listed twice")
+        seen.add(name)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise PlanningInputError(f"{what}: {name} has non-numeric value {value!r}")
+        v = float(value)
         if not np.isfinite(v):
             raise PlanningInputError(f"{what}: {name} is {value!r} (NaN or infinite)")
         if name in robot.joint_names:
             q[robot.joint_names.index(name)] = v
+        elif fingers is not None:
+            fingers[name] = v
     missing = [n for n, v in zip(robot.joint_names, q, strict=True) if np.isnan(v)]
     if missing and required:
         raise PlanningInputError(f"{what}: no value for {', '.join(missing)}")
@@ -90,7 +98,8 @@ def parse_request(spec, robot: Robot, name: str = "") -> Request:
         raise PlanningInputError(f"request {name!r} is not a YAML mapping")
     try:
         js = spec["start_state"]["joint_state"]
-        start = _joint_values(js["name"], js["position"], "start_state", robot, True)
+        fingers: dict[str, float] = {}
+        start = _joint_values(js["name"], js["position"], "start_state", robot, True, fingers)
     except (KeyError, TypeError) as exc:
         raise PlanningInputError(
             "request lacks start_state.joint_state with name and position lists"
@@ -108,7 +117,13 @@ def parse_request(spec, robot: Robot, name: str = "") -> Request:
         raise PlanningInputError("each joint constraint needs joint_name and position") from exc
     goal = _joint_values(names, values, "goal_constraints", robot, True)
     limit = spec.get("allowed_planning_time")
-    return Request(start, goal, name, None if limit is None else _time_limit(limit))
+    finger = fingers.get(FINGER_JOINTS[0], fingers.get(FINGER_JOINTS[1]))
+    if len(set(fingers.values())) > 1:
+        values = ", ".join(f"{k} = {v:g}" for k, v in fingers.items())
+        raise PlanningInputError(
+            f"start_state: the fingers differ ({values}); the planner holds both at one opening"
+        )
+    return Request(start, goal, name, None if limit is None else _time_limit(limit), finger)
 
 
 def load_request(path: str | Path, robot: Robot) -> Request:

@@ -52,8 +52,11 @@ class PlanResult:
         return (
             f"status: {self.status}"
             + (f" ({self.message})" if self.message else "")
-            + f"\niterations: {self.nit}\nplanning time: {self.planning_time * 1e3:.1f} ms"
+            + f"\niterations: {self.nit}"
+            + ("" if self.total_iterations is None else f" ({self.total_iterations} in all runs)")
+            + f"\nplanning time: {self.planning_time * 1e3:.1f} ms"
             + f"\nminimum clearance: {self.min_clearance * 1e3:.1f} mm"
+            + f" (certified over the motion: {self.certified_clearance * 1e3:.2f} mm)"
             + f"\nsmoothness: {self.final_smoothness():.3f}"
             + f"\nsupport size: {self.trajectory.support_size}"
             + f"\nseed: {self.seed_kind} ({self.seeds_tried} tried)"

@@ -361,7 +361,10 @@ class Robot:
 
     def check_configuration(self, q: np.ndarray, what: str) -> np.ndarray:
         """Validate an arm configuration: seven finite values within the joint limits."""
-        q = np.asarray(q, dtype=float)
+        try:
+            q = np.asarray(q, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise PlanningInputError(f"{what} is not a vector of {self.dof} numbers") from exc
         if q.shape != (self.dof,):
             raise PlanningInputError(f"{what} has {q.size} values, expected {self.dof}")
         if not np.all(np.isfinite(q)):

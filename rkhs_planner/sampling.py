@@ -23,7 +23,7 @@ from .kernels import MatrixKernel
 from .optimizer import project
 from .problem import Problem
 from .result import PlanResult
-from .trajectory import KernelTrajectory
+from .trajectory import KernelTrajectory, uniform_samples
 from .validation import ENDPOINT_TOL, CollisionChecker, ValidationReport
 
 RESOLUTION = 0.01  # rad between the checked states of a motion
@@ -70,9 +70,8 @@ class PolylineTrajectory:
         return np.zeros((t.size, self.dim))
 
     def sample(self, n: int = 100) -> tuple[np.ndarray, np.ndarray]:
-        """n uniform times on [0, 1] and the configurations there."""
-        t = np.linspace(0.0, 1.0, n)
-        return t, self(t)
+        """n uniform times on [0, 1] and the configurations there (n >= 2)."""
+        return uniform_samples(self, n)
 
 
 def arc_times(waypoints: np.ndarray) -> np.ndarray:

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import coal
 import numpy as np
+import pinocchio as pin
 
 from . import sdf
 from .errors import PlanningInputError
@@ -66,18 +67,20 @@ def _pose(spec, what: str) -> tuple[np.ndarray, np.ndarray]:
         raise PlanningInputError(f"{what} must be a mapping with position and orientation")
     p = _vector(spec.get("position", [0, 0, 0]), ("x", "y", "z"), f"{what}.position")
     q = _vector(spec.get("orientation", [0, 0, 0, 1]), ("x", "y", "z", "w"), f"{what}.orientation")
-    n = np.linalg.norm(q)
-    if n < 1e-9:
-        raise PlanningInputError(f"{what}.orientation is a zero quaternion")
-    x, y, z, w = q / n
-    R = np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-    return R, p
+    return quaternion_matrix(q, f"{what}.orientation"), p
+
+
+def quaternion_matrix(q: np.ndarray, what: str) -> np.ndarray:
+    """The rotation matrix of quaternion q = (x, y, z, w), by pinocchio's Quaternion; q is
+    scaled by its largest entry before it is normalized, so huge entries do not overflow.
+    A zero quaternion is refused."""
+    scale = np.abs(q).max()
+    if not scale > 0:
+        raise PlanningInputError(f"{what} is a zero quaternion")
+    x, y, z, w = q / scale
+    if np.linalg.norm([x, y, z, w]) < 1e-9:  # denormal entries below the largest
+        raise PlanningInputError(f"{what} is a zero quaternion")
+    return pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
 
 
 def _shape(kind: str, dims: tuple[float, ...], what: str) -> coal.ShapeBase:

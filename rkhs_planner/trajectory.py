@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .arrays import scatter_add
+from .errors import PlanningInputError
 from .kernels import MatrixKernel
 
 MERGE_TOL = 1e-12
@@ -89,9 +90,16 @@ class KernelTrajectory:
         return KernelTrajectory(self.start, self.goal, self.kernel, all_t[new], merged)
 
     def sample(self, n: int = 100) -> tuple[np.ndarray, np.ndarray]:
-        """n uniform times on [0, 1] and the configurations there."""
-        t = np.linspace(0.0, 1.0, n)
-        return t, self(t)
+        """n uniform times on [0, 1] and the configurations there (n >= 2)."""
+        return uniform_samples(self, n)
+
+
+def uniform_samples(trajectory, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """n >= 2 uniform times on [0, 1] and a trajectory's configurations there."""
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 2:
+        raise PlanningInputError(f"need an integer of at least 2 samples, got {n!r}")
+    t = np.linspace(0.0, 1.0, n)
+    return t, trajectory(t)
 
 
 def waypoint_smoothness(Q: np.ndarray) -> float:

@@ -8,13 +8,28 @@ import yaml
 
 from .errors import PlanningInputError
 
+MAX_BYTES = 64 * 2**20  # larger input files are refused (a scene of 3000 objects is ~1 MB)
+
 
 def read_yaml(path: str | Path, what: str):
-    """Parse a YAML file; unreadable or malformed files raise PlanningInputError."""
+    """Parse a YAML file; unreadable, oversized (MAX_BYTES) or malformed files raise
+    PlanningInputError with one line that names the file and where it is malformed."""
     path = Path(path)
     try:
-        return yaml.safe_load(path.read_text())
+        with path.open("rb") as f:
+            data = f.read(MAX_BYTES + 1)
     except OSError as exc:
         raise PlanningInputError(f"cannot read {what} file {path}: {exc.strerror}") from exc
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise PlanningInputError(f"{what} file {path} is not valid YAML: {exc}") from exc
+    if len(data) > MAX_BYTES:
+        raise PlanningInputError(
+            f"{what} file {path} is larger than {MAX_BYTES // 2**20} MB; refused"
+        )
+    try:
+        return yaml.safe_load(data.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise PlanningInputError(f"{what} file {path} is not UTF-8 text: {exc.reason}") from exc
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise PlanningInputError(f"{what} file {path} is not valid YAML{where}: {problem}") from exc

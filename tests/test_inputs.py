@@ -90,10 +90,10 @@ def test_cli_missing_file(tmp_path, capsys):
     assert "cannot read request file" in capsys.readouterr().err
 
 
-def test_cli_multistart_with_another_planner_says_so(tmp_path, capsys):
+def test_cli_single_with_another_planner_says_so(tmp_path, capsys):
     out = str(tmp_path / "t.json")
-    code = main(["--planner", "chomp", "--multistart", "--out", out])
+    code = main(["--planner", "chomp", "--single", "--out", out])
     assert code == 2
-    assert capsys.readouterr().err.strip() == (
-        "rkhs-plan: error: --multistart plans with rkhs, not chomp"
+    assert (
+        capsys.readouterr().err.strip() == "rkhs-plan: error: --single plans with rkhs, not chomp"
     )

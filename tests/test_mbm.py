@@ -119,15 +119,17 @@ def test_chomp_path_becomes_a_seed_in_the_planners_kernel(mbm_dir):
     assert np.array_equal(again.coeffs, short.coeffs)
 
 
-def test_cli_multistart_solves_an_mbm_problem_the_straight_line_does_not(mbm_dir, tmp_path, capsys):
+def test_cli_default_solves_an_mbm_problem_the_single_run_does_not(mbm_dir, tmp_path, capsys):
+    """The request's fingers (0.065) are taken without --finger; the default multi-start
+    plans what the paper's single run (--single) does not."""
     from rkhs_planner.cli import main
 
     cls = mbm_dir / "table_under_pick"
     files = ["--scene", str(cls / "scene0002.yaml"), "--request", str(cls / "request0002.yaml")]
     out = str(tmp_path / "t.json")
-    assert main([*files, "--finger", "0.065", "--out", out]) == 1
-    capsys.readouterr()
-    assert main([*files, "--finger", "0.065", "--out", out, "--multistart"]) == 0
+    assert main([*files, "--out", out, "--single"]) == 1
+    assert "planning failed" in capsys.readouterr().err
+    assert main([*files, "--out", out]) == 0
     text = capsys.readouterr().out
     seed = next(line for line in text.splitlines() if line.startswith("seed: "))
     assert "status: success" in text
@@ -139,16 +141,18 @@ def test_cli_multistart_settings(mbm_dir, tmp_path, capsys):
 
     cls = mbm_dir / "table_under_pick"
     files = ["--scene", str(cls / "scene0015.yaml"), "--request", str(cls / "request0015.yaml")]
-    common = [*files, "--finger", "0.065", "--out", str(tmp_path / "t.json")]
-    ms = ["--multistart", "--seeds", "6", "--time-limit", "30", "--rng-seed", "2"]
+    common = [*files, "--out", str(tmp_path / "t.json")]
+    ms = ["--seeds", "6", "--time-limit", "30", "--rng-seed", "2"]
     assert main([*common, *ms]) == 0
     assert "status: success" in capsys.readouterr().out
-    assert main([*common, "--seeds", "6"]) == 2
-    assert "--seeds only apply with --multistart" in capsys.readouterr().err
-    assert main([*common, "--multistart", "--seeds", "-1"]) == 2
-    assert "--seeds must be at least 0" in capsys.readouterr().err
-    assert main([*common, "--multistart", "--time-limit", "0"]) == 2
-    assert "impossible time limit 0.0" in capsys.readouterr().err
+    assert main([*common, "--seeds", "6", "--single"]) == 2
+    assert "--seeds only apply to the multi-start" in capsys.readouterr().err
+    assert main([*common, "--seeds", "-1"]) == 2
+    assert "--seeds must be at least 0, got -1" in capsys.readouterr().err
+    assert main([*common, "--rng-seed", "-1"]) == 2
+    assert "--rng-seed must be at least 0, got -1" in capsys.readouterr().err
+    assert main([*common, "--time-limit", "0"]) == 2
+    assert "--time-limit must be positive, got 0" in capsys.readouterr().err
 
 
 def test_seed_order_scores_lazily_but_orders_as_if_all_were_scored(mbm_dir):
