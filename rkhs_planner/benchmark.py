@@ -9,6 +9,7 @@ depend on where they ran.
 from __future__ import annotations
 
 import csv
+import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, fields
 from functools import cache
@@ -17,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .api import load_problem
-from .errors import PlanningInputError
+from .errors import PlanningInputError, PlanningWarning
 from .multistart import RRT_TIME, MultiStartOptions, last_resort_seeds, plan_multistart
 from .optimizer import chomp_options, plan
 from .progress import progress
@@ -113,7 +114,9 @@ def warm_up(finger: float = DEFAULT_FINGER) -> None:
     from .sampling import rrt_connect
     from .sphere_rrt import sphere_rrt_connect
 
-    problem = load_problem(finger=finger)
+    with warnings.catch_warnings():  # the counter-top's own fingers are 0.04
+        warnings.simplefilter("ignore", PlanningWarning)
+        problem = load_problem(finger=finger)
     plan(problem)
     plan(problem, chomp_options(max_iterations=5))
     rrt_connect(problem, time_limit=0.5)

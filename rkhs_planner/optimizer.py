@@ -395,6 +395,10 @@ class Planner:
         """Up to `iterations` more updates of `run`, fewer if the dense check passes (or
         finds the trajectory invalid) on the way, or the deadline passes. Runs can be
         resumed in any order."""
+        if run.status != "running":
+            raise PlanningInputError(
+                f"this run is already decided ({run.status}); start a new one to go on"
+            )
         t0 = time.perf_counter()
         run.clock.resume()
         for _ in range(iterations):
@@ -416,7 +420,7 @@ class Planner:
             run.status, run.message = "time_limit", f"time limit reached after {run.nit} iterations"
         if run.status == "running":
             self._evaluate(run, validate=False)  # the final costs, for the history
-            run.report = report = self.checker.check(run.traj, deadline=self.deadline)
+            run.report = report = self._check(run.traj)
             run.clock.lap("validation")
             if report.timed_out:
                 run.status, run.message = "time_limit", report.reason
@@ -429,6 +433,8 @@ class Planner:
                     run.message = f"{report.reason} after {run.nit} iterations"
         run.elapsed += time.perf_counter() - t0
         status = "invalid_trajectory" if run.status == "invalid" else run.status
+        if status == "success":  # what was certified cannot change afterwards
+            run.traj.freeze()
         return PlanResult(
             success=status == "success",
             status=status,
@@ -444,6 +450,11 @@ class Planner:
             validation=run.report,
             support_points=run.support_points,
         )
+
+    def _check(self, traj: KernelTrajectory, collect: int = 1) -> ValidationReport:
+        """The dense check and certificate of traj against this problem's start and goal."""
+        ends = (self.problem.start, self.problem.goal)
+        return self.checker.check(traj, collect=collect, deadline=self.deadline, ends=ends)
 
     def _evaluate(self, run: Run, validate: bool) -> bool:
         """Costs at the current trajectory, and the dense check when it is due; False
@@ -481,7 +492,7 @@ class Planner:
         due = worst >= 0.0 or (slack_ok and it % options.validate_every == 0)
         if not (witnessed and due):
             return True
-        run.report = report = self.checker.check(traj, collect=WITNESS_RUNS, deadline=self.deadline)
+        run.report = report = self._check(traj, WITNESS_RUNS)
         clock.lap("validation")
         if report.timed_out:
             run.message = report.reason

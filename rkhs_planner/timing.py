@@ -431,6 +431,34 @@ def _smooth_path(path, max_deviation: float, samples: int):
     return (*fit_polyline(W, max_deviation), W[0])
 
 
+TINY_MOTION = 1e-4  # rad: start and goal this close are timed by `_minimum_jerk`
+
+
+def _minimum_jerk(path, q0, q1, vlim, alim, jlim, dt: float) -> TimedTrajectory:
+    """Rest to rest along the path with the minimum-jerk profile s = 10 u^3 - 15 u^4 +
+    6 u^5, u = t / T: peaks are 15/8 D / T, 10 / sqrt(3) D / T^2 and 60 D / T^3 for a
+    straight motion D, so T is the least that keeps each within its limit (D is tiny, so
+    the path's bends are below the timing's deviation budget and the line stands in)."""
+    D = np.abs(q1 - q0)
+    T = max(
+        float(np.max(15 / 8 * D / vlim)),
+        float(np.max(np.sqrt(10 / np.sqrt(3) * D / alim))),
+        float(np.max(np.cbrt(60 * D / jlim))),
+        dt,
+    )
+    times = _uniform(T, dt)
+    u = times / T
+    s = u**3 * (10 - 15 * u + 6 * u**2)
+    ds = u**2 * (30 - 60 * u + 30 * u**2) / T
+    dds = u * (60 - 180 * u + 120 * u**2) / T**2
+    ddds = (60 - 360 * u + 360 * u**2) / T**3
+    delta = q1 - q0
+    q = (path(s) if callable(path) else q0 + np.outer(s, delta)).astype(float)
+    q[0], q[-1] = q0, q1
+    v, a, j = (np.outer(x, delta) for x in (ds, dds, ddds))
+    return TimedTrajectory(times, q, v, a, j, s, vlim, alim, jlim, float(D.max()), T)
+
+
 def time_parameterize(
     path: Callable | np.ndarray,
     velocity_limit,
@@ -468,6 +496,9 @@ def time_parameterize(
         return TimedTrajectory(
             np.zeros(1), start[None].copy(), zero, zero, zero, np.zeros(1), vlim, alim, jlim
         )
+    W = np.asarray(path(np.array([0.0, 1.0])) if callable(path) else path, dtype=float)
+    if np.abs(W[-1] - W[0]).max() < TINY_MOTION:  # TOPP-RA is not controllable there
+        return _minimum_jerk(path, W[0], W[-1], vlim, alim, jlim, dt)
 
     grid = path_gridpoints(spline)
     instance = toppra.algorithm.TOPPRA(

@@ -93,6 +93,11 @@ class KernelTrajectory:
         """n uniform times on [0, 1] and the configurations there (n >= 2)."""
         return uniform_samples(self, n)
 
+    def freeze(self) -> None:
+        """Make its arrays read-only: a certified trajectory stays the one certified."""
+        for array in (self.start, self.goal, self.times, self.coeffs):
+            array.flags.writeable = False
+
 
 def uniform_samples(trajectory, n: int) -> tuple[np.ndarray, np.ndarray]:
     """n >= 2 uniform times on [0, 1] and a trajectory's configurations there."""

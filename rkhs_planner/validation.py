@@ -231,15 +231,18 @@ class CollisionChecker:
         max_step: float = MAX_STEP,
         collect: int = 1,
         deadline: float | None = None,
+        ends: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> ValidationReport:
-        """Validate a trajectory (callable t -> (len(t), 7), with start and goal) on [0, 1]:
-        `check_path` of its dense grid, the polyline whose vertices are at most `max_step`
-        rad apart (the path a user executes, written to the trajectory file)."""
+        """Validate a trajectory (callable t -> (len(t), 7)) on [0, 1]: `check_path` of its
+        dense grid, the polyline whose vertices are at most `max_step` rad apart (the path
+        a user executes, written to the trajectory file). It must meet `ends`, the
+        problem's start and goal (default: the trajectory's own `start` and `goal`)."""
         try:
             t, Q = self.dense_grid(trajectory, max_step)
         except OverflowError as exc:
             return _failure(str(exc))
-        return self.check_path(t, Q, trajectory.start, trajectory.goal, collect, deadline)
+        start, goal = ends if ends is not None else (trajectory.start, trajectory.goal)
+        return self.check_path(t, Q, start, goal, collect, deadline)
 
     def check_path(
         self,

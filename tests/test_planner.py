@@ -190,3 +190,32 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     block = block.replace('"trajectory.json"', repr(str(tmp_path / "t.json")))
     exec(compile(block, "README.md", "exec"), {})
     assert json.loads((tmp_path / "t.json").read_text())["status"] == "success"
+
+
+def test_a_decided_run_cannot_be_advanced_and_its_success_cannot_change():
+    """start, advance, finish, advance was how a never-checked trajectory could be called a
+    success: a decided run is refused, and a certified trajectory is read-only."""
+    from rkhs_planner.optimizer import Planner
+
+    planner = Planner(load_problem())
+    run = planner.advance(planner.start(), 50)
+    result = planner.finish(run)
+    assert result.success and run.status == "success"
+    with pytest.raises(PlanningInputError, match="already decided"):
+        planner.advance(run, 5)
+    with pytest.raises(ValueError, match="read-only"):
+        result.trajectory.coeffs[0, 0] = 1.0
+    assert planner.finish(run).success  # the verdict stands, unchanged
+
+
+def test_the_check_holds_a_trajectory_to_the_problems_ends():
+    from rkhs_planner.optimizer import Planner
+    from rkhs_planner.trajectory import KernelTrajectory
+
+    planner = Planner(load_problem())
+    elsewhere = KernelTrajectory.straight(
+        planner.problem.start, planner.problem.start + 0.01, planner.kernel
+    )
+    assert planner.checker.check(elsewhere).ok  # its own ends: a valid motion...
+    assert not planner._check(elsewhere).ok  # ...but not to this problem's goal
+    assert "misses start or goal" in planner._check(elsewhere).reason

@@ -173,3 +173,21 @@ def test_cli_writes_a_timed_trajectory(tmp_path, capsys, limits):
     assert max(d["peak_ratios"].values()) <= 1.0 + LIMIT_TOL
     dq = np.array(d["dq"])
     assert np.all(np.abs(dq) <= limits[0] * (1.0 + LIMIT_TOL))
+
+
+@pytest.mark.parametrize("distance", [0.0, 3e-7, 1e-5, 9e-5])
+def test_a_tiny_motion_times_to_a_valid_trajectory(distance, tmp_path):
+    """Where TOPP-RA is not controllable (start and goal micro-radians apart) the motion is
+    timed rest to rest by the minimum-jerk profile, within every limit."""
+    from rkhs_planner.problem import Problem
+
+    base = load_problem()
+    problem = Problem(base.robot, base.scene, base.start, base.start + distance)
+    result = plan(problem)
+    assert result.success
+    timed = time_parameterize(
+        result.trajectory, problem.robot.velocity_limit, PANDA_ACCELERATION_LIMIT, PANDA_JERK_LIMIT
+    )
+    assert np.allclose(timed.positions[[0, -1]], [problem.start, problem.goal], atol=1e-12)
+    assert max(timed.peak_ratios()) <= 1.0 + 1e-9
+    assert np.all(np.diff(timed.times) > 0) or timed.duration == 0.0
