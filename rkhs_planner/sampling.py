@@ -13,7 +13,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
@@ -142,12 +141,8 @@ class StateChecker:
         self.motions = 0
 
     def _exact_free(self, q: np.ndarray, pairs: np.ndarray) -> bool:
-        c = self.checker
-        robot = c.robot
-        pin.updateGeometryPlacements(
-            robot.model, c.data, c.geometry_model, c.geometry_data, robot.full_configuration(q)
-        )
-        return not any(c.pair_collides(p) for p in pairs)
+        self.checker.place(q)
+        return not any(self.checker.pair_collides(p) for p in pairs)
 
     def batch_free(self, Q: np.ndarray) -> bool:
         """True if every state of Q is collision-free (stops at the first collision)."""

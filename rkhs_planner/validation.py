@@ -62,21 +62,25 @@ class CollisionChecker:
         self.robot = robot
         self.scene = scene
         self.exact_below = exact_below
-        gm = robot.collision_model.copy()
+        gm = robot.collision_model  # the robot's own; scene objects are queried through coal
         self.n_robot = gm.ngeoms
-        for obj in scene.objects:
-            placement = pin.SE3(obj.rotation, obj.translation)
-            gm.addGeometryObject(
-                pin.GeometryObject(f"scene/{obj.name}", 0, 0, placement, obj.geometry)
-            )
-        gm.removeAllCollisionPairs()
-        pairs = [(g, self.n_robot + o) for g in range(self.n_robot) for o in range(len(scene))]
-        pairs += list(robot.self_pairs)
-        for a, b in pairs:
-            gm.addCollisionPair(pin.CollisionPair(a, b))
+        # geometry g < n_robot is the robot's, g >= n_robot the scene's object g - n_robot;
+        # pairs are index arrays, not pinocchio collision pairs (registered one at a time,
+        # those made set-up quadratic in the number of objects)
+        self._shapes = [g.geometry for g in gm.geometryObjects] + [
+            o.geometry for o in scene.objects
+        ]
+        self._names = [g.name for g in gm.geometryObjects] + [
+            f"scene/{o.name}" for o in scene.objects
+        ]
+        self._scene_transforms = [o.transform for o in scene.objects]
+        n_robot, n_obj = self.n_robot, len(scene)
+        scene_a = np.repeat(np.arange(n_robot), n_obj)
+        scene_b = n_robot + np.tile(np.arange(n_obj), n_robot)
+        own = np.array(robot.self_pairs, dtype=int).reshape(-1, 2)
         self.geometry_model = gm
-        self.pair_a = np.array([a for a, _ in pairs], dtype=int)
-        self.pair_b = np.array([b for _, b in pairs], dtype=int)
+        pairs = np.concatenate([np.stack([scene_a, scene_b], axis=1), own])
+        self.pair_a, self.pair_b = pairs[:, 0].copy(), pairs[:, 1].copy()
         self.is_self = self.pair_b < self.n_robot
         self.motion_weights = pair_weights(
             robot.motion_radii, self.pair_a, self.pair_b, self.n_robot
@@ -88,6 +92,12 @@ class CollisionChecker:
         self._hull_request = coal.DistanceRequest()
         self._hull_request.enable_signed_distance = True
         self._hull_result = coal.DistanceResult()
+        self._distance_request, self._distance_result = (
+            coal.DistanceRequest(),
+            coal.DistanceResult(),
+        )
+        self._collision_request = coal.CollisionRequest()
+        self._collision_result = coal.CollisionResult()
         self._prepare_bounds()
 
     def _prepare_bounds(self) -> None:
@@ -149,10 +159,27 @@ class CollisionChecker:
         self.place(q)
         return np.array([self._mesh_distance(p) for p in pairs])
 
+    def _transform(self, g: int) -> coal.Transform3s:
+        """Where geometry g is: a robot geometry where the last `place` put it."""
+        if g >= self.n_robot:
+            return self._scene_transforms[g - self.n_robot]
+        M = self.geometry_data.oMg[g]
+        return coal.Transform3s(M.rotation, M.translation)
+
     def _mesh_distance(self, pair: int) -> float:
         """Exact mesh distance of one pair where the last `place` put the robot."""
+        a, b = int(self.pair_a[pair]), int(self.pair_b[pair])
+        result = self._distance_result
+        result.clear()
         return float(
-            pin.computeDistance(self.geometry_model, self.geometry_data, int(pair)).min_distance
+            coal.distance(
+                self._shapes[a],
+                self._transform(a),
+                self._shapes[b],
+                self._transform(b),
+                self._distance_request,
+                result,
+            )
         )
 
     def _hull(self, g: int):
@@ -160,7 +187,7 @@ class CollisionChecker:
         a mesh it has a signed distance with a meaningful direction in contact, and it
         bounds the mesh's distance from below."""
         hull = self.robot.hulls[int(g)]
-        return self.geometry_model.geometryObjects[int(g)].geometry if hull is None else hull
+        return self._shapes[int(g)] if hull is None else hull
 
     def witness(self, q: np.ndarray, pair: int) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
         """Signed distance of a pair through convex hulls at q, its witness points on both
@@ -182,20 +209,28 @@ class CollisionChecker:
 
     def _hull_query(self, pair: int):
         """coal's signed distance between the pair's convex stand-ins, and its result."""
-        gm, gd = self.geometry_model, self.geometry_data
         a, b = int(self.pair_a[pair]), int(self.pair_b[pair])
-        shape_b = self._hull(b) if b < self.n_robot else gm.geometryObjects[b].geometry
+        shape_b = self._hull(b) if b < self.n_robot else self._shapes[b]
         result = self._hull_result
         result.clear()
-        ma, mb = gd.oMg[a], gd.oMg[b]
-        ta = coal.Transform3s(ma.rotation, ma.translation)
-        tb = coal.Transform3s(mb.rotation, mb.translation)
+        ta, tb = self._transform(a), self._transform(b)
         d = coal.distance(self._hull(a), ta, shape_b, tb, self._hull_request, result)
         return d, result
 
     def pair_collides(self, pair: int) -> bool:
         """Exact collision test of one pair where the last `place` put the robot."""
-        return bool(pin.computeCollision(self.geometry_model, self.geometry_data, int(pair)))
+        a, b = int(self.pair_a[pair]), int(self.pair_b[pair])
+        result = self._collision_result
+        result.clear()
+        coal.collide(
+            self._shapes[a],
+            self._transform(a),
+            self._shapes[b],
+            self._transform(b),
+            self._collision_request,
+            result,
+        )
+        return result.isCollision()
 
     def state_is_free(self, q: np.ndarray) -> tuple[bool, str]:
         """Exact check of one state against the scene and itself, with the offending pair."""
@@ -207,8 +242,7 @@ class CollisionChecker:
         return True, ""
 
     def pair_name(self, p: int) -> str:
-        names = [g.name for g in self.geometry_model.geometryObjects]
-        return f"{names[self.pair_a[p]]} - {names[self.pair_b[p]]}"
+        return f"{self._names[self.pair_a[p]]} - {self._names[self.pair_b[p]]}"
 
     def dense_grid(self, trajectory, max_step: float = MAX_STEP) -> tuple[np.ndarray, np.ndarray]:
         """Times and states with joint steps of at most max_step, or raise if over MAX_STATES."""

@@ -168,3 +168,38 @@ def test_malformed_scenes_are_rejected_with_reason(tmp_path, text, message):
 def test_missing_scene_file_is_a_clear_error(tmp_path):
     with pytest.raises(PlanningInputError, match="cannot read scene file"):
         load_scene(tmp_path / "nope.yaml")
+
+
+def test_checker_set_up_grows_about_linearly_with_the_objects(robot):
+    """Collision pairs were registered one at a time (12 s for 3007 objects): ten times the
+    objects now cost about ten times the set-up, far from a hundred."""
+    import time
+
+    from rkhs_planner.scene import parse_scene
+    from rkhs_planner.validation import CollisionChecker
+
+    def scene(n):
+        box = {"type": "box", "dimensions": [0.01, 0.01, 0.01]}
+        objs = [
+            {
+                "id": f"o{i}",
+                "primitives": [box],
+                "primitive_poses": [{"position": [2 + 0.02 * (i % 50), 0.02 * (i // 50), 0]}],
+            }
+            for i in range(n)
+        ]
+        return parse_scene({"world": {"collision_objects": objs}})
+
+    def set_up(s):
+        best = np.inf
+        for _ in range(3):
+            t = time.perf_counter()
+            CollisionChecker(robot, s)
+            best = min(best, time.perf_counter() - t)
+        return best
+
+    small, large = scene(300), scene(3000)
+    assert set_up(large) < 30 * set_up(small) + 0.05
+    assert len(CollisionChecker(robot, large).pair_a) == 3000 * robot.collision_model.ngeoms + len(
+        robot.self_pairs
+    )
