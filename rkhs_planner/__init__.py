@@ -1,14 +1,15 @@
 """rkhs-planner: functional gradient motion planning in reproducing kernel Hilbert spaces.
 
 from rkhs_planner import load_problem, plan
-result = plan(load_problem())          # the default counter-top problem
+result = plan(load_problem())          # the default counter-top problem, multi-start
+result = plan(load_problem(), method="single")  # the paper's single run
 result.success, result.planning_time, result.save_json("trajectory.json")
 """
 
-from .api import load_problem
+from .api import METHODS, load_problem, plan
 from .errors import PlanningInputError
 from .kernels import GaussianRBF, MatrixKernel
-from .optimizer import PlannerOptions, plan
+from .optimizer import PlannerOptions
 from .problem import Problem
 from .result import PlanResult
 from .robot import Robot, load_panda
@@ -16,6 +17,7 @@ from .scene import Scene, load_scene
 from .trajectory import KernelTrajectory
 
 __all__ = [
+    "METHODS",
     "GaussianRBF",
     "KernelTrajectory",
     "MatrixKernel",

@@ -1,11 +1,11 @@
-"""The short way in: load a problem from files, plan it."""
+"""The short way in: load a problem from files, plan it (one call, four methods)."""
 
 from __future__ import annotations
 
 import warnings
 from pathlib import Path
 
-from .errors import PlanningWarning
+from .errors import PlanningInputError, PlanningWarning
 from .problem import DEFAULT_REQUEST, DEFAULT_SCENE, Problem, load_request
 from .robot import DEFAULT_FINGER, load_panda
 from .scene import load_scene
@@ -34,3 +34,56 @@ def load_problem(
     return Problem(
         robot, load_scene(scene), req.start, req.goal, name=req.name, time_limit=req.time_limit
     )
+
+
+METHODS = ("multistart", "single", "chomp", "rrtconnect")
+
+
+def plan(
+    problem: Problem,
+    options=None,
+    *,
+    method: str = "multistart",
+    multistart=None,
+    time_limit: float | None = None,
+    seed=None,
+    callback=None,
+    rrt_time: float | None = None,
+):
+    """Plan problem.start -> problem.goal; every method returns a PlanResult whose success
+    means the motion as written passed the dense check and the continuous certificate.
+
+    - "multistart" (default): the robust planner, many seeds then the last resorts
+      (`multistart.plan_multistart` with `last_resort_seeds`); `multistart` holds its
+      MultiStartOptions.
+    - "single": the paper's single run from the straight line (or `seed`), `callback`
+      after each iteration (`optimizer.plan`).
+    - "chomp": the CHOMP baseline through the same optimizer (`chomp_options`).
+    - "rrtconnect": OMPL's RRT-Connect with path simplification, `rrt_time` s at most.
+
+    `options` are the PlannerOptions of the RKHS methods. `time_limit` (s; and the
+    request's allowed_planning_time, whichever is shorter) cuts any method short."""
+    from . import optimizer
+    from .multistart import RRT_TIME, last_resort_seeds, plan_multistart
+
+    budget = RRT_TIME if rrt_time is None else rrt_time
+    if method == "multistart":
+        return plan_multistart(
+            problem,
+            options,
+            multistart,
+            extra_seeds=lambda planner: last_resort_seeds(planner, budget),
+            time_limit=time_limit,
+        )
+    if method == "single":
+        return optimizer.plan(problem, options, callback, seed, time_limit)
+    if method == "chomp":
+        return optimizer.plan(
+            problem, options or optimizer.chomp_options(), callback, None, time_limit
+        )
+    if method == "rrtconnect":
+        from .sampling import rrt_connect
+
+        limits = [x for x in (budget, time_limit, problem.time_limit) if x is not None]
+        return rrt_connect(problem, time_limit=min(limits)).to_plan_result()
+    raise PlanningInputError(f"unknown method {method!r} (choose from {', '.join(METHODS)})")

@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .api import load_problem
+from .api import load_problem, plan
 from .errors import PlanningInputError, PlanningWarning
-from .multistart import RRT_TIME, MultiStartOptions, last_resort_seeds, plan_multistart
-from .optimizer import chomp_options, plan
+from .multistart import RRT_TIME
+from .optimizer import chomp_options
 from .progress import progress
 from .robot import DEFAULT_FINGER
 from .trajectory import waypoint_smoothness
@@ -78,29 +78,18 @@ def find_problems(folders: Iterable[str | Path]) -> list[tuple[str, Path, Path]]
 
 
 def _solve(name: str, problem, settings: dict):
-    """Run one planner; returns (result, seeds tried, kind of the seed that ended it, min
-    clearance)."""
-    if name == "rkhs":
-        budget = settings.get("rrt_time", RRT_TIME)
-        result = plan_multistart(
-            problem,
-            None,
-            MultiStartOptions(),
-            extra_seeds=lambda p: last_resort_seeds(p, budget),
-            time_limit=settings.get("time_limit"),
-        )
-        seeds, kind = result.seeds_tried, result.seed_kind
-    elif name == "chomp":
-        result = plan(problem, chomp_options())
-        seeds, kind = 1, "straight"
-    elif name == "rrtconnect":
-        from .sampling import rrt_connect
-
-        found = rrt_connect(problem, time_limit=settings.get("rrt_time", RRT_TIME))
-        result = found.to_plan_result()
-        seeds, kind = 1, ""
-    else:
+    """Run one planner through `api.plan`; returns (result, seeds tried, kind of the seed
+    that ended it, min clearance)."""
+    method = {"rkhs": "multistart", "chomp": "chomp", "rrtconnect": "rrtconnect"}.get(name)
+    if method is None:
         raise PlanningInputError(f"unknown planner {name!r} (choose from {', '.join(PLANNERS)})")
+    result = plan(
+        problem,
+        method=method,
+        time_limit=settings.get("time_limit"),
+        rrt_time=settings.get("rrt_time", RRT_TIME),
+    )
+    seeds, kind = (result.seeds_tried, result.seed_kind) if name == "rkhs" else (1, "")
     clearance = result.validation.min_clearance if result.validation else float("nan")
     return result, seeds, kind, clearance
 
@@ -118,7 +107,7 @@ def warm_up(finger: float = DEFAULT_FINGER) -> None:
         warnings.simplefilter("ignore", PlanningWarning)
         problem = load_problem(finger=finger)
     plan(problem)
-    plan(problem, chomp_options(max_iterations=5))
+    plan(problem, chomp_options(max_iterations=5), method="chomp")
     rrt_connect(problem, time_limit=0.5)
     sphere_rrt_connect(problem)
     _ = problem.robot.hulls, problem.robot.motion_radii  # cached properties, computed once

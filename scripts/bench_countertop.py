@@ -81,7 +81,9 @@ def raw_call_time(problem, work, options: PlannerOptions) -> float:
 def recorded_plan(problem, options):
     """Plan once, keeping every trajectory the optimizer evaluated."""
     seen = [KernelTrajectory.straight(problem.start, problem.goal, None)]
-    result = plan(problem, options, callback=lambda it, traj, info: seen.append(traj))
+    result = plan(
+        problem, options, method="single", callback=lambda it, traj, info: seen.append(traj)
+    )
     return result, seen[: result.nit]
 
 
@@ -97,7 +99,7 @@ def main() -> None:
     runs = {p.name: [] for p in problems}
     ratios = {p.name: [] for p in problems}  # each run beside the raw calls for its problem
     for _, problem in progress([(r, p) for r in range(args.runs) for p in problems], "planning"):
-        r = plan(problem, options)
+        r = plan(problem, options, method="single")
         runs[problem.name].append(r)
         per_it = sum(r.timings.get(k, 0.0) for k in loop) / max(r.nit, 1)
         raw = raw_call_time(problem, work[problem.name], options) / len(work[problem.name])

@@ -26,8 +26,7 @@ import numpy as np
 
 from rkhs_planner import PlannerOptions, PlanningInputError, load_problem, plan
 from rkhs_planner.problem import DEFAULT_REQUEST, DEFAULT_SCENE
-from rkhs_planner.robot import DEFAULT_FINGER
-from rkhs_planner.visualize import seed_overlay, show
+from rkhs_planner.visualize import color_int, seed_overlay, show
 
 
 def overlay_from_file(spec: str):
@@ -36,6 +35,10 @@ def overlay_from_file(spec: str):
         label, color, path = spec.split(":", 2)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{spec!r} is not LABEL:COLOUR:FILE.json") from None
+    try:
+        color_int(color)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{color!r} in {spec!r} is not a colour") from None
     try:
         q = np.asarray(json.loads(Path(path).read_text())["q"], dtype=float)
     except (OSError, ValueError, KeyError, TypeError) as exc:
@@ -47,7 +50,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--scene", type=Path, default=DEFAULT_SCENE)
     p.add_argument("--request", type=Path, default=DEFAULT_REQUEST)
-    p.add_argument("--finger", type=float, default=DEFAULT_FINGER)
+    p.add_argument("--finger", type=float, default=None, help="default: the request's")
+    p.add_argument(
+        "--single",
+        action="store_true",
+        help="the paper's single run (default: the multi-start, as rkhs-plan)",
+    )
     p.add_argument("--max-iterations", type=int, default=PlannerOptions().max_iterations)
     p.add_argument("--html", type=Path, help="write the animated view as one HTML file")
     p.add_argument("--plots", type=Path, help="write the per-plan plots as a PNG")
@@ -71,25 +79,30 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         problem = load_problem(args.scene, args.request, finger=args.finger)
-        result = plan(problem, PlannerOptions(max_iterations=args.max_iterations))
+        options = PlannerOptions(max_iterations=args.max_iterations)
+        result = plan(problem, options, method="single" if args.single else "multistart")
     except PlanningInputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(result.summary())
     overlays = ([] if args.no_seed else [seed_overlay(problem)]) + args.overlay
     options = {"duration": args.duration, "repetitions": 10**6 if args.loop else 1}
-    if args.html is not None:
-        from rkhs_planner.visualize import export_html
+    try:
+        if args.html is not None:
+            from rkhs_planner.visualize import export_html
 
-        t0 = time.perf_counter()
-        export_html(problem, result, args.html, overlays, **options)
-        size = args.html.stat().st_size / 2**20
-        print(f"playback: {args.html} ({size:.1f} MiB, {time.perf_counter() - t0:.2f} s)")
-    if args.plots is not None:
-        from rkhs_planner.plots import plot_result
+            t0 = time.perf_counter()
+            export_html(problem, result, args.html, overlays, **options)
+            size = args.html.stat().st_size / 2**20
+            print(f"playback: {args.html} ({size:.1f} MiB, {time.perf_counter() - t0:.2f} s)")
+        if args.plots is not None:
+            from rkhs_planner.plots import plot_result
 
-        plot_result(result, args.plots, title=problem.name)
-        print(f"plots: {args.plots}")
+            plot_result(result, args.plots, title=problem.name)
+            print(f"plots: {args.plots}")
+    except OSError as exc:
+        print(f"error: cannot write output: {exc}", file=sys.stderr)
+        return 2
     if not args.no_show:
         show(problem, result, overlays, seconds=args.seconds, **options)
     if not result.success:

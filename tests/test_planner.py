@@ -23,14 +23,14 @@ def test_there_are_three_countertop_requests_whose_straight_line_collides(robot,
     for path in REQUESTS:
         p = load_problem(request=path)
         assert checker.state_is_free(p.start)[0] and checker.state_is_free(p.goal)[0]
-        line = plan(p, PlannerOptions(max_iterations=0))
+        line = plan(p, PlannerOptions(max_iterations=0), method="single")
         assert not line.success and "collision" in line.message
 
 
 @pytest.mark.parametrize("path", REQUESTS, ids=lambda p: p.stem)
 def test_countertop_problem_is_solved_and_verified(path, robot, countertop):
     problem = load_problem(request=path)
-    result = plan(problem)
+    result = plan(problem, method="single")
     assert result.success, result.message
     traj = result.trajectory
     assert np.abs(traj([0.0])[0] - problem.start).max() < 1e-6
@@ -63,7 +63,7 @@ def test_same_input_same_trajectory():
 
 def test_trajectory_forced_into_collision_is_a_failure():
     """No optimization: the straight line through the cereal box must not pass."""
-    result = plan(load_problem(), PlannerOptions(max_iterations=0))
+    result = plan(load_problem(), PlannerOptions(max_iterations=0), method="single")
     assert not result.success
     assert result.status == "collision"
     assert "under the dense mesh check" in result.message
@@ -157,7 +157,7 @@ def test_cli_default_problem_writes_trajectory(tmp_path, capsys):
 
 
 def test_chomp_baseline_runs_on_the_panda_with_the_same_result_object():
-    result = plan(load_problem(), chomp_options())
+    result = plan(load_problem(), chomp_options(), method="chomp")
     assert result.success, result.message
     assert result.validation.ok and result.trajectory.kernel.terms[0][0].n_waypoints == 100
 
@@ -168,12 +168,14 @@ def test_chomp_baseline_runs_on_the_panda_with_the_same_result_object():
 )
 def test_other_kernels_and_costs_plan_countertop_problems(changes, name):
     problem = load_problem(request=SCENES_DIR / "countertop" / f"{name}.yaml")
-    result = plan(problem, PlannerOptions(**changes))
+    result = plan(problem, PlannerOptions(**changes), method="single")
     assert result.success, result.message
 
 
 def test_experiment_mode_runs_every_iteration_then_validates():
-    result = plan(load_problem(), PlannerOptions(max_iterations=7, stop_when_clear=False))
+    result = plan(
+        load_problem(), PlannerOptions(max_iterations=7, stop_when_clear=False), method="single"
+    )
     assert result.nit == 7 and len(result.obstacle_cost) == 8
     assert result.validation is not None
 

@@ -24,7 +24,7 @@ FINE = 10  # the independent check grid is this many times finer than the return
 @pytest.fixture(scope="module")
 def planned():
     problem = load_problem()
-    result = plan(problem)
+    result = plan(problem, method="single")
     assert result.success, result.message
     return problem, result
 
@@ -183,7 +183,7 @@ def test_a_tiny_motion_times_to_a_valid_trajectory(distance, tmp_path):
 
     base = load_problem()
     problem = Problem(base.robot, base.scene, base.start, base.start + distance)
-    result = plan(problem)
+    result = plan(problem, method="single")
     assert result.success
     timed = time_parameterize(
         result.trajectory, problem.robot.velocity_limit, PANDA_ACCELERATION_LIMIT, PANDA_JERK_LIMIT

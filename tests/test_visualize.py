@@ -133,7 +133,7 @@ def test_animation_plays_the_trajectory(problem, result, tmp_path):
 
 
 def test_failed_plan_is_still_exported(problem, tmp_path):
-    failed = plan(problem, PlannerOptions(max_iterations=0))
+    failed = plan(problem, PlannerOptions(max_iterations=0), method="single")
     assert not failed.success
     path = export_html(problem, failed, tmp_path / "failed.html")
     text = path.read_text()
@@ -212,12 +212,28 @@ def test_cli_writes_html(tmp_path):
     assert out.exists() and "new MeshCat.Viewer" in page.read_text()
 
 
-def test_script_writes_html_and_plots(tmp_path, capsys):
+def _script():
     spec = importlib.util.spec_from_file_location(
         "plan_and_visualize", ROOT / "scripts" / "plan_and_visualize.py"
     )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
+    return module
+
+
+def test_script_refuses_a_bad_colour_before_planning_and_an_unwritable_output(tmp_path, capsys):
+    module = _script()
+    with pytest.raises(SystemExit) as exit_:
+        module.main(["--no-show", "--overlay", f"x:notacolour:{tmp_path / 'none.json'}"])
+    assert exit_.value.code == 2 and "'notacolour' in" in capsys.readouterr().err
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    assert module.main(["--no-show", "--plots", str(blocked / "p.png")]) == 2
+    assert capsys.readouterr().err.startswith("error: cannot write output")
+
+
+def test_script_writes_html_and_plots(tmp_path, capsys):
+    module = _script()
     page, png = tmp_path / "s.html", tmp_path / "s.png"
     code = module.main(["--no-show", "--html", str(page), "--plots", str(png)])
     assert code in (0, 1)
