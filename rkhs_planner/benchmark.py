@@ -150,22 +150,18 @@ def run_task(task: tuple) -> Record:
         record["path_length"] = float(np.linalg.norm(np.diff(Q, axis=0), axis=1).sum())
         record["smoothness"] = waypoint_smoothness(traj.sample(100)[1])
         try:
-            record.update(_timing(problem.robot, traj))
+            record.update(_timing(problem, result))
         except (RuntimeError, ValueError) as exc:  # a failed timing is recorded, not fatal
             record["reason"] = f"time parameterization failed: {exc}"
     return Record(**record)
 
 
-def _timing(robot, traj) -> dict:
-    from .sampling import PolylineTrajectory
-    from .timing import PANDA_ACCELERATION_LIMIT, PANDA_JERK_LIMIT, time_parameterize
+def _timing(problem, result) -> dict:
+    """Motion time and peak ratios of the plan timed and certified as written
+    (`timing.certified_timing`)."""
+    from .timing import certified_timing
 
-    timed = time_parameterize(
-        traj.coeffs if isinstance(traj, PolylineTrajectory) else traj,
-        robot.velocity_limit,
-        PANDA_ACCELERATION_LIMIT,
-        PANDA_JERK_LIMIT,
-    )
+    timed = certified_timing(problem, result).timed
     v, a, j = timed.peak_ratios()
     return dict(motion_time_s=timed.duration, peak_velocity=v, peak_acceleration=a, peak_jerk=j)
 

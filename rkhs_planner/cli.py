@@ -262,6 +262,9 @@ def _run(args: argparse.Namespace) -> int:
 
             outputs[args.html] = lambda path: export_html(problem, result, path)
         _write_all(outputs)
+    except TimingFailed as exc:
+        print(f"rkhs-plan: planning failed: {exc}", file=sys.stderr)
+        return 1
     except OSError as exc:
         print(f"rkhs-plan: error: cannot write output: {exc}", file=sys.stderr)
         return 2
@@ -290,13 +293,23 @@ def _write_trajectory(path: Path, args, problem, result) -> None:
     if args.time_parameterize and result.success:
         from . import timing
 
-        limits = (timing.PANDA_ACCELERATION_LIMIT, timing.PANDA_JERK_LIMIT)
-        timed = timing.time_parameterize(result.trajectory, problem.robot.velocity_limit, *limits)
-        timing.save_timed_json(path, result, timed)
-        v, a, j = timed.peak_ratios()
-        print(f"motion time: {timed.duration:.3f} s (peak v {v:.3f}, a {a:.3f}, j {j:.3f})")
+        try:
+            done = timing.certified_timing(problem, result)
+        except RuntimeError as exc:
+            raise TimingFailed(str(exc)) from exc
+        timing.save_timed_json(path, result, done.timed, certificate=done.certificate)
+        v, a, j = done.timed.peak_ratios()
+        clearance = done.certificate.certified_clearance * 1e3
+        print(
+            f"motion time: {done.timed.duration:.3f} s (peak v {v:.3f}, a {a:.3f}, j {j:.3f}); "
+            f"timed samples certified, clearance {clearance:.2f} mm"
+        )
     else:
         result.save_json(path)
+
+
+class TimingFailed(Exception):
+    """A plan that succeeded but whose timed samples could not be certified."""
 
 
 def _write_all(outputs: dict) -> None:

@@ -541,17 +541,76 @@ def time_parameterize(
     raise RuntimeError(f"time parameterization exceeds a limit: {ratios}")
 
 
-def timed_result_dict(result: PlanResult, timed: TimedTrajectory, n: int | None = None) -> dict:
+TIMED_DEVIATIONS = (DEFAULT_MAX_DEVIATION, 2.5e-4, 6e-5)  # rad, tried in turn
+
+
+@dataclass(frozen=True)
+class CertifiedTiming:
+    """A timed trajectory whose samples, as written (linear in between), passed the
+    collision certificate and the limit check; `certificate` is that check's report."""
+
+    timed: TimedTrajectory
+    certificate: object  # validation.ValidationReport of the timed samples
+
+
+def certified_timing(problem, result: PlanResult, checker=None) -> CertifiedTiming:
+    """Time a successful plan under the Panda's limits and certify what is written: the
+    timed samples, as a polyline, by the same certificate as the plan. Where the timed
+    path (within `max_deviation` of the planned one) is not certified, it is fitted
+    closer, each of TIMED_DEVIATIONS in turn; RuntimeError if none is certified."""
+    from .sampling import PolylineTrajectory
+    from .validation import CollisionChecker
+
+    path = result.trajectory
+    if isinstance(path, PolylineTrajectory):  # a sampling planner's path: its vertices
+        path = path.coeffs
+    if not result.success:
+        raise RuntimeError("only a successful plan is timed")
+    checker = checker or CollisionChecker(problem.robot, problem.scene)
+    ends = (problem.start, problem.goal)
+    reason = ""
+    for deviation in TIMED_DEVIATIONS:
+        timed = time_parameterize(
+            path,
+            problem.robot.velocity_limit,
+            PANDA_ACCELERATION_LIMIT,
+            PANDA_JERK_LIMIT,
+            max_deviation=deviation,
+        )
+        t = timed.times / max(timed.duration, 1e-12)
+        Q = timed.positions
+        if len(Q) == 1:
+            Q, t = np.vstack([Q, Q]), np.array([0.0, 1.0])
+        report = checker.check_path(t, Q, *ends)
+        if report.ok:
+            return CertifiedTiming(timed, report)
+        reason = report.reason
+    raise RuntimeError(f"the timed trajectory is not certified: {reason}")
+
+
+def timed_result_dict(
+    result: PlanResult, timed: TimedTrajectory, n: int | None = None, certificate=None
+) -> dict:
     """The plan's JSON record with the samples in seconds (time_unit "s"): the kernel's
-    support times stay normalized, and "s" maps each sample back to normalized time."""
+    support times stay normalized, and "s" maps each sample back to normalized time. With
+    the timed samples' `certificate` (`certified_timing`), its certified clearance."""
     out = result.to_dict()
     out.update(timed.to_dict(n))
+    if certificate is not None:
+        out["certified_clearance_m"] = float(certificate.certified_clearance)
+        out["min_clearance_m"] = float(certificate.min_clearance)
+        out["certified"] = "the timed samples as written, linear in between"
     return out
 
 
 def save_timed_json(
-    path: str | Path, result: PlanResult, timed: TimedTrajectory, n: int | None = None
+    path: str | Path,
+    result: PlanResult,
+    timed: TimedTrajectory,
+    n: int | None = None,
+    certificate=None,
 ) -> None:
     """Write the timed trajectory file: the plan's record with "t" in seconds, q, dq, ddq,
-    "motion_time_s" and the peak ratios."""
-    Path(path).write_text(json.dumps(timed_result_dict(result, timed, n), indent=1))
+    "motion_time_s", the peak ratios and the limits used."""
+    record = timed_result_dict(result, timed, n, certificate)
+    Path(path).write_text(json.dumps(record, indent=1))

@@ -191,3 +191,29 @@ def test_a_tiny_motion_times_to_a_valid_trajectory(distance, tmp_path):
     assert np.allclose(timed.positions[[0, -1]], [problem.start, problem.goal], atol=1e-12)
     assert max(timed.peak_ratios()) <= 1.0 + 1e-9
     assert np.all(np.diff(timed.times) > 0) or timed.duration == 0.0
+
+
+def test_the_timed_output_of_a_tight_problem_is_certified_as_written(tmp_path):
+    """bookshelf_tall 49 ends with a finger a fraction of a millimetre from a can: the
+    timed samples, which leave the planned path by up to the timing's deviation, are
+    themselves certified, and the file holds exactly them."""
+    from rkhs_planner.problem import MBM_DIR
+    from rkhs_planner.timing import certified_timing, save_timed_json
+    from rkhs_planner.validation import CollisionChecker
+
+    folder = MBM_DIR / "bookshelf_tall"
+    problem = load_problem(folder / "scene0049.yaml", folder / "request0049.yaml")
+    result = plan(problem)
+    assert result.success
+    done = certified_timing(problem, result)
+    assert done.certificate.ok and done.certificate.certified_clearance > 0
+    path = tmp_path / "timed.json"
+    save_timed_json(path, result, done.timed, certificate=done.certificate)
+    data = json.loads(path.read_text())
+    q, t = np.asarray(data["q"]), np.asarray(data["t"])
+    assert data["time_unit"] == "s" and data["certified_clearance_m"] > 0
+    again = CollisionChecker(problem.robot, problem.scene).check_path(
+        t / t[-1], q, problem.start, problem.goal
+    )
+    assert again.ok
+    assert max(done.timed.peak_ratios()) <= 1.0 + 1e-4
