@@ -188,3 +188,36 @@ def test_tight_shelf_goal_is_entered_through_its_backed_off_pose(mbm_dir):
     pre = problem.robot.retreat(problem.goal, 0.06)
     _, q = seed.sample(400)
     assert np.abs(q - pre).max(axis=1).min() < 0.05  # it does pass the backed-off pose
+
+
+DEFAULT_CASES = [  # two problems of every class, a few tens of ms each
+    ("bookshelf_small", 3), ("bookshelf_small", 4), ("bookshelf_tall", 3), ("bookshelf_tall", 6),
+    ("bookshelf_thin", 1), ("bookshelf_thin", 2), ("box", 1), ("box", 2), ("cage", 4),
+    ("cage", 5), ("table_pick", 1), ("table_pick", 6), ("table_under_pick", 2),
+    ("table_under_pick", 5),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("cls, number", DEFAULT_CASES)
+def test_the_default_plan_solves_problems_of_every_class(mbm_dir, cls, number):
+    """plan(problem) as a user calls it, the fingers from the request: certified."""
+    from rkhs_planner import plan
+
+    folder = mbm_dir / cls
+    problem = load_problem(folder / f"scene{number:04d}.yaml", folder / f"request{number:04d}.yaml")
+    assert problem.robot.finger == 0.065
+    result = plan(problem)
+    assert result.success, result.message
+    assert result.certified_clearance > 0
+
+
+@pytest.mark.parametrize("cls", sorted({c for c, _ in DEFAULT_CASES}))
+def test_plain_rkhs_plan_solves_a_problem_of_every_class(mbm_dir, tmp_path, capsys, cls):
+    from rkhs_planner.cli import main
+
+    number = next(n for c, n in DEFAULT_CASES if c == cls)
+    folder = mbm_dir / cls
+    files = ["--scene", str(folder / f"scene{number:04d}.yaml")]
+    files += ["--request", str(folder / f"request{number:04d}.yaml")]
+    assert main([*files, "--out", str(tmp_path / "t.json"), "--quiet"]) == 0
+    assert "status: success" in capsys.readouterr().out
