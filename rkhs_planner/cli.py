@@ -122,6 +122,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="time the plan under the Panda's velocity, acceleration and jerk limits and "
         'write it in seconds (time_unit "s")',
     )
+    p.add_argument(
+        "--format",
+        choices=("json", "ros", "csv"),
+        default="json",
+        help="json: the planner's record; ros: trajectory_msgs/JointTrajectory (YAML for a "
+        ".yaml OUT, else JSON; timed); csv: one row per sample",
+    )
+    p.add_argument(
+        "--plots",
+        type=Path,
+        default=None,
+        help="also write a PNG: the timed profiles over their limits when timed, else the "
+        "optimizer's history and the joint motion",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
     return p
@@ -256,11 +270,14 @@ def _run(args: argparse.Namespace) -> int:
     print(result.summary())
     out = args.out if result.success else _failed_path(args)
     try:
-        outputs = {out: lambda path: _write_trajectory(path, args, problem, result)}
+        done = _timed(args, problem, result)
+        outputs = {out: lambda path: _write_trajectory(path, args, problem, result, done)}
         if args.html is not None:
             from .visualize import export_html
 
             outputs[args.html] = lambda path: export_html(problem, result, path)
+        if args.plots is not None:
+            outputs[args.plots] = lambda path: _write_plots(path, problem, result, done)
         _write_all(outputs)
     except TimingFailed as exc:
         print(f"rkhs-plan: planning failed: {exc}", file=sys.stderr)
@@ -271,6 +288,8 @@ def _run(args: argparse.Namespace) -> int:
     print(f"trajectory: {out}" + ("" if result.success else " (failed plan)"))
     if args.html is not None:
         print(f"playback: {args.html}")
+    if args.plots is not None:
+        print(f"plots: {args.plots}")
     if args.show:
         from .visualize import show
 
@@ -289,23 +308,53 @@ def _failed_path(args: argparse.Namespace) -> Path:
     return args.out.with_name(args.out.name.removesuffix(".json") + ".failed.json")
 
 
-def _write_trajectory(path: Path, args, problem, result) -> None:
-    if args.time_parameterize and result.success:
-        from . import timing
+def _timed(args, problem, result):
+    """The certified timing when asked for (--time-parameterize, or --format ros)."""
+    if not (result.success and (args.time_parameterize or args.format == "ros")):
+        return None
+    from . import timing
 
-        try:
-            done = timing.certified_timing(problem, result)
-        except RuntimeError as exc:
-            raise TimingFailed(str(exc)) from exc
+    try:
+        done = timing.certified_timing(problem, result)
+    except RuntimeError as exc:
+        raise TimingFailed(str(exc)) from exc
+    v, a, j = done.timed.peak_ratios()
+    clearance = done.certificate.certified_clearance * 1e3
+    print(
+        f"motion time: {done.timed.duration:.3f} s (peak v {v:.3f}, a {a:.3f}, j {j:.3f}); "
+        f"timed samples certified, clearance {clearance:.2f} mm"
+    )
+    return done
+
+
+def _write_trajectory(path: Path, args, problem, result, done) -> None:
+    from . import export, timing
+
+    names = problem.robot.joint_names
+    if args.format == "ros" and done is not None:
+        export.write_joint_trajectory(path, names, done.timed)
+    elif args.format == "csv":
+        if done is not None:
+            timed = done.timed
+            export.write_csv(
+                path, names, timed.times, timed.positions, timed.velocities, timed.accelerations
+            )
+        else:
+            export.write_csv(path, names, *result.path(), time_unit="normalized")
+    elif done is not None:
         timing.save_timed_json(path, result, done.timed, certificate=done.certificate)
-        v, a, j = done.timed.peak_ratios()
-        clearance = done.certificate.certified_clearance * 1e3
-        print(
-            f"motion time: {done.timed.duration:.3f} s (peak v {v:.3f}, a {a:.3f}, j {j:.3f}); "
-            f"timed samples certified, clearance {clearance:.2f} mm"
-        )
     else:
         result.save_json(path)
+
+
+def _write_plots(path: Path, problem, result, done) -> None:
+    from . import plots
+
+    if done is not None:
+        robot = problem.robot
+        plots.plot_timed(done.timed, path, robot.joint_names, robot.lower, robot.upper)
+    else:
+        plots.plot_result(result, path, title=problem.name)
 
 
 class TimingFailed(Exception):
@@ -320,7 +369,7 @@ def _write_all(outputs: dict) -> None:
         for path, write in outputs.items():
             path = Path(path)
             path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
             os.close(fd)
             os.chmod(tmp, 0o666 & ~_UMASK)  # as a plain open() would have made it
             staged.append((Path(tmp), path))

@@ -84,3 +84,53 @@ def plot_result(
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
     return path
+
+
+def plot_timed(
+    timed,
+    path: str | Path,
+    joint_names=(),
+    lower=None,
+    upper=None,
+    title: str = "",
+    dpi: int = 110,
+) -> Path:
+    """Position, velocity, acceleration and jerk of every joint over seconds, each divided
+    by its limit (position mapped onto [-1, 1] between the joint limits `lower`, `upper`,
+    else about its own range), with the limits at +-1 drawn."""
+    path = Path(path)
+    t = timed.times
+    q = timed.positions
+    if lower is None or upper is None:
+        lower, upper = q.min(axis=0) - 1e-9, q.max(axis=0) + 1e-9
+    centre, half = 0.5 * (upper + lower), 0.5 * (upper - lower)
+    rows = (
+        ((q - centre) / half, "position (of the joint range)"),
+        (timed.velocities / timed.velocity_limit, "velocity / limit"),
+        (timed.accelerations / timed.acceleration_limit, "acceleration / limit"),
+        (timed.jerks / timed.jerk_limit, "jerk / limit"),
+    )
+    from matplotlib import colormaps
+
+    colors = colormaps["tab10"].colors
+    names = list(joint_names) or [f"joint {j + 1}" for j in range(q.shape[1])]
+    fig = _figure(figsize=(10, 9), layout="constrained")
+    axes = fig.subplots(4, 1, sharex=True)
+    for ax, (Y, what) in zip(axes, rows, strict=True):
+        for j in range(Y.shape[1]):
+            ax.plot(t, Y[:, j], color=colors[j % len(colors)], lw=1.1, label=names[j])
+        for bound in (-1.0, 1.0):
+            ax.axhline(bound, color="k", lw=1.0, ls="--")
+        ax.set(ylabel=what, ylim=(-1.15, 1.15))
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=7, loc="upper center")
+    axes[-1].set_xlabel("time (s)")
+    v, a, j = timed.peak_ratios()
+    head = f"{title}: " if title else ""
+    fig.suptitle(
+        f"{head}motion {timed.duration:.3f} s; peaks of the limits: velocity {v:.3f}, "
+        f"acceleration {a:.3f}, jerk {j:.3f} (dashed: the limits)"
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    return path
