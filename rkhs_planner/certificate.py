@@ -42,6 +42,8 @@ class Certificate:
     collision_time: float | None = None
     collision_pair: int | None = None
     timed_out: bool = False  # the deadline came first: neither certified nor refuted
+    bounds: np.ndarray | None = None  # (S, P) lower bounds at the polyline's own states...
+    exact: np.ndarray | None = None  # ...and where they are coal's exact mesh distances
 
 
 def motion_radii(model: pin.Model, geometry_model: pin.GeometryModel, q: np.ndarray, dof: int):
@@ -165,6 +167,15 @@ class _Bounds:
                 level[p] = 2
             self.queries += 1
 
+    def exact(self, state: int, pair: int) -> None:
+        """The mesh distance of one pair at `state`, skipping the hull's bound."""
+        if self.level[state][pair] < 2:
+            self.checker.place(self.Q[state])
+            d = self.checker._mesh_distance(pair)
+            self.value[state][pair] = max(self.value[state][pair], d)
+            self.level[state][pair] = 2
+            self.queries += 1
+
     def collides(self, state: int, pair: int) -> bool:
         self.checker.place(self.Q[state])
         return self.checker._pair_hits(pair)
@@ -253,7 +264,16 @@ def certify(
         cols = scene if kind else ~scene
         direct = c[:, cols][c[:, cols] > TOLERANCE]  # the others were bisected
         out.append(min(float(direct.min(initial=np.inf)), leaves[kind]))
-    return Certificate(True, "", out[0], out[1], splits, store.queries)
+    return Certificate(
+        True,
+        "",
+        out[0],
+        out[1],
+        splits,
+        store.queries,
+        bounds=store.grid_value,
+        exact=store.grid_level == 2,
+    )
 
 
 def _tightened(store: _Bounds, move: np.ndarray) -> np.ndarray:
@@ -278,6 +298,5 @@ def _tightened(store: _Bounds, move: np.ndarray) -> np.ndarray:
         if not now[j] < ceiling or (level[i, p] == 2 and level[i + 1, p] == 2):
             break
         for s in (i, i + 1):
-            for _ in range(2):
-                store.tighten(s, np.array([p]))
+            store.exact(s, p)
     return 0.5 * (value[:-1] + value[1:] - move)

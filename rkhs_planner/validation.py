@@ -369,8 +369,8 @@ class CollisionChecker:
                 splits=cert.splits,
             )
         late = deadline is not None and time.perf_counter() > deadline
-        clear, n1 = self._smallest(Q, bound, scene, late)
-        clear_self, n2 = self._smallest(Q, bound, own, late)
+        clear, n1 = self._smallest(Q, cert.bounds, scene, late, cert.exact)
+        clear_self, n2 = self._smallest(Q, cert.bounds, own, late, cert.exact)
         return ValidationReport(
             True,
             "",
@@ -390,16 +390,20 @@ class CollisionChecker:
         test, confirmed by its distance (not positive) as the check always has."""
         return self.pair_collides(pair) and self._mesh_distance(pair) <= 0.0
 
-    def _smallest(self, Q, bound, columns: slice, bounds_only: bool = False) -> tuple[float, int]:
+    def _smallest(
+        self, Q, bound, columns: slice, bounds_only: bool = False, exact=None
+    ) -> tuple[float, int]:
         """Smallest distance over the pairs `columns` on a collision-free grid: exact if
         below exact_below, else the smallest lower bound; and the number of mesh queries
-        made. Branch and bound: pairs are taken from the lowest sphere bound up until it
-        passes the smallest distance found; each is first bounded by its convex hulls (a
-        few microseconds; hulls hold the meshes, so their distance is a lower bound) and
-        measured on the meshes (a hundred) only if that is below the smallest yet. A
-        checker with exact_below 0 only decides, as does `bounds_only`: the clearance is then
-        the smallest bound."""
+        made. Branch and bound: pairs are taken from the lowest bound up until it passes
+        the smallest distance found; each is first bounded by its convex hulls (a few
+        microseconds; hulls hold the meshes, so their distance is a lower bound) and
+        measured on the meshes (a hundred) only if that is below the smallest yet; where
+        `exact` marks a bound as the mesh distance already (the certificate measured it),
+        it is taken as it is. A checker with exact_below 0 only decides, as does
+        `bounds_only`: the clearance is then the smallest bound."""
         bound = bound[:, columns]
+        exact = np.zeros(bound.shape, bool) if exact is None else exact[:, columns]
         if self.exact_below <= 0.0 or bounds_only:
             return float(bound.min(initial=np.inf)), 0
         pair_index = np.arange(len(self.pair_a))[columns]
@@ -411,10 +415,13 @@ class CollisionChecker:
             state, pair = int(k[i]), int(pair_index[p[i]])
             if bound[state, p[i]] >= min(best, self.exact_below):
                 break
+            unmeasured[state, p[i]] = np.inf
+            if exact[state, p[i]]:
+                best = min(best, float(bound[state, p[i]]))
+                continue
             if state != placed:
                 self.place(Q[state])
                 placed = state
-            unmeasured[state, p[i]] = np.inf
             if self._hull_distance(pair) >= best:
                 continue
             best = min(best, self._mesh_distance(pair))
