@@ -76,11 +76,19 @@ def plot_result(
     axes[1, 0].legend(fontsize=7, ncol=2, loc="best")
 
     status = "success" if result.success else f"failed: {result.status}"
-    head = f"{title}: " if title else ""
-    fig.suptitle(
-        f"{head}{status}, {result.nit} iterations, {result.planning_time * 1e3:.0f} ms, "
-        f"support size {traj.support_size} (dotted: support times)"
+    return _save(
+        fig,
+        path,
+        title,
+        f"{status}, {result.nit} iterations, {result.planning_time * 1e3:.0f} ms, "
+        f"support size {traj.support_size} (dotted: support times)",
+        dpi,
     )
+
+
+def _save(fig, path: Path, title: str, caption: str, dpi: int) -> Path:
+    """Title the figure (the plan's name first, if any) and write it as a PNG."""
+    fig.suptitle(f"{title}: {caption}" if title else caption)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
     return path
@@ -126,11 +134,8 @@ def plot_timed(
     axes[0].legend(fontsize=7, ncol=7, loc="upper center")
     axes[-1].set_xlabel("time (s)")
     v, a, j = timed.peak_ratios()
-    head = f"{title}: " if title else ""
-    fig.suptitle(
-        f"{head}motion {timed.duration:.3f} s; peaks of the limits: velocity {v:.3f}, "
+    caption = (
+        f"motion {timed.duration:.3f} s; peaks of the limits: velocity {v:.3f}, "
         f"acceleration {a:.3f}, jerk {j:.3f} (dashed: the limits)"
     )
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    return path
+    return _save(fig, path, title, caption, dpi)

@@ -156,21 +156,10 @@ def sphere_rrt_connect(
             path = _shortcut(_join(trees, parents, link), SHORTCUTS, *args)
             return SpherePath(True, path, done, int(sizes.sum()), time.perf_counter() - t0)
         if deadline is not None and time.perf_counter() > deadline:
-            return SpherePath(
-                False,
-                np.empty((0, dof)),
-                done,
-                int(sizes.sum()),
-                time.perf_counter() - t0,
-                "time limit reached",
-            )
+            break
+    why = "time limit reached" if done < max_samples else f"no path in {max_samples} samples"
     return SpherePath(
-        False,
-        np.empty((0, dof)),
-        done,
-        int(sizes.sum()),
-        time.perf_counter() - t0,
-        f"no path in {max_samples} samples",
+        False, np.empty((0, dof)), done, int(sizes.sum()), time.perf_counter() - t0, why
     )
 
 
