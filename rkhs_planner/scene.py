@@ -70,6 +70,22 @@ def _pose(spec, what: str) -> tuple[np.ndarray, np.ndarray]:
     return quaternion_matrix(q, f"{what}.orientation"), p
 
 
+def placement(pose, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """Rotation and translation of a pose given as a pinocchio SE3, as (position,
+    quaternion x y z w), or None (the identity)."""
+    if pose is None:
+        return np.eye(3), np.zeros(3)
+    if isinstance(pose, pin.SE3):
+        return np.array(pose.rotation), np.array(pose.translation)
+    try:
+        position, orientation = pose
+    except (TypeError, ValueError) as exc:
+        raise PlanningInputError(f"{what} must be an SE3 or (position, quaternion)") from exc
+    p = _vector(position, ("x", "y", "z"), f"{what}.position")
+    q = _vector(orientation, ("x", "y", "z", "w"), f"{what}.orientation")
+    return quaternion_matrix(q, f"{what}.orientation"), p
+
+
 def quaternion_matrix(q: np.ndarray, what: str) -> np.ndarray:
     """The rotation matrix of quaternion q = (x, y, z, w), by pinocchio's Quaternion; q is
     scaled by its largest entry before it is normalized, so huge entries do not overflow.
@@ -110,6 +126,76 @@ class Scene:
 
     def __len__(self) -> int:
         return len(self.objects)
+
+    # Building a scene, as MoveIt's planning-scene interface does; a Scene is a value (like
+    # a pinocchio model), so each call returns the changed scene and leaves this one as is.
+    def add_box(self, id: str, size, pose=None) -> Scene:
+        """This scene with a box of full side lengths `size` (m) at `pose`: a pinocchio SE3
+        or (position, quaternion x y z w); the identity by default."""
+        return self._added(id, "box", size, pose)
+
+    def add_cylinder(self, id: str, height: float, radius: float, pose=None) -> Scene:
+        """This scene with a cylinder along its local z (MoveIt's [height, radius])."""
+        return self._added(id, "cylinder", (height, radius), pose)
+
+    def add_sphere(self, id: str, radius: float, pose=None) -> Scene:
+        return self._added(id, "sphere", (radius,), pose)
+
+    def move(self, id: str, pose) -> Scene:
+        """This scene with object `id` placed at `pose` instead."""
+        old = self.object(id)
+        R, p = placement(pose, f"{id} pose")
+        moved = SceneObject(old.name, old.kind, old.dimensions, R, p, old.geometry)
+        return Scene(tuple(moved if o.name == id else o for o in self.objects), self.name)
+
+    def remove(self, id: str) -> Scene:
+        self.object(id)
+        return Scene(tuple(o for o in self.objects if o.name != id), self.name)
+
+    def object(self, id: str) -> SceneObject:
+        """The object named `id`, or PlanningInputError."""
+        for o in self.objects:
+            if o.name == id:
+                return o
+        raise PlanningInputError(f"no object {id!r} in the scene")
+
+    def _added(self, id: str, kind: str, dims, pose) -> Scene:
+        if any(o.name == id for o in self.objects):
+            raise PlanningInputError(f"object {id!r} is already in the scene (move or remove it)")
+        try:
+            dims = tuple(float(x) for x in np.atleast_1d(dims))
+        except (TypeError, ValueError) as exc:
+            raise PlanningInputError(f"{id}: dimensions must be numbers, got {dims!r}") from exc
+        R, p = placement(pose, f"{id} pose")
+        added = SceneObject(str(id), kind, dims, R, p, _shape(kind, dims, str(id)))
+        return Scene((*self.objects, added), self.name)
+
+    def to_spec(self) -> dict:
+        """The scene as a MoveIt planning-scene mapping (`parse_scene` reads it back)."""
+        objects = []
+        for o in self.objects:
+            x, y, z, w = (float(c) for c in pin.Quaternion(o.rotation).coeffs())
+            objects.append(
+                {
+                    "id": o.name,
+                    "header": {"frame_id": "world"},
+                    "primitives": [{"type": o.kind, "dimensions": list(o.dimensions)}],
+                    "primitive_poses": [
+                        {
+                            "position": [float(v) for v in o.translation],
+                            "orientation": [x, y, z, w],
+                        }
+                    ],
+                    "operation": "add",
+                }
+            )
+        return {"name": self.name, "world": {"collision_objects": objects}, "is_diff": False}
+
+    def save(self, path: str | Path) -> None:
+        """Write the scene as MoveIt planning-scene YAML (`load_scene` reads it back)."""
+        import yaml
+
+        Path(path).write_text(yaml.safe_dump(self.to_spec(), sort_keys=False))
 
     @cached_property
     def _boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -203,3 +203,36 @@ def test_checker_set_up_grows_about_linearly_with_the_objects(robot):
     assert len(CollisionChecker(robot, large).pair_a) == 3000 * robot.collision_model.ngeoms + len(
         robot.self_pairs
     )
+
+
+def test_a_scene_built_in_python_writes_moveit_yaml_that_loads_back_the_same(tmp_path):
+    import pinocchio as pin
+
+    from rkhs_planner.scene import Scene, load_scene
+
+    scene = (
+        Scene(())
+        .add_box("table", (1.0, 0.8, 0.05), ((0.6, 0.0, 0.3), (0, 0, 0, 1)))
+        .add_cylinder(
+            "can", 0.12, 0.03, pin.SE3(pin.utils.rotate("x", 0.3), np.array([0.5, 0.1, 0.4]))
+        )
+        .add_sphere("ball", 0.05, ((0.4, -0.3, 0.5), (0, 0, 0.3826834, 0.9238795)))
+    )
+    path = tmp_path / "scene.yaml"
+    scene.save(path)
+    again = load_scene(path)
+    assert [o.name for o in again.objects] == ["table", "can", "ball"]
+    for a, b in zip(scene.objects, again.objects, strict=True):
+        assert (a.kind, a.dimensions) == (b.kind, b.dimensions)
+        assert np.allclose(a.rotation, b.rotation, atol=1e-12)
+        assert np.array_equal(a.translation, b.translation)
+    moved = scene.move("can", ((0.5, 0.15, 0.4), (0, 0, 0, 1)))
+    assert np.allclose(moved.object("can").translation, [0.5, 0.15, 0.4])
+    assert np.allclose(scene.object("can").translation, [0.5, 0.1, 0.4])  # a value: unchanged
+    assert [o.name for o in moved.remove("ball").objects] == ["table", "can"]
+    with pytest.raises(PlanningInputError, match="already in the scene"):
+        scene.add_box("table", (1, 1, 1))
+    with pytest.raises(PlanningInputError, match="no object 'cup'"):
+        scene.remove("cup")
+    with pytest.raises(PlanningInputError, match="positive dimensions"):
+        scene.add_box("flat", (1, 1, 0))
