@@ -49,6 +49,7 @@ def plan(
     seed=None,
     callback=None,
     rrt_time: float | None = None,
+    warm_start=None,
 ):
     """Plan problem.start -> problem.goal; every method returns a PlanResult whose success
     means the motion as written passed the dense check and the continuous certificate.
@@ -62,11 +63,14 @@ def plan(
     - "rrtconnect": OMPL's RRT-Connect with path simplification, `rrt_time` s at most.
 
     `options` are the PlannerOptions of the RKHS methods. `time_limit` (s; and the
-    request's allowed_planning_time, whichever is shorter) cuts any method short."""
+    request's allowed_planning_time, whichever is shorter) cuts any method short.
+    `warm_start` (a previous PlanResult or its trajectory, same start and goal) replans
+    from it after the scene changed: the multi-start tries it first."""
     from . import optimizer
     from .multistart import RRT_TIME, last_resort_seeds, plan_multistart
 
     budget = RRT_TIME if rrt_time is None else rrt_time
+    warm = getattr(warm_start, "trajectory", warm_start)
     if method == "multistart":
         return plan_multistart(
             problem,
@@ -74,7 +78,10 @@ def plan(
             multistart,
             extra_seeds=lambda planner: last_resort_seeds(planner, budget),
             time_limit=time_limit,
+            warm_start=warm,
         )
+    if warm is not None:
+        raise PlanningInputError("warm_start applies to the multi-start")
     if method == "single":
         return optimizer.plan(problem, options, callback, seed, time_limit)
     if method == "chomp":

@@ -186,9 +186,14 @@ def plan_multistart(
     multistart: MultiStartOptions | None = None,
     extra_seeds: Callable[[Planner], Iterable[tuple[str, KernelTrajectory]]] | None = None,
     time_limit: float | None = None,
+    warm_start: KernelTrajectory | None = None,
 ) -> PlanResult:
     """Share iterations among many seeds, first come first served, until one passes the
     dense check and its certificate.
+
+    `warm_start`, a previous plan's trajectory (the same start and goal, the scene changed
+    since), is tried first, anchored: its kernel expansion is the seed, and the norm term
+    pulls towards it, not back to the line. Where nothing moved it passes as it is.
 
     First round: the straight line and the random via-point seeds in `seed_order` (least
     penetrating first, length-weighted), `quantum` iterations each while `explore_share`
@@ -272,8 +277,10 @@ def plan_multistart(
                 yield from ((b, key) for b in bolds)
 
     done = False
+    if warm_start is not None:
+        done = attempt("warm start", planner.start(warm_start, anchored=True), 2 * ms.quantum)
     tried_own = 0  # seeds tried, the bold runs aside
-    for n, (k, key) in enumerate(order()):
+    for n, (k, key) in enumerate(order() if not done else ()):
         bold = k in bolds
         if n == 0 and key > ms.hopeless_key:  # every seed starts deep in collision
             done = any(attempt_seed(b, ms.bold_quantum) for b in bolds)

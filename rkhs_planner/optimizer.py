@@ -206,7 +206,9 @@ def constrain(traj: KernelTrajectory, targets: LimitTargets) -> KernelTrajectory
     j_act = np.tile(np.arange(D), 2)
     v_act = np.concatenate([traj.start, traj.goal])
     ends = np.array([0.0, 1.0])
-    traj = traj.added(ends, (targets.ends @ (v_act - traj(ends).reshape(-1))).reshape(2, D))
+    residual = v_act - traj(ends).reshape(-1)
+    if np.abs(residual).max() > 0.0:  # a trajectory that meets its ends is left as it is
+        traj = traj.added(ends, (targets.ends @ residual).reshape(2, D))
     for round_ in range(8):
         if round_:
             traj = project(traj, t_act, j_act, v_act)

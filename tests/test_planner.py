@@ -221,3 +221,19 @@ def test_the_check_holds_a_trajectory_to_the_problems_ends():
     assert planner.checker.check(elsewhere).ok  # its own ends: a valid motion...
     assert not planner._check(elsewhere).ok  # ...but not to this problem's goal
     assert "misses start or goal" in planner._check(elsewhere).reason
+
+
+def test_a_warm_started_replan_is_certified_and_changes_nothing_when_nothing_moved():
+    from dataclasses import replace
+
+    problem = load_problem()
+    first = plan(problem)
+    same = plan(problem, warm_start=first)
+    assert same.success and same.seed_kind == "warm start" and same.nit == 0
+    assert np.array_equal(same.trajectory.coeffs, first.trajectory.coeffs)
+    obj = problem.scene.objects[0]
+    moved = problem.scene.move(obj.name, (obj.translation + [0.0, 0.0, 0.05], (0, 0, 0, 1)))
+    again = plan(replace(problem, scene=moved), warm_start=first)
+    assert again.success and again.certified_clearance > 0
+    with pytest.raises(PlanningInputError, match="warm_start applies to the multi-start"):
+        plan(problem, method="single", warm_start=first)

@@ -1,0 +1,103 @@
+"""Replanning with a warm start after an object near the path moves 5 cm.
+
+    python scripts/bench_replan.py [--runs 5] [--move 0.05]
+
+For each problem (the counter-top requests and a few MotionBenchMaker problems): plan,
+find the scene object that comes closest to the planned motion, move it `--move` m towards
+the motion's closest point, then plan the changed problem from scratch and from the
+previous trajectory (`plan(..., warm_start=previous)`), side by side in this process
+(warm: every plan runs once before it is timed). Prints the median times, their ratio and
+whether both replans are certified.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from rkhs_planner import load_problem, plan
+from rkhs_planner.problem import MBM_DIR, SCENES_DIR
+from rkhs_planner.validation import CollisionChecker
+
+MBM = [("box", 1), ("table_pick", 1), ("bookshelf_thin", 1), ("bookshelf_small", 3)]
+
+
+def problems():
+    for k in (1, 2, 3):
+        folder = SCENES_DIR / "countertop"
+        yield (
+            f"countertop/{k:02d}",
+            load_problem(folder / "scene.yaml", folder / f"request{k:02d}.yaml"),
+        )
+    for cls, k in MBM:
+        folder = MBM_DIR / cls
+        yield (
+            f"{cls}/{k:04d}",
+            load_problem(folder / f"scene{k:04d}.yaml", folder / f"request{k:04d}.yaml"),
+        )
+
+
+def moved_towards_path(problem, result, distance: float):
+    """The problem with the object closest to the planned motion moved `distance` m
+    towards the sphere centre of the robot closest to it."""
+    checker = CollisionChecker(problem.robot, problem.scene)
+    _, Q = result.path()
+    bound = checker.lower_bounds(Q, near=1.0)[:, checker.scene_pairs]
+    state, pair = np.unravel_index(np.argmin(bound), bound.shape)
+    obj = problem.scene.objects[int(checker.pair_b[pair]) - checker.n_robot]
+    centres = problem.robot.sphere_centers(Q[state : state + 1])[0]
+    nearest = centres[np.argmin(np.linalg.norm(centres - obj.translation, axis=1))]
+    direction = nearest - obj.translation
+    direction /= max(np.linalg.norm(direction), 1e-12)
+    pose = (obj.translation + distance * direction, _quaternion(obj.rotation))
+    return replace(problem, scene=problem.scene.move(obj.name, pose)), obj.name
+
+
+def _quaternion(R):
+    import pinocchio as pin
+
+    return tuple(pin.Quaternion(R).coeffs())
+
+
+def median_time(fn, runs: int):
+    fn()
+    times, result = [], None
+    for _ in range(runs):
+        t = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - t)
+    return float(np.median(times)), result
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--runs", type=int, default=5)
+    p.add_argument("--move", type=float, default=0.05, help="m the object moves")
+    args = p.parse_args(argv)
+    print("| problem | moved | scratch (ms) | warm start (ms) | ratio | both certified |")
+    print("|---|---|---|---|---|---|")
+    ratios = []
+    for name, problem in problems():
+        first = plan(problem)
+        if not first.success:
+            print(f"| {name} | - | - | - | - | first plan failed |")
+            continue
+        changed, moved = moved_towards_path(problem, first, args.move)
+        scratch_t, scratch = median_time(lambda c=changed: plan(c), args.runs)
+        warm_t, warm = median_time(lambda c=changed, f=first: plan(c, warm_start=f), args.runs)
+        ratios.append(warm_t / scratch_t)
+        both = scratch.success and warm.success
+        print(
+            f"| {name} | {moved} | {scratch_t * 1e3:.1f} | {warm_t * 1e3:.1f} | "
+            f"{warm_t / scratch_t:.2f} | {'yes' if both else 'no'} |"
+        )
+    print(f"\nmedian ratio warm / scratch: {np.median(ratios):.2f} (warm process)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
