@@ -219,7 +219,9 @@ SUMMARY_COLUMNS = (
     "median path length (rad)",
     "median smoothness",
     "median motion time (s)",
+    "largest peak ratios v / a / j",
     "median min clearance (mm)",
+    "median certified clearance (mm)",
 )
 
 
@@ -252,10 +254,22 @@ def summary(records: Sequence[Record]) -> str:
             med("path_length"),
             med("smoothness", fmt="{:.1f}"),
             med("motion_time_s"),
+            _peaks(ok),
             med("min_clearance_m", 1e3, "{:.1f}"),
+            med("certified_clearance_m", 1e3, "{:.2f}"),
         ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def _peaks(ok: Sequence[Record]) -> str:
+    """The largest velocity, acceleration and jerk ratios to the limits over the timed
+    successes (each at most 1 + the timing's tolerance)."""
+    cells = []
+    for attr in ("peak_velocity", "peak_acceleration", "peak_jerk"):
+        vals = [getattr(r, attr) for r in ok if np.isfinite(getattr(r, attr))]
+        cells.append(f"{max(vals):.3f}" if vals else "-")
+    return " / ".join(cells)
 
 
 def _seed_counts(ok: Sequence[Record]) -> str:
