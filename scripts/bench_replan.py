@@ -19,7 +19,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from rkhs_planner import load_problem, plan
+from rkhs_planner import PlanningInputError, load_problem, plan
 from rkhs_planner.problem import MBM_DIR, SCENES_DIR
 from rkhs_planner.validation import CollisionChecker
 
@@ -42,10 +42,12 @@ def problems():
 
 
 def moved_towards_path(problem, result, distance: float):
-    """The problem with the object closest to the planned motion moved `distance` m
+    """The problem with the object closest to the middle of the planned motion (normalized
+    times 0.25 to 0.75, away from the start and goal it must not block) moved `distance` m
     towards the sphere centre of the robot closest to it."""
     checker = CollisionChecker(problem.robot, problem.scene)
-    _, Q = result.path()
+    t, Q = result.path()
+    Q = Q[(t >= 0.25) & (t <= 0.75)]
     bound = checker.lower_bounds(Q, near=1.0)[:, checker.scene_pairs]
     state, pair = np.unravel_index(np.argmin(bound), bound.shape)
     obj = problem.scene.objects[int(checker.pair_b[pair]) - checker.n_robot]
@@ -87,7 +89,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"| {name} | - | - | - | - | first plan failed |")
             continue
         changed, moved = moved_towards_path(problem, first, args.move)
-        scratch_t, scratch = median_time(lambda c=changed: plan(c), args.runs)
+        try:
+            scratch_t, scratch = median_time(lambda c=changed: plan(c), args.runs)
+        except PlanningInputError as exc:  # the moved object blocks the start or goal
+            print(f"| {name} | {moved} | - | - | - | {exc} |")
+            continue
         warm_t, warm = median_time(lambda c=changed, f=first: plan(c, warm_start=f), args.runs)
         ratios.append(warm_t / scratch_t)
         both = scratch.success and warm.success
