@@ -274,7 +274,7 @@ def _peaks(ok: Sequence[Record]) -> str:
 
 def _seed_counts(ok: Sequence[Record]) -> str:
     return (
-        f"{sum(r.seed == 'sphere RRT path' for r in ok)} / "
+        f"{sum(r.seed.startswith('sphere RRT path') for r in ok)} / "
         f"{sum(r.seed.startswith('CHOMP path') for r in ok)} / "
         f"{sum(r.seed == 'RRT-Connect path' for r in ok)}"
     )

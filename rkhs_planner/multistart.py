@@ -402,24 +402,32 @@ def approach_path_seeds(
 
 
 def sphere_path_seeds(
-    planner: Planner, seeds: Sequence[int] = (1, 2), max_samples: int = 1500
+    planner: Planner, attempts: Sequence[tuple[int, float, int]] | None = None
 ) -> Iterator[tuple[str, KernelTrajectory]]:
-    """Paths of the compiled RRT-Connect over the body spheres (`sphere_rrt`), one per RNG
-    seed in `seeds` (a different seed, a different way round), each refitted in this
-    planner's kernel; each search stops after `max_samples` samples or at the planner's
-    deadline. A generator: each seed only if the path before did not solve."""
+    """Paths of the compiled RRT-Connect over the body spheres (`sphere_rrt`), for each
+    (RNG seed, radius shrink (m), samples) of `attempts`, each refitted in this planner's
+    kernel; a search stops after its samples or at the planner's deadline. By default the
+    covering spheres (1500 samples, about 0.2 s at most), then the relaxed ones
+    (`RELAXED_SHRINK`, another seed, 3000 samples): a narrow way in that the covering
+    spheres close. A generator: each attempt only if the path before did not solve."""
     from .sampling import kernel_seed
-    from .sphere_rrt import SphereModel, sphere_rrt_connect
+    from .sphere_rrt import RELAXED_SHRINK, SphereModel, sphere_rrt_connect
 
-    model = SphereModel(planner.problem)
-    for seed in seeds:
+    if attempts is None:
+        attempts = ((1, 0.0, 1500), (2, RELAXED_SHRINK, 3000))
+    models: dict[float, SphereModel] = {}
+    for seed, shrink, samples in attempts:
         if planner.late():
             return
+        if shrink not in models:
+            models[shrink] = SphereModel(planner.problem, shrink)
+        model = models[shrink]
         found = sphere_rrt_connect(
-            planner.problem, seed, max_samples, deadline=planner.deadline, model=model
+            planner.problem, seed, samples, deadline=planner.deadline, model=model
         )
         if found.found:
-            yield "sphere RRT path", kernel_seed(planner.problem, found.waypoints, planner.kernel)
+            kind = "sphere RRT path" + (" (relaxed)" if shrink else "")
+            yield kind, kernel_seed(planner.problem, found.waypoints, planner.kernel)
 
 
 def last_resort_seeds(planner: Planner, rrt_time: float = RRT_TIME, roomier: float = 0.05):

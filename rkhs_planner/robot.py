@@ -35,7 +35,10 @@ class BodySpheres:
     center: np.ndarray  # (M, 3) centre in the parent joint frame
     radius: np.ndarray  # (M,)
     link: tuple[str, ...]  # (M,) link (body frame) name
-    padding: float = 0.0  # how far a mesh point may lie outside the spheres (m)
+    # every sampled surface point lies at least this far inside a sphere (the radii include
+    # it); the checks subtract it again from sphere distances, for the surface between
+    # the samples (m)
+    padding: float = 0.0
 
     def __len__(self) -> int:
         return len(self.radius)

@@ -9,7 +9,9 @@ itself, its trees and its random numbers, runs compiled too, in chunks of iterat
 a time limit can stop it between chunks without changing what it finds before.
 
 Its path is a seed, not a result: the RKHS optimizer refits it in its kernel and refines it
-against the exact meshes until the certificate passes. Near a tight grasp the spheres
+against the exact meshes until the certificate passes. A relaxed model (`RELAXED_SHRINK`)
+takes a little off every radius: narrow passages (into a cage) that the covering spheres
+close open up, at the price of paths that may graze the meshes. Near a tight grasp the spheres
 (a few mm larger than the meshes) may overlap the scene where the meshes do not; within
 `RELAX` rad of the start or goal each sphere may penetrate as deep as it does there,
 fading to zero at that distance.
@@ -33,6 +35,12 @@ RANGE_SHARE = 0.2  # extension range as a share of the joint box's diagonal (OMP
 MAX_SAMPLES = 20000  # random samples before the search gives up
 CHUNK = 32  # samples per compiled call between time-limit checks (about 5 ms)
 SHORTCUTS = 200  # random shortcut attempts on the found path
+# m off every radius for the relaxed model: half the bulge the sphere fit allows the arm's
+# spheres beyond the meshes (scripts/fit_spheres.py ARM_TARGET, 20 mm), so the spheres
+# hug the meshes about as much as they overshoot them; its paths may graze the meshes,
+# which the optimizer's refinement against them and the certificate settle
+RELAXED_SHRINK = 0.01
+MIN_RADIUS = 0.01  # m: no sphere of the relaxed model is smaller (half the smallest fitted)
 
 
 @dataclass(frozen=True)
@@ -51,10 +59,13 @@ class SphereModel:
     """The compiled sampler's view of one problem: arrays for the kinematics, the spheres,
     the scene and the per-sphere penetration allowed at the ends."""
 
-    def __init__(self, problem: Problem):
+    def __init__(self, problem: Problem, shrink: float = 0.0):
+        """`shrink` (m) takes that much off every sphere's radius (to MIN_RADIUS at least):
+        0 keeps the spheres covering the meshes; see RELAXED_SHRINK."""
         robot, scene = problem.robot, problem.scene
         self.problem = problem
         sph = robot.spheres
+        radius = np.maximum(sph.radius - shrink, min(MIN_RADIUS, sph.radius.min()))
         ball_joint, ball_centre, ball_radius = robot.link_balls
         run_start, run_size = robot.sphere_runs
         a, b = robot._self_links
@@ -62,7 +73,7 @@ class SphereModel:
         R, t_local, half = scene._boxes
         self.kinematics = robot._chain
         self.fixed = np.asarray(robot.fixed_values, dtype=float)
-        self.spheres = (sph.joint.astype(np.int64), np.ascontiguousarray(sph.center), sph.radius)
+        self.spheres = (sph.joint.astype(np.int64), np.ascontiguousarray(sph.center), radius)
         self.links = (
             ball_joint.astype(np.int64),
             np.ascontiguousarray(ball_centre),
