@@ -43,3 +43,21 @@ def test_sphere_search_is_deterministic_and_stops_at_its_budget(mbm_dir):
     hard = _problem(mbm_dir, "cage", 6)  # no sphere path: the spheres close the way in
     capped = sphere_rrt_connect(hard, seed=1, max_samples=300)
     assert not capped.found and capped.samples == 300 and "300 samples" in capped.message
+
+
+def test_the_relaxed_model_opens_a_way_the_covering_spheres_close(mbm_dir):
+    """cage 6: the covering spheres close the way into the cage within the sampler's
+    budget; spheres RELAXED_SHRINK smaller find it, and the plan refined from that path
+    against the meshes is certified."""
+    from rkhs_planner import plan
+    from rkhs_planner.sphere_rrt import RELAXED_SHRINK
+
+    problem = _problem(mbm_dir, "cage", 6)
+    covering = sphere_rrt_connect(problem, seed=2, max_samples=3000)
+    relaxed = sphere_rrt_connect(
+        problem, seed=2, max_samples=3000, model=SphereModel(problem, RELAXED_SHRINK)
+    )
+    assert not covering.found and relaxed.found
+    result = plan(problem)
+    assert result.success and result.seed_kind == "sphere RRT path (relaxed)"
+    assert result.certified_clearance > 0
