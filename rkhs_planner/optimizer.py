@@ -535,6 +535,9 @@ class Planner:
                 for s, m in zip(points.sample, points.body, strict=True)
             ]
         elif options.cost == "quadrature":
+            # the arc-length weight |xi'(t)| is frozen at its current value: a deliberate
+            # approximation (its own derivative would add a term along xi' that shortens
+            # the path where it is costly, which the RKHS norm already does)
             grad_times = self.cost_times
             grads = np.zeros((run.rows.size, robot.dof))
             for k, s in enumerate(run.rows):
