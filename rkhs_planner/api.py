@@ -5,6 +5,8 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 from .errors import PlanningInputError, PlanningWarning
 from .problem import DEFAULT_REQUEST, DEFAULT_SCENE, Problem, load_request
 from .robot import DEFAULT_FINGER, load_panda
@@ -31,9 +33,36 @@ def load_problem(
             stacklevel=2,
         )
     robot = load_panda(finger)
+    scene_ = load_scene(scene)
+    goal = req.goal
+    if goal is None:  # a pose goal: the best of k collision-free IK solutions
+        goal = pose_goal_configuration(robot, scene_, req.start, req.pose_goal)
     return Problem(
-        robot, load_scene(scene), req.start, req.goal, name=req.name, time_limit=req.time_limit
+        robot,
+        scene_,
+        req.start,
+        goal,
+        name=req.name,
+        time_limit=req.time_limit,
+        pose_goal=req.pose_goal,
     )
+
+
+def pose_goal_configuration(robot, scene, start, goal) -> np.ndarray:
+    """The collision-free IK solution of a pose goal nearest the start (`ik_solutions`),
+    or PlanningInputError when there is none (an unreachable or blocked pose)."""
+    from .pose_goal import ik_solutions
+    from .validation import CollisionChecker
+
+    checker = CollisionChecker(robot, scene)
+    start = robot.check_configuration(start, "start")
+    found = ik_solutions(robot, goal, start, free=lambda q: checker.state_is_free(q)[0])
+    if not found:
+        raise PlanningInputError(
+            f"pose goal of {goal.frame} is unreachable: no collision-free IK solution "
+            "within the joint limits"
+        )
+    return found[0]
 
 
 METHODS = ("multistart", "single", "chomp", "rrtconnect")

@@ -28,6 +28,7 @@ class Request:
     name: str = ""
     time_limit: float | None = None  # allowed_planning_time (s)
     finger: float | None = None  # the start state's panda_finger_joint1 (m), if given
+    pose_goal: object = None  # a pose_goal.PoseGoal where the goal is a pose (goal is None)
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,7 @@ class Problem:
     goal: np.ndarray
     name: str = ""
     time_limit: float | None = None  # s of wall time a plan may take (None: no limit)
+    pose_goal: object = None  # the pose_goal.PoseGoal that `goal` was solved for, if any
 
     def __post_init__(self):
         object.__setattr__(self, "start", self.robot.check_configuration(self.start, "start"))
@@ -108,14 +110,22 @@ def parse_request(spec, robot: Robot, name: str = "") -> Request:
     if not isinstance(goals, list) or not goals or not isinstance(goals[0], dict):
         raise PlanningInputError("request lacks goal_constraints with joint_constraints")
     constraints = goals[0].get("joint_constraints")
-    if not isinstance(constraints, list) or not constraints:
-        raise PlanningInputError("request goal_constraints[0] has no joint_constraints")
-    try:
-        names = [c["joint_name"] for c in constraints]
-        values = [c["position"] for c in constraints]
-    except (KeyError, TypeError) as exc:
-        raise PlanningInputError("each joint constraint needs joint_name and position") from exc
-    goal = _joint_values(names, values, "goal_constraints", robot, True)
+    pose_goal = None
+    if not constraints and goals[0].get("position_constraints"):
+        from .pose_goal import parse_pose_goal
+
+        goal, pose_goal = None, parse_pose_goal(goals[0], robot)
+    elif not isinstance(constraints, list) or not constraints:
+        raise PlanningInputError(
+            "request goal_constraints[0] has neither joint_constraints nor a pose goal"
+        )
+    else:
+        try:
+            names = [c["joint_name"] for c in constraints]
+            values = [c["position"] for c in constraints]
+        except (KeyError, TypeError) as exc:
+            raise PlanningInputError("each joint constraint needs joint_name and position") from exc
+        goal = _joint_values(names, values, "goal_constraints", robot, True)
     limit = spec.get("allowed_planning_time")
     finger = fingers.get(FINGER_JOINTS[0], fingers.get(FINGER_JOINTS[1]))
     if len(set(fingers.values())) > 1:
@@ -123,7 +133,8 @@ def parse_request(spec, robot: Robot, name: str = "") -> Request:
         raise PlanningInputError(
             f"start_state: the fingers differ ({values}); the planner holds both at one opening"
         )
-    return Request(start, goal, name, None if limit is None else _time_limit(limit), finger)
+    limit = None if limit is None else _time_limit(limit)
+    return Request(start, goal, name, limit, finger, pose_goal)
 
 
 def load_request(path: str | Path, robot: Robot) -> Request:

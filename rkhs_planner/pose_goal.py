@@ -1,0 +1,160 @@
+"""Pose goals: MoveIt position and orientation constraints, met by inverse kinematics.
+
+A request whose `goal_constraints[0]` holds `position_constraints` and
+`orientation_constraints` (MoveIt's message layout) asks for a link's pose, not a joint
+configuration. `parse_pose_goal` reads it; `ik_solutions` finds several configurations that
+meet it (pinocchio, damped least squares from diverse seeds), each within the joint limits
+and free of collision at the problem's finger opening; the planner then plans to the best
+of them (the closest to the start), "best of k IK solutions".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import PlanningInputError
+from .robot import Robot
+
+POSITION_TOL = 2e-4  # m: IK solutions meet the target this closely (the goal's test: 1 mm)
+ROTATION_TOL = 2e-3  # rad: and this (the goal's test: 0.01 rad)
+IK_SEEDS = 32  # seeds tried (the start first, then uniform within the limits)
+IK_SOLUTIONS = 8  # distinct collision-free solutions kept
+IK_ITERATIONS = 200
+IK_DAMPING = 1e-4  # of the damped least-squares step
+IK_STEP = 0.2  # rad: largest joint change of one step
+
+
+@dataclass(frozen=True)
+class PoseGoal:
+    """A point fixed to `frame` (its `offset` in the frame) to be at `position`, the frame
+    oriented as `rotation` within the absolute `axis_tolerance` about x, y, z (rad)."""
+
+    frame: str
+    position: np.ndarray
+    rotation: np.ndarray
+    offset: np.ndarray
+    position_tolerance: float  # m: the constraint region's radius (or half its box diagonal)
+    axis_tolerance: np.ndarray
+
+    def error(self, robot: Robot, q: np.ndarray) -> tuple[float, float]:
+        """Position error (m) and largest axis error (rad) of configuration q."""
+        M = frame_pose(robot, q, self.frame)
+        position = M.act(self.offset)
+        rotation = np.abs(pin.log3(self.rotation.T @ M.rotation))
+        return float(np.linalg.norm(position - self.position)), float(rotation.max())
+
+    def met_by(self, robot: Robot, q: np.ndarray) -> bool:
+        p, r = self.error(robot, q)
+        return p <= min(self.position_tolerance, 1e-3) and r <= min(
+            float(self.axis_tolerance.min()), 0.01
+        )
+
+
+def frame_pose(robot: Robot, q: np.ndarray, frame: str) -> pin.SE3:
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.full_configuration(q))
+    return data.oMf[robot.model.getFrameId(frame)]
+
+
+def _xyz(value, what: str, n: int = 3) -> np.ndarray:
+    from .scene import _vector
+
+    names = ("x", "y", "z", "w")[:n]
+    return _vector(value, names, what)
+
+
+def parse_pose_goal(goal: dict, robot: Robot) -> PoseGoal:
+    """The pose goal of a MoveIt goal constraint (its first position and orientation
+    constraint); PlanningInputError with the reason for anything malformed."""
+    from .scene import quaternion_matrix
+
+    try:
+        pc = goal["position_constraints"][0]
+        oc = goal["orientation_constraints"][0]
+    except (KeyError, IndexError, TypeError) as exc:
+        raise PlanningInputError(
+            "a pose goal needs position_constraints and orientation_constraints"
+        ) from exc
+    frame = pc.get("link_name")
+    if not isinstance(frame, str) or not robot.model.existFrame(frame):
+        raise PlanningInputError(f"pose goal: no link or frame {frame!r} in the model")
+    if oc.get("link_name", frame) != frame:
+        raise PlanningInputError("pose goal: position and orientation name different links")
+    offset = _xyz(pc.get("target_point_offset", [0, 0, 0]), "target_point_offset")
+    region = pc.get("constraint_region") or {}
+    try:
+        pose = region["primitive_poses"][0]
+        prim = (region.get("primitives") or [{"type": "sphere", "dimensions": [1e-3]}])[0]
+    except (KeyError, IndexError, TypeError) as exc:
+        raise PlanningInputError("pose goal: constraint_region needs primitive_poses") from exc
+    position = _xyz(pose.get("position"), "constraint_region position")
+    dims = np.asarray(prim.get("dimensions", []), dtype=float)
+    if dims.size == 0 or not np.all(np.isfinite(dims)) or np.any(dims <= 0):
+        raise PlanningInputError(f"pose goal: constraint_region dimensions {dims.tolist()}")
+    kind = str(prim.get("type", "sphere")).lower()
+    tolerance = float(dims[0]) if kind == "sphere" else float(0.5 * np.linalg.norm(dims))
+    rotation = quaternion_matrix(_xyz(oc.get("orientation"), "orientation", 4), "orientation")
+    tol = []
+    for axis in "xyz":
+        value = oc.get(f"absolute_{axis}_axis_tolerance", 0.01)
+        if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0:
+            raise PlanningInputError(
+                f"pose goal: absolute_{axis}_axis_tolerance must be >= 0, got {value!r}"
+            )
+        tol.append(float(value))
+    return PoseGoal(frame, position, rotation, offset, tolerance, np.array(tol))
+
+
+def ik_solutions(
+    robot: Robot,
+    goal: PoseGoal,
+    start: np.ndarray,
+    free=None,
+    n_solutions: int = IK_SOLUTIONS,
+    n_seeds: int = IK_SEEDS,
+    rng_seed: int = 0,
+) -> list[np.ndarray]:
+    """Up to `n_solutions` distinct configurations that meet the goal within POSITION_TOL
+    and ROTATION_TOL, inside the joint limits and, when `free(q)` is given, free of
+    collision; from the start, then seeds drawn uniformly within the limits. Ordered by
+    joint-space distance from the start. Deterministic for a given `rng_seed`."""
+    rng = np.random.default_rng(rng_seed)
+    seeds = [np.asarray(start, float)]
+    seeds += list(rng.uniform(robot.lower, robot.upper, (n_seeds - 1, robot.dof)))
+    found: list[np.ndarray] = []
+    for q0 in seeds:
+        q = _solve(robot, goal, q0)
+        if q is None or (free is not None and not free(q)):
+            continue
+        if all(np.abs(q - other).max() > 1e-3 for other in found):
+            found.append(q)
+        if len(found) >= n_solutions:
+            break
+    return sorted(found, key=lambda q: float(np.linalg.norm(q - start)))
+
+
+def _solve(robot: Robot, goal: PoseGoal, q0: np.ndarray) -> np.ndarray | None:
+    """Damped least squares on the frame's 6-D error (log of the pose error, the offset
+    point's position), steps of at most IK_STEP, clipped to the joint limits."""
+    model, data = robot.model, robot.model.createData()
+    fid = model.getFrameId(goal.frame)
+    target = pin.SE3(goal.rotation, goal.position - goal.rotation @ goal.offset)
+    q = np.clip(q0, robot.lower, robot.upper)
+    for _ in range(IK_ITERATIONS):
+        qf = robot.full_configuration(q)
+        pin.framesForwardKinematics(model, data, qf)
+        err = pin.log6(data.oMf[fid].actInv(target)).vector
+        if (
+            np.linalg.norm(err[:3]) < 0.2 * POSITION_TOL
+            and np.abs(err[3:]).max() < 0.2 * ROTATION_TOL
+        ):
+            break
+        J = pin.computeFrameJacobian(model, data, qf, fid, pin.LOCAL)[:, : robot.dof]
+        step = J.T @ np.linalg.solve(J @ J.T + IK_DAMPING * np.eye(6), err)
+        step *= min(1.0, IK_STEP / max(np.abs(step).max(), 1e-12))
+        q = np.clip(q + step, robot.lower, robot.upper)
+    p, r = goal.error(robot, q)
+    return q if p <= POSITION_TOL and r <= ROTATION_TOL else None

@@ -1,0 +1,81 @@
+"""Pose goals in MoveIt's layout: met within 1 mm and 0.01 rad by the planned motion's
+last configuration (checked by forward kinematics here), and bad ones refused."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+
+from rkhs_planner import PlanningInputError, load_problem, plan
+from rkhs_planner.problem import DEFAULT_REQUEST, DEFAULT_SCENE, SCENES_DIR
+
+REQUEST = SCENES_DIR / "countertop" / "request02.yaml"
+
+
+def _pose_request(tmp_path, position, quaternion, link="panda_hand", tol=0.01, radius=0.001):
+    spec = yaml.safe_load(REQUEST.read_text())
+    region = {
+        "primitives": [{"type": "sphere", "dimensions": [radius]}],
+        "primitive_poses": [
+            {"position": [float(x) for x in position], "orientation": [0, 0, 0, 1]}
+        ],
+    }
+    orientation = {"link_name": link, "orientation": [float(x) for x in quaternion]}
+    orientation.update({f"absolute_{a}_axis_tolerance": tol for a in "xyz"})
+    spec["goal_constraints"] = [
+        {
+            "position_constraints": [
+                {"link_name": link, "target_point_offset": [0, 0, 0], "constraint_region": region}
+            ],
+            "orientation_constraints": [orientation],
+        }
+    ]
+    path = tmp_path / "pose.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+def _hand(problem, q):
+    data = problem.robot.model.createData()
+    pin.framesForwardKinematics(problem.robot.model, data, problem.robot.full_configuration(q))
+    return data.oMf[problem.robot.model.getFrameId("panda_hand")]
+
+
+def _reachable(tmp_path, **changes):
+    joint_goal = load_problem(DEFAULT_SCENE, REQUEST)
+    M = _hand(joint_goal, joint_goal.goal)
+    return _pose_request(tmp_path, M.translation, pin.Quaternion(M.rotation).coeffs(), **changes), M
+
+
+def test_a_pose_goal_on_the_countertop_is_reached_within_tolerance(tmp_path):
+    path, M = _reachable(tmp_path)
+    problem = load_problem(DEFAULT_SCENE, path)
+    assert problem.pose_goal is not None
+    result = plan(problem)
+    assert result.success and result.certified_clearance > 0
+    end = _hand(problem, result.path()[1][-1])
+    assert np.linalg.norm(end.translation - M.translation) <= 1e-3
+    assert np.abs(pin.log3(M.rotation.T @ end.rotation)).max() <= 0.01
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"link": "panda_wrist"}, "no link or frame 'panda_wrist'"),
+        ({"tol": -0.1}, "absolute_x_axis_tolerance must be >= 0"),
+        ({"radius": 0.0}, "constraint_region dimensions"),
+    ],
+)
+def test_bad_pose_requests_are_refused_with_the_reason(tmp_path, changes, message):
+    path, _ = _reachable(tmp_path, **changes)
+    with pytest.raises(PlanningInputError, match=message):
+        load_problem(DEFAULT_SCENE, path)
+
+
+def test_a_zero_quaternion_and_an_unreachable_pose_are_refused(tmp_path):
+    with pytest.raises(PlanningInputError, match="zero quaternion"):
+        load_problem(DEFAULT_SCENE, _pose_request(tmp_path, (0.5, 0, 0.5), (0, 0, 0, 0)))
+    far = _pose_request(tmp_path, (3.0, 0.0, 0.5), (0, 0, 0, 1))  # 3 m away: out of reach
+    with pytest.raises(PlanningInputError, match="unreachable"):
+        load_problem(DEFAULT_SCENE, far)
+    assert load_problem(DEFAULT_SCENE, DEFAULT_REQUEST).pose_goal is None  # joint goals stay
