@@ -94,6 +94,25 @@ def _solve(name: str, problem, settings: dict):
     return result, seeds, kind, clearance
 
 
+def as_pose_goal(problem, frame: str = "panda_hand"):
+    """The problem with its joint goal turned into that configuration's `frame` pose
+    (1 mm, 0.01 rad), solved again by IK as a pose request is (`api.pose_goal_configuration`),
+    as cuRobo benchmarks MotionBenchMaker; and the IK's time, which counts as planning."""
+    import time
+    from dataclasses import replace
+
+    from .api import pose_goal_configuration
+    from .pose_goal import PoseGoal, frame_pose
+
+    M = frame_pose(problem.robot, problem.goal, frame)
+    goal = PoseGoal(
+        frame, M.translation.copy(), M.rotation.copy(), np.zeros(3), 1e-3, np.full(3, 0.01)
+    )
+    t0 = time.perf_counter()
+    q = pose_goal_configuration(problem.robot, problem.scene, problem.start, goal)
+    return replace(problem, goal=q, pose_goal=goal), time.perf_counter() - t0
+
+
 @cache
 def warm_up(finger: float = DEFAULT_FINGER) -> None:
     """Run each planner once on the default counter-top problem, once per process and
@@ -122,7 +141,11 @@ def run_task(task: tuple) -> Record:
     problem_name = Path(request).stem
     try:
         problem = load_problem(scene, request, finger=finger)
+        ik_time = 0.0
+        if settings.get("pose_goals"):
+            problem, ik_time = as_pose_goal(problem)
         result, seeds, kind, clearance = _solve(name, problem, settings)
+        result.planning_time += ik_time
     except PlanningInputError as exc:
         return Record(klass, problem_name, name, "rejected", str(exc))
     if settings.get("save_dir") and hasattr(result, "save_json"):

@@ -20,8 +20,8 @@ from .robot import Robot
 
 POSITION_TOL = 2e-4  # m: IK solutions meet the target this closely (the goal's test: 1 mm)
 ROTATION_TOL = 2e-3  # rad: and this (the goal's test: 0.01 rad)
-IK_SEEDS = 32  # seeds tried (the start first, then uniform within the limits)
-IK_SOLUTIONS = 8  # distinct collision-free solutions kept
+IK_SEEDS = 16  # seeds tried (the start first, then uniform within the limits)
+IK_SOLUTIONS = 4  # distinct collision-free solutions kept: the nearest is planned to
 IK_ITERATIONS = 200
 IK_DAMPING = 1e-4  # of the damped least-squares step
 IK_STEP = 0.2  # rad: largest joint change of one step

@@ -50,6 +50,11 @@ def main(argv: list[str] | None = None) -> int:
         help="RRT-Connect's time limit, as a planner and as rkhs's last-resort seed (s)",
     )
     p.add_argument("--save", type=Path, default=None, help="write every trajectory here")
+    p.add_argument(
+        "--pose-goals",
+        action="store_true",
+        help="turn each joint goal into its panda_hand pose and plan to that (IK time counts)",
+    )
     args = p.parse_args(argv)
     planners = [x.strip() for x in args.planners.split(",") if x.strip()]
     try:
@@ -69,6 +74,8 @@ def main(argv: list[str] | None = None) -> int:
     settings = {"time_limit": args.time_limit, "rrt_time": args.rrt_time}
     if args.save is not None:
         settings["save_dir"] = str(args.save)
+    if args.pose_goals:
+        settings["pose_goals"] = True
     tasks = [
         (klass, str(scene), str(request), name, args.finger, settings)
         for klass, scene, request in problems
