@@ -143,7 +143,8 @@ def _solve(robot: Robot, goal: PoseGoal, q0: np.ndarray) -> np.ndarray | None:
     fid = model.getFrameId(goal.frame)
     target = pin.SE3(goal.rotation, goal.position - goal.rotation @ goal.offset)
     q = np.clip(q0, robot.lower, robot.upper)
-    for _ in range(IK_ITERATIONS):
+    norms: list[float] = []
+    for k in range(IK_ITERATIONS):
         qf = robot.full_configuration(q)
         pin.framesForwardKinematics(model, data, qf)
         err = pin.log6(data.oMf[fid].actInv(target)).vector
@@ -152,6 +153,9 @@ def _solve(robot: Robot, goal: PoseGoal, q0: np.ndarray) -> np.ndarray | None:
             and np.abs(err[3:]).max() < 0.2 * ROTATION_TOL
         ):
             break
+        norms.append(float(np.linalg.norm(err)))
+        if k >= 30 and norms[-1] > 0.99 * norms[-11]:  # stalled (held at a limit): give up
+            return None
         J = pin.computeFrameJacobian(model, data, qf, fid, pin.LOCAL)[:, : robot.dof]
         step = J.T @ np.linalg.solve(J @ J.T + IK_DAMPING * np.eye(6), err)
         step *= min(1.0, IK_STEP / max(np.abs(step).max(), 1e-12))
