@@ -119,20 +119,11 @@ def ik_solutions(
 ) -> list[np.ndarray]:
     """Up to `n_solutions` distinct configurations that meet the goal within POSITION_TOL
     and ROTATION_TOL, inside the joint limits and, when `free(q)` is given, free of
-    collision; from the start, then seeds about it, then seeds drawn uniformly within the
-    limits. Ordered by
+    collision; from the start, then seeds drawn uniformly within the limits. Ordered by
     joint-space distance from the start. Deterministic for a given `rng_seed`."""
     rng = np.random.default_rng(rng_seed)
-    start = np.asarray(start, float)
-    # about the start first, ever wider (a reach into a shelf keeps the start's elbow),
-    # then anywhere within the limits
-    near = n_seeds // 2
-    spread = np.linspace(0.2, 1.5, max(near - 1, 1))[:, None]
-    seeds = [
-        start,
-        *np.clip(start + spread * rng.normal(size=(near - 1, robot.dof)), robot.lower, robot.upper),
-    ]
-    seeds += list(rng.uniform(robot.lower, robot.upper, (n_seeds - len(seeds), robot.dof)))
+    seeds = [np.asarray(start, float)]
+    seeds += list(rng.uniform(robot.lower, robot.upper, (n_seeds - 1, robot.dof)))
     found: list[np.ndarray] = []
     for q0 in seeds:
         q = _solve(robot, goal, q0)
