@@ -285,6 +285,9 @@ def _run(args: argparse.Namespace) -> int:
     except OSError as exc:
         print(f"rkhs-plan: error: cannot write output: {exc}", file=sys.stderr)
         return 2
+    except ImportError as exc:  # --plots without matplotlib (the `plot` extra)
+        print(f"rkhs-plan: error: {exc}", file=sys.stderr)
+        return 2
     print(f"trajectory: {out}" + ("" if result.success else " (failed plan)"))
     if args.html is not None:
         print(f"playback: {args.html}")
