@@ -56,7 +56,9 @@ def pose_goal_configuration(robot, scene, start, goal) -> np.ndarray:
 
     checker = CollisionChecker(robot, scene)
     start = robot.check_configuration(start, "start")
-    found = ik_solutions(robot, goal, start, free=lambda q: checker.state_is_free(q)[0])
+    found = ik_solutions(
+        robot, goal, start, free=lambda q: checker.state_is_free(q)[0], scene=scene
+    )
     if not found:
         raise PlanningInputError(
             f"pose goal of {goal.frame} is unreachable: no collision-free IK solution "

@@ -25,6 +25,9 @@ IK_SOLUTIONS = 4  # distinct collision-free solutions kept: the nearest is plann
 IK_ITERATIONS = 200
 IK_DAMPING = 1e-4  # of the damped least-squares step
 IK_STEP = 0.2  # rad: largest joint change of one step
+REPAIR_STEPS = 60  # null-space steps that try to move a colliding solution clear
+REPAIR_MARGIN = 0.01  # m: the body spheres are pushed this far off the scene
+REPAIR_STEP = 0.05  # rad: largest joint change of one repair step
 
 
 @dataclass(frozen=True)
@@ -116,17 +119,22 @@ def ik_solutions(
     n_solutions: int = IK_SOLUTIONS,
     n_seeds: int = IK_SEEDS,
     rng_seed: int = 0,
+    scene=None,
 ) -> list[np.ndarray]:
     """Up to `n_solutions` distinct configurations that meet the goal within POSITION_TOL
     and ROTATION_TOL, inside the joint limits and, when `free(q)` is given, free of
     collision; from the start, then seeds drawn uniformly within the limits. Ordered by
-    joint-space distance from the start. Deterministic for a given `rng_seed`."""
+    joint-space distance from the start. With `scene`, a solution that collides first
+    slides along the arm's self-motion (the Jacobian's null space) away from the scene
+    (`_repaired`). Deterministic for a given `rng_seed`."""
     rng = np.random.default_rng(rng_seed)
     seeds = [np.asarray(start, float)]
     seeds += list(rng.uniform(robot.lower, robot.upper, (n_seeds - 1, robot.dof)))
     found: list[np.ndarray] = []
     for q0 in seeds:
         q = _solve(robot, goal, q0)
+        if q is not None and free is not None and not free(q) and scene is not None:
+            q = _repaired(robot, goal, q, scene, free)  # slide along the pose's self-motion
         if q is None or (free is not None and not free(q)):
             continue
         if all(np.abs(q - other).max() > 1e-3 for other in found):
@@ -162,3 +170,32 @@ def _solve(robot: Robot, goal: PoseGoal, q0: np.ndarray) -> np.ndarray | None:
         q = np.clip(q + step, robot.lower, robot.upper)
     p, r = goal.error(robot, q)
     return q if p <= POSITION_TOL and r <= ROTATION_TOL else None
+
+
+def _repaired(robot: Robot, goal: PoseGoal, q: np.ndarray, scene, free) -> np.ndarray | None:
+    """Move a pose-meeting configuration along the null space of the frame's Jacobian (the
+    7-DOF arm's self-motion, which keeps the pose) down the gradient of how deep its body
+    spheres are within REPAIR_MARGIN of the scene, re-solving the pose after each step; the
+    first configuration that `free` (the exact meshes) accepts, else None."""
+    model, data = robot.model, robot.model.createData()
+    scratch = robot.create_data()
+    fid = model.getFrameId(goal.frame)
+    spheres = robot.spheres
+    for _ in range(REPAIR_STEPS):
+        C = robot.sphere_centers(q[None])[0]
+        d, grad, _ = scene.sphere_distances(C, spheres.radius, gradient_below=REPAIR_MARGIN)
+        close = np.flatnonzero(d < REPAIR_MARGIN)
+        if not close.size or free(q):
+            return q if free(q) else None
+        J = robot.sphere_jacobians(q, close, scratch)  # (k, 3, dof)
+        weight = (REPAIR_MARGIN - d[close])[:, None]
+        g = -np.einsum("ki,kij->j", weight * grad[close], J)  # descent of the penetration
+        qf = robot.full_configuration(q)
+        Jf = pin.computeFrameJacobian(model, data, qf, fid, pin.LOCAL)[:, : robot.dof]
+        N = np.eye(robot.dof) - np.linalg.pinv(Jf) @ Jf
+        step = -N @ g
+        step *= REPAIR_STEP / max(np.abs(step).max(), 1e-12)
+        q = _solve(robot, goal, np.clip(q + step, robot.lower, robot.upper))
+        if q is None:
+            return None
+    return None
