@@ -162,19 +162,23 @@ class _Bounds:
             if level[p] == 0:
                 value[p] = max(value[p], checker._hull_distance(p))
                 level[p] = 1
-            else:  # exact; the max only guards against rounding below the hull's bound
-                value[p] = max(value[p], checker._mesh_distance(p))
-                level[p] = 2
-            self.queries += 1
+                self.queries += 1
+            else:
+                self._measure(state, p)
 
     def exact(self, state: int, pair: int) -> None:
         """The mesh distance of one pair at `state`, skipping the hull's bound."""
         if self.level[state][pair] < 2:
             self.checker.place(self.Q[state])
-            d = self.checker._mesh_distance(pair)
-            self.value[state][pair] = max(self.value[state][pair], d)
-            self.level[state][pair] = 2
-            self.queries += 1
+            self._measure(state, pair)
+
+    def _measure(self, state: int, pair: int) -> None:
+        """The exact mesh distance where the last `place` put the robot (the max only
+        guards against rounding below a bound already held)."""
+        value = self.value[state]
+        value[pair] = max(value[pair], self.checker._mesh_distance(pair))
+        self.level[state][pair] = 2
+        self.queries += 1
 
     def collides(self, state: int, pair: int) -> bool:
         self.checker.place(self.Q[state])
@@ -233,7 +237,7 @@ def certify(
                 mine = (scene[pairs] == kind) & (c > TOLERANCE)
                 if mine.any():
                     leaves[kind] = min(leaves[kind], float(c[mine].min()))
-        pairs = pairs[c <= TOLERANCE]
+        pairs, m = pairs[c <= TOLERANCE], m[c <= TOLERANCE]
         if not pairs.size:
             continue
         if depth >= MAX_DEPTH or splits >= MAX_SPLITS:
@@ -243,7 +247,6 @@ def certify(
                 ta,
                 int(pairs[0]),
             )
-        m = np.abs(store.Q[b] - store.Q[a]) @ W[pairs].T
         mid = store.add(0.5 * (store.Q[a] + store.Q[b]), near=float(m.max()))
         tm = 0.5 * (ta + tb)
         splits += 1
@@ -256,9 +259,10 @@ def certify(
                 )
         stack.append((mid, b, tm, tb, pairs, depth + 1))
         stack.append((a, mid, ta, tm, pairs, depth + 1))
-    late = deadline is not None and time.perf_counter() > deadline
-    c = 0.5 * (store.grid_value[:-1] + store.grid_value[1:] - move) if late else None
-    c = _tightened(store, move) if c is None else c
+    if deadline is not None and time.perf_counter() > deadline:
+        c = 0.5 * (store.grid_value[:-1] + store.grid_value[1:] - move)
+    else:
+        c = _tightened(store, move)
     out = []
     for kind in (True, False):
         cols = scene if kind else ~scene

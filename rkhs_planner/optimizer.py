@@ -27,7 +27,7 @@ from .kernels import (
     WaypointMetric,
     correlation,
 )
-from .problem import Problem
+from .problem import Problem, time_limit_seconds
 from .result import PlanResult
 from .trajectory import KernelTrajectory, waypoint_smoothness
 from .validation import CollisionChecker, ValidationReport
@@ -606,10 +606,7 @@ def plan(
 
 def deadline_after(t0: float, *limits: float | None) -> float | None:
     """The time.perf_counter() value `min(limits)` seconds after t0 (None without limits)."""
-    given = [x for x in limits if x is not None]
-    for x in given:
-        if isinstance(x, bool) or not (np.isfinite(x) and x > 0):
-            raise PlanningInputError(f"impossible time limit {x!r} (need a positive time)")
+    given = [time_limit_seconds(x) for x in limits if x is not None]
     return t0 + min(given) if given else None
 
 

@@ -47,10 +47,10 @@ class Problem:
         object.__setattr__(self, "start", self.robot.check_configuration(self.start, "start"))
         object.__setattr__(self, "goal", self.robot.check_configuration(self.goal, "goal"))
         if self.time_limit is not None:
-            object.__setattr__(self, "time_limit", _time_limit(self.time_limit))
+            object.__setattr__(self, "time_limit", time_limit_seconds(self.time_limit))
 
 
-def _time_limit(value) -> float:
+def time_limit_seconds(value) -> float:
     """A positive, finite number of seconds, or PlanningInputError."""
     if isinstance(value, bool):
         raise PlanningInputError(f"time limit must be a number of seconds, got {value!r}")
@@ -133,7 +133,7 @@ def parse_request(spec, robot: Robot, name: str = "") -> Request:
         raise PlanningInputError(
             f"start_state: the fingers differ ({values}); the planner holds both at one opening"
         )
-    limit = None if limit is None else _time_limit(limit)
+    limit = None if limit is None else time_limit_seconds(limit)
     return Request(start, goal, name, limit, finger, pose_goal)
 
 

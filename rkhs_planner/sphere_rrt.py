@@ -209,9 +209,11 @@ def _sphere_depths(
 
 
 @njit(cache=True)
-def _work(iq, sr, br, fixed, qs):
-    """Scratch for one state check: full configuration, joint placements, sphere and
-    link-ball centres, and which links' sphere centres are computed."""
+def _work(*args):
+    """Scratch for one state check, sized from `SphereModel.args`: full configuration,
+    joint placements, sphere and link-ball centres, and which links' sphere centres are
+    computed."""
+    iq, fixed, sr, br, qs = args[0], args[6], args[9], args[12], args[25]
     nj = iq.size
     return (
         np.empty(qs.size + fixed.size),
@@ -225,8 +227,7 @@ def _work(iq, sr, br, fixed, qs):
 
 @njit(cache=True)
 def _state_free(q, *args):
-    iq, fixed, sr, br = args[0], args[6], args[9], args[12]
-    return _free(q, _work(iq, sr, br, fixed, args[25]), *args)
+    return _free(q, _work(*args), *args)
 
 
 @njit(cache=True)
@@ -287,8 +288,7 @@ def _centres(Rj, pj, sj, sc, start, count, C, have, k):
 
 @njit(cache=True)
 def _edge_free(qa, qb, *args):
-    iq, fixed, sr, br = args[0], args[6], args[9], args[12]
-    return _edge(qa, qb, _work(iq, sr, br, fixed, args[25]), *args)
+    return _edge(qa, qb, _work(*args), *args)
 
 
 @njit(cache=True)
@@ -357,7 +357,7 @@ def _search(trees, parents, sizes, link, turn, samples, step, lower, upper, *arg
     holds whose it is). True once they connect, link[0] and link[1] the joined nodes of
     the start and goal tree."""
     dof = lower.size
-    work = _work(args[0], args[9], args[12], args[6], args[25])
+    work = _work(*args)
     for _ in range(samples):
         a = turn[0]
         b = 1 - a
@@ -383,7 +383,7 @@ def _shortcut(path, attempts, *args):
     (each vertex to the farthest it sees), then `attempts` random pairs."""
     pts = path.copy()
     n = pts.shape[0]
-    work = _work(args[0], args[9], args[12], args[6], args[25])
+    work = _work(*args)
     i = 0
     while i < n - 2:
         for j in range(n - 1, i + 1, -1):

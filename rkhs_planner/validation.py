@@ -92,10 +92,8 @@ class CollisionChecker:
         self._hull_request = coal.DistanceRequest()
         self._hull_request.enable_signed_distance = True
         self._hull_result = coal.DistanceResult()
-        self._distance_request, self._distance_result = (
-            coal.DistanceRequest(),
-            coal.DistanceResult(),
-        )
+        self._distance_request = coal.DistanceRequest()
+        self._distance_result = coal.DistanceResult()
         self._collision_request = coal.CollisionRequest()
         self._collision_result = coal.CollisionResult()
         self._prepare_bounds()
@@ -166,21 +164,19 @@ class CollisionChecker:
         M = self.geometry_data.oMg[g]
         return coal.Transform3s(M.rotation, M.translation)
 
+    def _placed(self, pair: int, hulls: bool = False) -> tuple:
+        """(shape, transform) of both sides of a pair where the last `place` put the robot;
+        robot meshes as their convex hulls when `hulls`."""
+        a, b = int(self.pair_a[pair]), int(self.pair_b[pair])
+        shape_a = self._hull(a) if hulls else self._shapes[a]
+        shape_b = self._hull(b) if hulls and b < self.n_robot else self._shapes[b]
+        return shape_a, self._transform(a), shape_b, self._transform(b)
+
     def _mesh_distance(self, pair: int) -> float:
         """Exact mesh distance of one pair where the last `place` put the robot."""
-        a, b = int(self.pair_a[pair]), int(self.pair_b[pair])
         result = self._distance_result
         result.clear()
-        return float(
-            coal.distance(
-                self._shapes[a],
-                self._transform(a),
-                self._shapes[b],
-                self._transform(b),
-                self._distance_request,
-                result,
-            )
-        )
+        return float(coal.distance(*self._placed(pair), self._distance_request, result))
 
     def _hull(self, g: int):
         """A convex stand-in for robot geometry g (`Robot.hulls`; a primitive as is): unlike
@@ -209,27 +205,15 @@ class CollisionChecker:
 
     def _hull_query(self, pair: int):
         """coal's signed distance between the pair's convex stand-ins, and its result."""
-        a, b = int(self.pair_a[pair]), int(self.pair_b[pair])
-        shape_b = self._hull(b) if b < self.n_robot else self._shapes[b]
         result = self._hull_result
         result.clear()
-        ta, tb = self._transform(a), self._transform(b)
-        d = coal.distance(self._hull(a), ta, shape_b, tb, self._hull_request, result)
-        return d, result
+        return coal.distance(*self._placed(pair, hulls=True), self._hull_request, result), result
 
     def pair_collides(self, pair: int) -> bool:
         """Exact collision test of one pair where the last `place` put the robot."""
-        a, b = int(self.pair_a[pair]), int(self.pair_b[pair])
         result = self._collision_result
         result.clear()
-        coal.collide(
-            self._shapes[a],
-            self._transform(a),
-            self._shapes[b],
-            self._transform(b),
-            self._collision_request,
-            result,
-        )
+        coal.collide(*self._placed(pair), self._collision_request, result)
         return result.isCollision()
 
     def state_is_free(self, q: np.ndarray) -> tuple[bool, str]:
