@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 import warnings
 from pathlib import Path
 
@@ -81,6 +82,7 @@ def plan(
     callback=None,
     rrt_time: float | None = None,
     warm_start=None,
+    refine=None,
 ):
     """Plan problem.start -> problem.goal; every method returns a PlanResult whose success
     means the motion as written passed the dense check and the continuous certificate.
@@ -96,7 +98,33 @@ def plan(
     `options` are the PlannerOptions of the RKHS methods. `time_limit` (s; and the
     request's allowed_planning_time, whichever is shorter) cuts any method short.
     `warm_start` (a previous PlanResult or its trajectory, same start and goal) replans
-    from it after the scene changed: the multi-start tries it first."""
+    from it after the scene changed: the multi-start tries it first.
+
+    `refine` (RefineOptions, True or False) shortens a certified plan's motion time
+    (`refine.shorten`) within the same time limit: on by default for "multistart", off for
+    the paper's single run and the baselines unless asked for."""
+    from .optimizer import deadline_after
+    from .refine import RefineOptions, shorten
+
+    t0 = time.perf_counter()
+    result = _dispatch(problem, options, method, multistart, time_limit, seed, callback,
+                       rrt_time, warm_start)  # fmt: skip
+    if refine is None:
+        refine = method == "multistart"
+    if not isinstance(refine, bool | RefineOptions):
+        raise PlanningInputError(f"refine must be RefineOptions, True or False, got {refine!r}")
+    unchanged_warm_start = result.seed_kind == "warm start" and result.nit == 0
+    if refine is False or not result.success or unchanged_warm_start:
+        return result  # (a warm start accepted as it was is the plan refined before)
+    refine = RefineOptions() if refine is True else refine
+    return shorten(
+        problem, result, refine, deadline=deadline_after(t0, time_limit, problem.time_limit)
+    )
+
+
+def _dispatch(
+    problem, options, method, multistart, time_limit, seed, callback, rrt_time, warm_start
+):
     from . import optimizer
     from .multistart import RRT_TIME, last_resort_seeds, plan_multistart
 

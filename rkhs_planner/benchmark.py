@@ -50,6 +50,8 @@ class Record:
     min_clearance_m: float = float("nan")
     certified_clearance_m: float = float("nan")  # lower bound over the continuous motion
     time_limit_s: float = float("inf")  # the limit the plan ran under (inf: none)
+    refine_time_s: float = 0.0  # of planning_time_s, spent by `refine.shorten`
+    refine_factor: float = float("nan")  # the deformation's scale it kept (1: unchanged)
 
 
 TUNING_CLASSES = ("bookshelf_small", "bookshelf_tall", "box", "table_pick", "table_under_pick")
@@ -88,6 +90,7 @@ def _solve(name: str, problem, settings: dict):
         method=method,
         time_limit=settings.get("time_limit"),
         rrt_time=settings.get("rrt_time", RRT_TIME),
+        refine=settings.get("refine"),
     )
     seeds, kind = (result.seeds_tried, result.seed_kind) if name == "rkhs" else (1, "")
     clearance = result.validation.min_clearance if result.validation else float("nan")
@@ -167,26 +170,32 @@ def run_task(task: tuple) -> Record:
         certified_clearance_m=result.certified_clearance,
         time_limit_s=min(limits) if limits else float("inf"),
     )
+    record["refine_time_s"] = result.timings.get("refine", 0.0)
     if result.success:
+        try:
+            result = _timing(problem, result, record)
+        except (RuntimeError, ValueError) as exc:  # a failed timing is recorded, not fatal
+            record["reason"] = f"time parameterization failed: {exc}"
+        if result.refinement is not None:
+            record["refine_factor"] = result.refinement.factor
         traj = result.trajectory
         Q = traj(np.linspace(0.0, 1.0, 1000))
         record["path_length"] = float(np.linalg.norm(np.diff(Q, axis=0), axis=1).sum())
         record["smoothness"] = waypoint_smoothness(traj.sample(100)[1])
-        try:
-            record.update(_timing(problem, result))
-        except (RuntimeError, ValueError) as exc:  # a failed timing is recorded, not fatal
-            record["reason"] = f"time parameterization failed: {exc}"
     return Record(**record)
 
 
-def _timing(problem, result) -> dict:
-    """Motion time and peak ratios of the plan timed and certified as written
-    (`timing.certified_timing`)."""
+def _timing(problem, result, record: dict):
+    """Record the motion time and peak ratios of the plan timed and certified as written
+    (`timing.certified_timing`); returns the plan whose path was timed."""
     from .timing import certified_timing
 
-    timed = certified_timing(problem, result).timed
-    v, a, j = timed.peak_ratios()
-    return dict(motion_time_s=timed.duration, peak_velocity=v, peak_acceleration=a, peak_jerk=j)
+    done = certified_timing(problem, result)
+    v, a, j = done.timed.peak_ratios()
+    record.update(
+        motion_time_s=done.timed.duration, peak_velocity=v, peak_acceleration=a, peak_jerk=j
+    )
+    return done.result
 
 
 def run(
@@ -313,6 +322,8 @@ OVERVIEW_COLUMNS = (
     "p99 (ms)",
     "slowest (ms)",
     "worst class median (ms)",
+    "median without refinement (ms)",
+    "median motion time (s)",
     f"past the limit by > {OVERRUN * 1e3:.0f} ms",
     "solved from sphere RRT / CHOMP / RRT-Connect seed",
 )
@@ -321,8 +332,9 @@ OVERVIEW_COLUMNS = (
 def overview(records: Sequence[Record]) -> str:
     """A markdown table per planner over the tuning classes (TUNING_CLASSES), the classes
     kept for checking (all others) and all of them: success, the planning-time
-    percentiles over every planned problem, the slowest class median, and the plans that
-    ran past their time limit."""
+    percentiles over every planned problem, the slowest class median, the median with the
+    motion-time refinement's share taken out, the median motion time of the successes, and
+    the plans that ran past their time limit."""
     lines = ["| " + " | ".join(OVERVIEW_COLUMNS) + " |", "|---" * len(OVERVIEW_COLUMNS) + "|"]
     groups = {
         "tuning (" + ", ".join(TUNING_CLASSES) + ")": lambda c: c in TUNING_CLASSES,
@@ -340,6 +352,7 @@ def overview(records: Sequence[Record]) -> str:
                 continue
             ok = [r for r in planned if r.status == "success"]
             t = np.array([r.planning_time_s for r in planned]) * 1e3
+            refine = np.array([r.refine_time_s for r in planned]) * 1e3
             per_class = [
                 np.median([r.planning_time_s for r in planned if r.problem_class == c]) * 1e3
                 for c in sorted({r.problem_class for r in planned})
@@ -355,6 +368,8 @@ def overview(records: Sequence[Record]) -> str:
                 f"{np.percentile(t, 99):.0f}",
                 f"{t.max():.0f}",
                 f"{max(per_class):.0f}",
+                f"{np.median(t - refine):.0f}",
+                f"{np.median([r.motion_time_s for r in ok]):.2f}" if ok else "-",
                 str(late),
                 _seed_counts(ok),
             ]

@@ -192,12 +192,14 @@ def certify(
     bound: np.ndarray,
     move: np.ndarray,
     deadline: float | None = None,
+    max_splits: int = MAX_SPLITS,
 ) -> Certificate:
     """Certify the polyline through states Q (S, D) at times t, whose states are already
     known to be collision-free, given sphere lower bounds `bound` (S, P) at them, measured
     on the spheres wherever below the largest segment motion in `move` (`segment_motion`).
     A `deadline` (time.perf_counter() value) passed during the bisection ends it
-    undecided; past it the certified clearance is not tightened."""
+    undecided; past it the certified clearance is not tightened. More than `max_splits`
+    bisections fail it (a work bound, deterministic unlike the deadline)."""
     W = checker.motion_weights
     store = _Bounds(checker, Q, bound)
     scene = np.arange(W.shape[0]) < checker.scene_pairs.stop
@@ -240,7 +242,7 @@ def certify(
         pairs, m = pairs[c <= TOLERANCE], m[c <= TOLERANCE]
         if not pairs.size:
             continue
-        if depth >= MAX_DEPTH or splits >= MAX_SPLITS:
+        if depth >= MAX_DEPTH or splits >= max_splits:
             return failure(
                 f"motion between t={ta:.4f} and t={tb:.4f} could not be certified "
                 f"({checker.pair_name(int(pairs[0]))}, {depth} bisections)",

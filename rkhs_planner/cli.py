@@ -16,10 +16,10 @@ import warnings
 from contextlib import contextmanager
 from pathlib import Path
 
-from .api import load_problem
+from .api import load_problem, plan
 from .errors import PlanningInputError, PlanningWarning
-from .multistart import MultiStartOptions, last_resort_seeds, plan_multistart
-from .optimizer import KERNELS, PlannerOptions, chomp_options, plan
+from .multistart import MultiStartOptions
+from .optimizer import KERNELS, PlannerOptions, chomp_options
 from .problem import DEFAULT_REQUEST, DEFAULT_SCENE
 
 PROGRESS_AFTER = 1.0  # s of planning before the first progress line on stderr
@@ -81,6 +81,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="rkhs: the paper's single run from the straight line, instead of the default "
         "multi-start (many seeds, bold runs, then the approach path, the sphere sampler's, "
         "CHOMP's and RRT-Connect's paths)",
+    )
+    p.add_argument(
+        "--no-refine",
+        action="store_true",
+        help="multi-start: keep the first certified plan; by default its kernel expansion is "
+        "shrunk toward the straight line while the certificate holds (shorter motions)",
     )
     ms = MultiStartOptions()
     p.add_argument(
@@ -253,17 +259,16 @@ def _run(args: argparse.Namespace) -> int:
         check_flags(args)
         options = planner_options(args)
         problem = load_problem(args.scene, args.request, finger=args.finger)
+        method = "chomp" if args.planner == "chomp" else "single" if args.single else "multistart"
         with _progress(args.quiet):
-            if args.planner == "rkhs" and not args.single:
-                result = plan_multistart(
-                    problem,
-                    options,
-                    multistart_options(args),
-                    extra_seeds=last_resort_seeds,
-                    time_limit=args.time_limit,
-                )
-            else:
-                result = plan(problem, options, time_limit=args.time_limit)
+            result = plan(
+                problem,
+                options,
+                method=method,
+                multistart=multistart_options(args) if method == "multistart" else None,
+                time_limit=args.time_limit,
+                refine=False if args.no_refine else None,
+            )
     except PlanningInputError as exc:
         print(f"rkhs-plan: error: {exc}", file=sys.stderr)
         return 2
@@ -271,6 +276,7 @@ def _run(args: argparse.Namespace) -> int:
     out = args.out if result.success else _failed_path(args)
     try:
         done = _timed(args, problem, result)
+        result = result if done is None else done.result  # the path that timed shorter
         outputs = {out: lambda path: _write_trajectory(path, args, problem, result, done)}
         if args.html is not None:
             from .visualize import export_html

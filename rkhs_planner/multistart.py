@@ -278,7 +278,9 @@ def plan_multistart(
 
     done = False
     if warm_start is not None:
-        done = attempt("warm start", planner.start(warm_start, anchored=True), 2 * ms.quantum)
+        run = planner.start(warm_start, anchored=True)
+        run.check_seed = True  # a certified plan whose spheres may still graze: judge it at once
+        done = attempt("warm start", run, 2 * ms.quantum)
     tried_own = 0  # seeds tried, the bold runs aside
     for n, (k, key) in enumerate(order() if not done else ()):
         bold = k in bolds

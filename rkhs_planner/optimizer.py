@@ -267,6 +267,7 @@ class Run:
     traj: KernelTrajectory
     prior: KernelTrajectory | None = None  # what the norm term pulls towards (None: the line)
     step: float | None = None  # lambda of this run (None: the options'); beta scales with it
+    check_seed: bool = False  # the meshes judge the seed itself (a previous certified plan)
     nit: int = 0  # updates made
     status: str = "running"  # then success, collision or invalid
     message: str = ""
@@ -492,6 +493,7 @@ class Planner:
         witnessed = all(d >= WITNESS_CLEAR for _, d, _ in run.wit)
         slack_ok = it >= options.slack_after and worst >= -options.validate_slack
         due = worst >= 0.0 or (slack_ok and it % options.validate_every == 0)
+        due = due or (it == 0 and run.check_seed)
         if not (witnessed and due):
             return True
         run.report = report = self._check(traj, WITNESS_RUNS)

@@ -5,10 +5,14 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .trajectory import KernelTrajectory, waypoint_smoothness
+
+if TYPE_CHECKING:
+    from .refine import Refinement
 from .validation import ValidationReport
 
 OUTPUT_SAMPLES = 100
@@ -22,7 +26,8 @@ class PlanResult:
     """
 
     success: bool
-    status: str  # "success", "collision", "invalid_trajectory", "time_limit" or "stopped"
+    # "success", "collision", "invalid_trajectory", "time_limit"; "stopped": RRT found none
+    status: str
     message: str
     trajectory: KernelTrajectory
     joint_names: tuple[str, ...]
@@ -37,6 +42,7 @@ class PlanResult:
     seeds_tried: int = 1
     seed_kind: str = "straight"
     total_iterations: int | None = None  # of every run (multi-start); None: `nit`
+    refinement: Refinement | None = None  # what `refine.shorten` did; None: it did not run
 
     @property
     def min_clearance(self) -> float:
@@ -98,6 +104,7 @@ class PlanResult:
             "timings_s": self.timings,
             "seeds_tried": self.seeds_tried,
             "seed_kind": self.seed_kind,
+            "refinement": self.refinement.to_dict() if self.refinement else None,
             "kernel": {
                 "support_times": traj.times.tolist(),
                 "coefficients": traj.coeffs.tolist(),

@@ -24,6 +24,7 @@ is returned.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import warnings
 from collections.abc import Callable
@@ -547,26 +548,55 @@ TIMED_DEVIATIONS = (DEFAULT_MAX_DEVIATION, 2.5e-4, 6e-5)  # rad, tried in turn
 @dataclass(frozen=True)
 class CertifiedTiming:
     """A timed trajectory whose samples, as written (linear in between), passed the
-    collision certificate and the limit check; `certificate` is that check's report."""
+    collision certificate and the limit check; `certificate` is that check's report and
+    `result` the plan whose path was timed (the refined one or, where the plan's own path
+    times shorter, the plan before refinement)."""
 
     timed: TimedTrajectory
     certificate: object  # validation.ValidationReport of the timed samples
+    result: PlanResult | None = None
 
 
 def certified_timing(problem, result: PlanResult, checker=None) -> CertifiedTiming:
     """Time a successful plan under the Panda's limits and certify what is written: the
     timed samples, as a polyline, by the same certificate as the plan. Where the timed
     path (within `max_deviation` of the planned one) is not certified, it is fitted
-    closer, each of TIMED_DEVIATIONS in turn; RuntimeError if none is certified."""
-    from .sampling import PolylineTrajectory
+    closer, each of TIMED_DEVIATIONS in turn; RuntimeError if none is certified.
+
+    A refined plan (`refine.shorten`) is timed both refined and as it was before, and the
+    shorter motion is kept, so refinement never lengthens the motion."""
     from .validation import CollisionChecker
 
-    path = result.trajectory
-    if isinstance(path, PolylineTrajectory):  # a sampling planner's path: its vertices
-        path = path.coeffs
     if not result.success:
         raise RuntimeError("only a successful plan is timed")
     checker = checker or CollisionChecker(problem.robot, problem.scene)
+    done = _certified_timing(problem, result, checker)
+    refinement = result.refinement
+    if refinement is None or refinement.original is result.trajectory:
+        return done
+    try:
+        before = _certified_timing(problem, result, checker, refinement.original)
+    except RuntimeError:
+        return done
+    if before.timed.duration >= done.timed.duration:
+        return done
+    kept = dataclasses.replace(
+        result,
+        trajectory=refinement.original,
+        validation=refinement.original_validation,
+        refinement=dataclasses.replace(
+            refinement, factor=1.0, proxy_duration_s=refinement.proxy_duration_before_s
+        ),
+    )
+    return dataclasses.replace(before, result=kept)
+
+
+def _certified_timing(problem, result: PlanResult, checker, path=None) -> CertifiedTiming:
+    from .sampling import PolylineTrajectory
+
+    path = result.trajectory if path is None else path
+    if isinstance(path, PolylineTrajectory):  # a sampling planner's path: its vertices
+        path = path.coeffs
     ends = (problem.start, problem.goal)
     reason = ""
     for deviation in TIMED_DEVIATIONS:
@@ -583,7 +613,7 @@ def certified_timing(problem, result: PlanResult, checker=None) -> CertifiedTimi
             Q, t = np.vstack([Q, Q]), np.array([0.0, 1.0])
         report = checker.check_path(t, Q, *ends)
         if report.ok:
-            return CertifiedTiming(timed, report)
+            return CertifiedTiming(timed, report, result)
         reason = report.reason
     raise RuntimeError(f"the timed trajectory is not certified: {reason}")
 

@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import sdf
-from .certificate import certify, pair_weights, segment_motion
+from .certificate import MAX_SPLITS, certify, pair_weights, segment_motion
 from .robot import Robot
 from .scene import Scene
 
@@ -250,6 +250,7 @@ class CollisionChecker:
         collect: int = 1,
         deadline: float | None = None,
         ends: tuple[np.ndarray, np.ndarray] | None = None,
+        max_splits: int = MAX_SPLITS,
     ) -> ValidationReport:
         """Validate a trajectory (callable t -> (len(t), 7)) on [0, 1]: `check_path` of its
         dense grid, the polyline whose vertices are at most `max_step` rad apart (the path
@@ -260,7 +261,7 @@ class CollisionChecker:
         except OverflowError as exc:
             return _failure(str(exc))
         start, goal = ends if ends is not None else (trajectory.start, trajectory.goal)
-        return self.check_path(t, Q, start, goal, collect, deadline)
+        return self.check_path(t, Q, start, goal, collect, deadline, max_splits)
 
     def check_path(
         self,
@@ -270,6 +271,7 @@ class CollisionChecker:
         goal: np.ndarray,
         collect: int = 1,
         deadline: float | None = None,
+        max_splits: int = MAX_SPLITS,
     ) -> ValidationReport:
         """Validate the polyline through states Q (S, 7) at times t, linear in between: it
         meets start and goal, its vertices are within the limits (so is every state between
@@ -284,7 +286,8 @@ class CollisionChecker:
         the bound passes the smallest distance found (branch and bound; the bounds are
         lower bounds), and the report holds the certified lower bound over the motion.
         Past `deadline` (a time.perf_counter() value) the certificate stops undecided
-        (`timed_out`) and the vertex clearances are not made exact."""
+        (`timed_out`) and the vertex clearances are not made exact; `max_splits` bounds its
+        bisections (`certificate.certify`)."""
         t, Q = np.asarray(t, dtype=float), np.asarray(Q, dtype=float)
         robot = self.robot
         if not np.all(np.isfinite(Q)):
@@ -332,7 +335,7 @@ class CollisionChecker:
                 p,
                 tuple((float(t[i]), j) for i, j in hits),
             )
-        cert = certify(self, t, Q, bound, move, deadline)
+        cert = certify(self, t, Q, bound, move, deadline, max_splits)
         queries += cert.exact_queries
         if cert.timed_out:
             return ValidationReport(

@@ -49,6 +49,11 @@ def main(argv: list[str] | None = None) -> int:
         default=RRT_TIME,
         help="RRT-Connect's time limit, as a planner and as rkhs's last-resort seed (s)",
     )
+    p.add_argument(
+        "--no-refine",
+        action="store_true",
+        help="rkhs: keep the first certified plan (no motion-time refinement)",
+    )
     p.add_argument("--save", type=Path, default=None, help="write every trajectory here")
     p.add_argument(
         "--pose-goals",
@@ -76,6 +81,8 @@ def main(argv: list[str] | None = None) -> int:
         settings["save_dir"] = str(args.save)
     if args.pose_goals:
         settings["pose_goals"] = True
+    if args.no_refine:
+        settings["refine"] = False
     tasks = [
         (klass, str(scene), str(request), name, args.finger, settings)
         for klass, scene, request in problems

@@ -12,7 +12,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
 import bench_mbm  # noqa: E402
 
 COUNTER = SCENES_DIR / "countertop"
-TIMING_FIELDS = {"planning_time_s"}
+TIMING_FIELDS = {"planning_time_s", "refine_time_s"}
 
 
 def test_benchmark_command_with_all_three_planners(tmp_path, capsys):

@@ -65,7 +65,7 @@ def test_ctrl_c_is_one_line_and_exit_130(monkeypatch, tmp_path, capsys):
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli, "plan_multistart", interrupted)
+    monkeypatch.setattr(cli, "plan", interrupted)
     assert _run(capsys, "--out", str(tmp_path / "t.json"))[::2] == (130, ["rkhs-plan: interrupted"])
 
 

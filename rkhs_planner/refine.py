@@ -1,0 +1,196 @@
+"""Anytime motion-time refinement of a certified plan: shrink the kernel expansion.
+
+A KernelTrajectory is the straight line plus a deformation f in the RKHS. Scaling f by a
+factor r in [0, 1) is the gradient flow of the RKHS norm alone (the optimizer's own
+`1 - beta / lambda` shrink, without the obstacle term): it keeps start and goal, keeps the
+joint limits (every state is a convex combination of the plan's and the line's, both inside
+the limit box), and pulls the path toward the line, which is the shortest in time unless an
+obstacle is in the way. The smallest r whose motion is still certified is found by bisection
+on r, each candidate judged by the same certificate as the plan; the result is compared
+with the plan by TOPP-RA's
+time-optimal duration under the velocity and acceleration limits on a coarse grid (a proxy
+for the timed motion's duration, which adds the jerk smoothing).
+
+The search is decided by a number of certificates (`RefineOptions.candidates`), not by wall
+time, so a seeded plan stays deterministic; a time limit only cuts it short, and then the
+best certified trajectory so far is kept. Timing (`timing.refined_timing`) then times both
+the refined and the original path and keeps the shorter motion.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import toppra
+import toppra.algorithm
+import toppra.constraint
+
+from .errors import PlanningInputError
+from .result import PlanResult
+from .trajectory import KernelTrajectory
+
+# A candidate the certificate cannot settle within this many bisections is rejected: it
+# grazes an obstacle, and settling it would cost more than the whole refinement (a
+# certificate of a plan needs 0-40 splits on the sample; 200 keeps every one of those).
+REFINE_MAX_SPLITS = 200
+PROXY_GRIDPOINTS = 100  # TOPP-RA grid of the proxy duration (a comparison, not the timing)
+
+
+@dataclass(frozen=True)
+class RefineOptions:
+    """`candidates`: certificates spent on the bisection over the shrink factor r in (0, 1)
+    (the line itself, r = 0, is not tried: the multi-start's first seed is the line, so a
+    plan with a deformation is one whose line was not certified); each halves the interval
+    of r, so 4 find the smallest certified r to 1/16. `min_gain`: the refined trajectory
+    replaces the plan only if it is at least this much faster by the proxy (relative), so
+    clearance is not traded for nothing."""
+
+    candidates: int = 4
+    min_gain: float = 0.005
+
+    def __post_init__(self):
+        if isinstance(self.candidates, bool) or not isinstance(self.candidates, int):
+            raise PlanningInputError(f"candidates must be an integer, got {self.candidates!r}")
+        if self.candidates < 0 or not 0.0 <= self.min_gain < 1.0:
+            raise PlanningInputError(
+                f"impossible refine settings: candidates={self.candidates}, "
+                f"min_gain={self.min_gain} (need candidates >= 0, 0 <= min_gain < 1)"
+            )
+
+
+@dataclass(frozen=True)
+class Refinement:
+    """What `shorten` did: the shrink factor kept (1.0: the plan unchanged), the proxy
+    durations (s) before and after, the certificates spent, whether the time limit cut the
+    search, and the plan's own trajectory and report (`timing.certified_timing` times it
+    too and keeps the shorter motion)."""
+
+    factor: float
+    proxy_duration_before_s: float
+    proxy_duration_s: float
+    certificates: int
+    cut_by_time_limit: bool
+    original: KernelTrajectory
+    original_validation: object  # the plan's validation.ValidationReport
+
+    def to_dict(self) -> dict:
+        """The figures, without the plan's own trajectory and report."""
+        return {
+            f.name: getattr(self, f.name)
+            for f in dataclasses.fields(self)
+            if not f.name.startswith("original")
+        }
+
+
+class _KernelPath(toppra.interpolator.AbstractGeometricPath):
+    """A KernelTrajectory as toppra's geometric path (exact derivatives from the kernel)."""
+
+    def __init__(self, trajectory: KernelTrajectory):
+        self.trajectory = trajectory
+
+    def __call__(self, path_positions, order: int = 0) -> np.ndarray:
+        s = np.clip(np.atleast_1d(np.asarray(path_positions, dtype=float)), 0.0, 1.0)
+        out = self.trajectory(s, order)
+        return out[0] if np.ndim(path_positions) == 0 else out
+
+    @property
+    def dof(self) -> int:
+        return self.trajectory.dim
+
+    @property
+    def path_interval(self) -> np.ndarray:
+        return np.array([0.0, 1.0])
+
+
+def optimal_duration(
+    trajectory: KernelTrajectory, velocity_limit, acceleration_limit=None
+) -> float:
+    """TOPP-RA's time-optimal rest-to-rest duration (s) under velocity (and, if given,
+    acceleration) limits on a PROXY_GRIDPOINTS grid; inf if TOPP-RA finds no profile."""
+    if np.abs(trajectory.goal - trajectory.start).max() < 1e-9 and not trajectory.support_size:
+        return 0.0
+    constraints = [toppra.constraint.JointVelocityConstraint(np.asarray(velocity_limit, float))]
+    if acceleration_limit is not None:
+        constraints.append(
+            toppra.constraint.JointAccelerationConstraint(np.asarray(acceleration_limit, float))
+        )
+    instance = toppra.algorithm.TOPPRA(
+        constraints,
+        _KernelPath(trajectory),
+        gridpoints=np.linspace(0.0, 1.0, PROXY_GRIDPOINTS + 1),
+        solver_wrapper="seidel",
+    )
+    _, sd, _ = instance.compute_parameterization(0.0, 0.0)
+    if sd is None or not np.all(np.isfinite(sd)):
+        return float("inf")
+    vsum = sd[1:] + sd[:-1]
+    if np.any(vsum <= 0.0):
+        return float("inf")
+    return float(np.sum(2.0 * np.diff(instance.gridpoints) / vsum))
+
+
+def shorten(
+    problem,
+    result: PlanResult,
+    options: RefineOptions | None = None,
+    checker=None,
+    deadline: float | None = None,
+) -> PlanResult:
+    """The plan with its deformation shrunk as far as the certificate allows (see the
+    module); `result` itself if it failed, is not a KernelTrajectory, or nothing shorter is
+    certified. The refinement's wall time is added to `planning_time` and kept in
+    `timings["refine"]`; `result.refinement` (a Refinement) says what it did."""
+    from .timing import PANDA_ACCELERATION_LIMIT
+    from .validation import CollisionChecker
+
+    options = options or RefineOptions()
+    traj = result.trajectory
+    if not result.success or not isinstance(traj, KernelTrajectory) or not traj.support_size:
+        return result
+    t0 = time.perf_counter()
+    checker = checker or CollisionChecker(problem.robot, problem.scene)
+    robot = problem.robot
+    panda = all(name.startswith("panda_") for name in robot.joint_names)  # else: velocity only
+    limits = (robot.velocity_limit, PANDA_ACCELERATION_LIMIT if panda else None)
+    lo, hi, cut = 0.0, 1.0, False
+    found, checks = None, 0
+    for _ in range(options.candidates):
+        if deadline is not None and time.perf_counter() > deadline:
+            cut = True
+            break
+        factor = 0.5 * (lo + hi)
+        candidate = traj.scaled(factor)
+        report = checker.check(
+            candidate,
+            deadline=deadline,
+            ends=(problem.start, problem.goal),
+            max_splits=REFINE_MAX_SPLITS,
+        )
+        if report.timed_out:
+            cut = True
+            break
+        checks += 1
+        if report.ok:
+            hi, found = factor, (factor, candidate, report)
+        else:
+            lo = factor
+    before = optimal_duration(traj, *limits)
+    best = (1.0, before, traj, result.validation)
+    if found is not None:
+        duration = optimal_duration(found[1], *limits)
+        if duration < before * (1.0 - options.min_gain):
+            best = (found[0], duration, found[1], found[2])
+    factor, duration, refined, report = best
+    spent = time.perf_counter() - t0
+    out = dataclasses.replace(
+        result, trajectory=refined, validation=report, timings=dict(result.timings)
+    )
+    if refined is not traj:
+        refined.freeze()
+    out.timings["refine"] = spent
+    out.planning_time = result.planning_time + spent
+    out.refinement = Refinement(factor, before, duration, checks, cut, traj, result.validation)
+    return out

@@ -1,0 +1,105 @@
+"""Motion-time refinement: certified, never longer, deterministic, within its settings."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rkhs_planner import load_problem, plan
+from rkhs_planner.errors import PlanningInputError
+from rkhs_planner.refine import RefineOptions, optimal_duration, shorten
+from rkhs_planner.timing import PANDA_ACCELERATION_LIMIT, certified_timing
+from rkhs_planner.validation import CollisionChecker
+
+# Problems whose first certified plan bends further than it needs to (the refinement
+# shrinks them) and one it leaves alone; from the tuning classes.
+PROBLEMS = [("table_pick", 41), ("bookshelf_small", 50), ("table_under_pick", 7)]
+
+
+def _problem(mbm_dir, klass: str, n: int):
+    folder = mbm_dir / klass
+    return load_problem(folder / f"scene{n:04d}.yaml", folder / f"request{n:04d}.yaml")
+
+
+@pytest.fixture(scope="module", params=PROBLEMS, ids=lambda p: f"{p[0]}-{p[1]}")
+def planned(request, mbm_dir):
+    problem = _problem(mbm_dir, *request.param)
+    return problem, plan(problem, refine=False), plan(problem)
+
+
+def test_the_refined_plan_is_certified_and_meets_its_ends(planned):
+    problem, _, refined = planned
+    assert refined.success and refined.certified_clearance > 0
+    again = CollisionChecker(problem.robot, problem.scene).check(
+        refined.trajectory, ends=(problem.start, problem.goal)
+    )
+    assert again.ok
+    assert refined.refinement is not None and 0.0 < refined.refinement.factor <= 1.0
+    assert refined.timings["refine"] > 0 and refined.planning_time >= refined.timings["refine"]
+
+
+def test_refinement_never_lengthens_the_timed_motion(planned):
+    problem, first, refined = planned
+    before = certified_timing(problem, first)
+    after = certified_timing(problem, refined)
+    assert after.timed.duration <= before.timed.duration + 1e-9
+    assert after.certificate.ok and max(after.timed.peak_ratios()) <= 1.0 + 1e-4
+    assert after.result.success
+
+
+def test_refinement_shortens_a_plan_that_bends_more_than_it_must(mbm_dir):
+    problem = _problem(mbm_dir, "table_pick", 41)
+    first, refined = plan(problem, refine=False), plan(problem)
+    assert refined.refinement.factor < 1.0
+    limits = (problem.robot.velocity_limit, PANDA_ACCELERATION_LIMIT)
+    assert optimal_duration(refined.trajectory, *limits) < 0.95 * optimal_duration(
+        first.trajectory, *limits
+    )
+    assert certified_timing(problem, refined).timed.duration < 0.95 * (
+        certified_timing(problem, first).timed.duration
+    )
+
+
+def test_refinement_is_deterministic(mbm_dir):
+    problem = _problem(mbm_dir, "bookshelf_small", 50)
+    a, b = plan(problem), plan(problem)
+    assert np.array_equal(a.trajectory.coeffs, b.trajectory.coeffs)
+    assert a.refinement.to_dict() == b.refinement.to_dict()
+
+
+def test_refinement_leaves_failed_plans_and_sampled_paths_alone():
+    problem = load_problem()
+    failed = plan(problem, method="single", time_limit=1e-4)
+    assert not failed.success and shorten(problem, failed) is failed
+    sampled = plan(problem, method="rrtconnect", rrt_time=2.0, refine=True)
+    assert sampled.success and sampled.refinement is None
+
+
+def test_zero_candidates_keep_the_plan_and_a_past_deadline_cuts_the_search(planned):
+    problem, first, _ = planned
+    kept = shorten(problem, first, RefineOptions(candidates=0))
+    assert kept.refinement.factor == 1.0 and kept.trajectory is first.trajectory
+    cut = shorten(problem, first, deadline=0.0)
+    assert cut.refinement.cut_by_time_limit and cut.trajectory is first.trajectory
+
+
+@pytest.mark.parametrize(
+    "kwargs", [{"candidates": -1}, {"candidates": 2.5}, {"min_gain": 1.0}, {"min_gain": -0.1}]
+)
+def test_impossible_refine_settings_are_refused(kwargs):
+    with pytest.raises(PlanningInputError, match="candidates|min_gain"):
+        RefineOptions(**kwargs)
+
+
+def test_refine_must_be_options_or_a_flag():
+    with pytest.raises(PlanningInputError, match="refine must be"):
+        plan(load_problem(), refine="yes")
+
+
+def test_the_refinement_is_in_the_trajectory_file(planned, tmp_path):
+    _, _, refined = planned
+    record = refined.to_dict()
+    assert record["refinement"]["factor"] == refined.refinement.factor
+    assert (
+        "original" not in record["refinement"] and "original_validation" not in record["refinement"]
+    )
