@@ -6,7 +6,7 @@ result = plan(load_problem(), method="single")  # the paper's single run
 result.success, result.planning_time, result.save_json("trajectory.json")
 """
 
-from .api import METHODS, load_problem, plan
+from .api import METHODS, load_problem, plan, plan_to_pose
 from .errors import PlanningInputError
 from .kernels import GaussianRBF, MatrixKernel
 from .optimizer import PlannerOptions
@@ -31,4 +31,5 @@ __all__ = [
     "load_problem",
     "load_scene",
     "plan",
+    "plan_to_pose",
 ]

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .attached import attach
 from .errors import PlanningInputError, PlanningWarning
 from .problem import DEFAULT_REQUEST, DEFAULT_SCENE, Problem, load_request
 from .robot import DEFAULT_FINGER, load_panda
@@ -33,8 +34,8 @@ def load_problem(
             PlanningWarning,
             stacklevel=2,
         )
-    robot = load_panda(finger)
     scene_ = load_scene(scene)
+    robot = attach(load_panda(finger), req.held + _scene_held(scene, req.start))
     goal = req.goal
     if goal is None:  # a pose goal: the best of k collision-free IK solutions
         goal = pose_goal_configuration(robot, scene_, req.start, req.pose_goal)
@@ -46,6 +47,22 @@ def load_problem(
         name=req.name,
         time_limit=req.time_limit,
         pose_goal=req.pose_goal,
+    )
+
+
+def _scene_held(scene: str | Path, start: np.ndarray) -> tuple:
+    """The held objects of a scene file's robot_state.attached_collision_objects."""
+    from .attached import parse_attached
+    from .yamlio import read_yaml
+
+    state = read_yaml(scene, "scene").get("robot_state") or {}
+    if not isinstance(state, dict):
+        raise PlanningInputError("scene 'robot_state' must be a mapping")
+    return parse_attached(
+        state.get("attached_collision_objects"),
+        load_panda(DEFAULT_FINGER),
+        start,
+        "robot_state.attached_collision_objects",
     )
 
 
@@ -66,6 +83,54 @@ def pose_goal_configuration(robot, scene, start, goal) -> np.ndarray:
             "within the joint limits"
         )
     return found[0]
+
+
+def plan_to_pose(
+    problem_or_scene,
+    start=None,
+    frame: str = "panda_hand",
+    pose=None,
+    *,
+    robot=None,
+    position_tolerance: float = 1e-3,
+    axis_tolerance: float = 0.01,
+    **plan_options,
+):
+    """Plan from `start` until `frame` is at `pose` (a pinocchio SE3 or (position,
+    quaternion x y z w)): the collision-free IK solution nearest the start
+    (`pose_goal_configuration`), then `plan`. Give a Problem (its robot, scene and start)
+    or a Scene with `start` (and optionally `robot`, default the Panda at 0.04 m fingers).
+    The tolerances (m, rad about each axis) are what the IK must meet; `plan_options` go
+    to `plan`. PlanningInputError for an unknown frame, a bad pose or tolerance, or an
+    unreachable pose."""
+    from .pose_goal import PoseGoal
+    from .scene import Scene, placement
+
+    if isinstance(problem_or_scene, Problem):
+        problem = problem_or_scene
+        robot, scene = problem.robot, problem.scene
+        start = problem.start if start is None else start
+    elif isinstance(problem_or_scene, Scene):
+        scene, robot = problem_or_scene, robot or load_panda(DEFAULT_FINGER)
+        if start is None:
+            raise PlanningInputError("plan_to_pose needs a start configuration with a Scene")
+    else:
+        raise PlanningInputError("plan_to_pose takes a Problem or a Scene")
+    if not robot.model.existFrame(frame):
+        raise PlanningInputError(f"pose goal names unknown link {frame!r}")
+    tolerances = np.array([position_tolerance, axis_tolerance], dtype=float)
+    if not np.all(np.isfinite(tolerances)) or np.any(tolerances <= 0):
+        raise PlanningInputError(
+            f"pose tolerances must be positive, got {position_tolerance}, {axis_tolerance}"
+        )
+    if pose is None:
+        raise PlanningInputError("plan_to_pose needs a pose (SE3 or position, quaternion)")
+    R, p = placement(pose, "pose")
+    goal = PoseGoal(frame, p, R, np.zeros(3), position_tolerance, np.full(3, axis_tolerance))
+    start = robot.check_configuration(start, "start")
+    q = pose_goal_configuration(robot, scene, start, goal)
+    name = getattr(problem_or_scene, "name", "")
+    return plan(Problem(robot, scene, start, q, name=name, pose_goal=goal), **plan_options)
 
 
 METHODS = ("multistart", "single", "chomp", "rrtconnect")

@@ -29,6 +29,7 @@ class Request:
     time_limit: float | None = None  # allowed_planning_time (s)
     finger: float | None = None  # the start state's panda_finger_joint1 (m), if given
     pose_goal: object = None  # a pose_goal.PoseGoal where the goal is a pose (goal is None)
+    held: tuple = ()  # attached.HeldObject of start_state.attached_collision_objects
 
 
 @dataclass(frozen=True)
@@ -134,7 +135,15 @@ def parse_request(spec, robot: Robot, name: str = "") -> Request:
             f"start_state: the fingers differ ({values}); the planner holds both at one opening"
         )
     limit = None if limit is None else time_limit_seconds(limit)
-    return Request(start, goal, name, limit, finger, pose_goal)
+    from .attached import parse_attached
+
+    held = parse_attached(
+        spec["start_state"].get("attached_collision_objects"),
+        robot,
+        start,
+        "start_state.attached_collision_objects",
+    )
+    return Request(start, goal, name, limit, finger, pose_goal, held)
 
 
 def load_request(path: str | Path, robot: Robot) -> Request:

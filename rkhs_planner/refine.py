@@ -5,11 +5,11 @@ factor r in [0, 1) is the gradient flow of the RKHS norm alone (the optimizer's 
 `1 - beta / lambda` shrink, without the obstacle term): it keeps start and goal, keeps the
 joint limits (every state is a convex combination of the plan's and the line's, both inside
 the limit box), and pulls the path toward the line, which is the shortest in time unless an
-obstacle is in the way. The smallest r whose motion is still certified is found by bisection
-on r, each candidate judged by the same certificate as the plan; the result is compared
-with the plan by TOPP-RA's
-time-optimal duration under the velocity and acceleration limits on a coarse grid (a proxy
-for the timed motion's duration, which adds the jerk smoothing).
+obstacle is in the way. The smallest r whose motion is still certified is searched for
+from r = 1 toward the line (FIRST_STEP), each candidate judged by the same certificate as
+the plan; the result is compared with the plan by TOPP-RA's time-optimal duration under
+the velocity and acceleration limits on a coarse grid (a proxy for the timed motion's
+duration, which adds the jerk smoothing).
 
 The search is decided by a number of certificates (`RefineOptions.candidates`), not by wall
 time, so a seeded plan stays deterministic; a time limit only cuts it short, and then the
@@ -32,23 +32,29 @@ from .errors import PlanningInputError
 from .result import PlanResult
 from .trajectory import KernelTrajectory
 
-# A candidate the certificate cannot settle within this many bisections is rejected: it
-# grazes an obstacle, and settling it would cost more than the whole refinement (a
-# certificate of a plan needs 0-40 splits on the sample; 200 keeps every one of those).
+# A candidate the certificate cannot settle within this many bisections (each a few mesh
+# distances) is rejected: it grazes an obstacle, and settling it could cost more than the
+# whole refinement; a work bound, so the outcome does not depend on the machine's speed.
 REFINE_MAX_SPLITS = 200
+# The search on the factor r: 1 - 1/8 first, then the step toward the line doubles while
+# the certificate holds (0.75, 0.5, 0), and after the first failure it bisects until the
+# interval is 1/16 wide. Plans are mostly shrunk by little (on the tuning classes four in
+# five keep r >= 0.75), and one that cannot be shrunk costs one or two certificates.
+FIRST_STEP = 1.0 / 8.0
+RESOLUTION = 1.0 / 16.0
 PROXY_GRIDPOINTS = 100  # TOPP-RA grid of the proxy duration (a comparison, not the timing)
 
 
 @dataclass(frozen=True)
 class RefineOptions:
-    """`candidates`: certificates spent on the bisection over the shrink factor r in (0, 1)
-    (the line itself, r = 0, is not tried: the multi-start's first seed is the line, so a
-    plan with a deformation is one whose line was not certified); each halves the interval
-    of r, so 4 find the smallest certified r to 1/16. `min_gain`: the refined trajectory
-    replaces the plan only if it is at least this much faster by the proxy (relative), so
-    clearance is not traded for nothing."""
+    """`candidates`: most certificates spent on the search over the shrink factor r (see
+    FIRST_STEP). 3 keep the refinement's median cost under 20 ms of planning time: on every
+    12th problem of the sample they cost 18.6 ms at the median and shorten the motion by
+    3.4% on average, 5 cost 22.5 ms for 3.8%. `min_gain`: the refined trajectory replaces
+    the plan only if it is at least this much faster by the proxy (relative), so clearance
+    is not traded for nothing."""
 
-    candidates: int = 4
+    candidates: int = 3
     min_gain: float = 0.005
 
     def __post_init__(self):
@@ -155,13 +161,18 @@ def shorten(
     robot = problem.robot
     panda = all(name.startswith("panda_") for name in robot.joint_names)  # else: velocity only
     limits = (robot.velocity_limit, PANDA_ACCELERATION_LIMIT if panda else None)
-    lo, hi, cut = 0.0, 1.0, False
+    lo, hi, cut = None, 1.0, False  # lo: the largest factor that failed, once one has
     found, checks = None, 0
     for _ in range(options.candidates):
+        if lo is None:
+            factor = 1.0 - FIRST_STEP if hi == 1.0 else max(2.0 * hi - 1.0, 0.0)
+        elif hi - lo <= RESOLUTION:
+            break
+        else:
+            factor = 0.5 * (lo + hi)
         if deadline is not None and time.perf_counter() > deadline:
             cut = True
             break
-        factor = 0.5 * (lo + hi)
         candidate = traj.scaled(factor)
         report = checker.check(
             candidate,
@@ -175,6 +186,8 @@ def shorten(
         checks += 1
         if report.ok:
             hi, found = factor, (factor, candidate, report)
+            if factor == 0.0:
+                break
         else:
             lo = factor
     before = optimal_duration(traj, *limits)

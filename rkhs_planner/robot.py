@@ -326,34 +326,17 @@ class Robot:
         self, q: np.ndarray, distance: float, frame: str = "panda_hand_tcp", iterations: int = 100
     ) -> np.ndarray | None:
         """A configuration with `frame` moved `distance` back along its own z axis (the
-        approach direction of a grasp), orientation kept: damped least squares from q, in
-        steps of at most 0.1 rad (grasps sit near wrist singularities, where undamped steps
-        leap), held within the joint limits. None if that pose is not reached, or once the
-        error has stalled (less than 1% smaller than 10 steps before, after the first 30:
-        held at a limit; on the MBM sample no retreat that stalled so went on to converge)."""
+        approach direction of a grasp), orientation kept (`cartesian.reach`); None if that
+        pose is not reached."""
+        from .cartesian import reach
+
         if not self.model.existFrame(frame):
             return None
         data = self.model.createData()
-        fid = self.model.getFrameId(frame)
-        qf = self.full_configuration(q)
-        pin.framesForwardKinematics(self.model, data, qf)
-        target = data.oMf[fid] * pin.SE3(np.eye(3), np.array([0.0, 0.0, -distance]))
-        x = np.array(q, dtype=float)
-        errors: list[float] = []
-        for k in range(iterations):
-            qf = self.full_configuration(x)
-            pin.framesForwardKinematics(self.model, data, qf)
-            err = pin.log6(data.oMf[fid].actInv(target)).vector
-            errors.append(float(np.linalg.norm(err)))
-            if errors[-1] < 1e-5:
-                return x
-            if k >= 30 and errors[-1] > 0.99 * errors[-11]:
-                return None
-            J = pin.computeFrameJacobian(self.model, data, qf, fid, pin.LOCAL)[:, : self.dof]
-            step = J.T @ np.linalg.solve(J @ J.T + 1e-3 * np.eye(6), err)
-            step *= min(1.0, 0.1 / max(np.abs(step).max(), 1e-12))
-            x = np.clip(x + step, self.lower, self.upper)
-        return None
+        pin.framesForwardKinematics(self.model, data, self.full_configuration(q))
+        M = data.oMf[self.model.getFrameId(frame)]
+        target = M * pin.SE3(np.eye(3), np.array([0.0, 0.0, -distance]))
+        return reach(self, q, target, frame, iterations)
 
     def inertia(self, q: np.ndarray, data: RobotData | None = None) -> np.ndarray:
         """Joint-space inertia matrix (7, 7) of the arm at q (fingers fixed)."""

@@ -252,6 +252,41 @@ class Scene:
         return d.reshape(shape), grad.reshape(shape + (3,)), owner.reshape(shape)
 
 
+def parse_object(entry, what: str, default_id: str) -> list[SceneObject]:
+    """The primitives of one MoveIt CollisionObject mapping (id, pose, primitives,
+    primitive_poses), placed in the frame its poses are given in; one SceneObject per
+    primitive, named `id` or `id/k`."""
+    if not isinstance(entry, dict):
+        raise PlanningInputError(f"{what} is not a mapping")
+    oid = str(entry.get("id", default_id))
+    if entry.get("meshes") or entry.get("planes"):
+        raise PlanningInputError(
+            f"collision object {oid!r} uses meshes or planes; only primitives are supported"
+        )
+    R0, p0 = _pose(entry.get("pose"), f"{oid}.pose")
+    prims = entry.get("primitives") or []
+    poses = entry.get("primitive_poses") or []
+    if not isinstance(prims, list) or not isinstance(poses, list):
+        raise PlanningInputError(f"{oid}: primitives and primitive_poses must be lists")
+    if len(prims) != len(poses):
+        raise PlanningInputError(f"{oid}: {len(prims)} primitives but {len(poses)} primitive_poses")
+    objects = []
+    for m, (prim, pose) in enumerate(zip(prims, poses, strict=True)):
+        label = f"{oid}.primitives[{m}]"
+        if not isinstance(prim, dict) or "type" not in prim:
+            raise PlanningInputError(f"{label} lacks a type")
+        kind = str(prim["type"]).lower()
+        try:
+            dims = tuple(float(x) for x in prim.get("dimensions", []))
+        except (TypeError, ValueError) as exc:
+            raise PlanningInputError(f"{label} has non-numeric dimensions") from exc
+        geometry = _shape(kind, dims, label)
+        R1, p1 = _pose(pose, f"{oid}.primitive_poses[{m}]")
+        name = oid if len(prims) == 1 else f"{oid}/{m}"
+        objects.append(SceneObject(name, kind, dims, R0 @ R1, R0 @ p1 + p0, geometry))
+    return objects
+
+
 def parse_scene(spec, name: str = "") -> Scene:
     """Build a Scene from a parsed MoveIt planning-scene mapping."""
     if not isinstance(spec, dict):
@@ -264,37 +299,12 @@ def parse_scene(spec, name: str = "") -> Scene:
         raise PlanningInputError("scene 'world.collision_objects' must be a list")
     objects = []
     for n, entry in enumerate(entries):
-        if not isinstance(entry, dict):
-            raise PlanningInputError(f"collision object #{n} is not a mapping")
-        oid = str(entry.get("id", f"object{n}"))
-        if entry.get("meshes") or entry.get("planes"):
-            raise PlanningInputError(
-                f"collision object {oid!r} uses meshes or planes; only primitives are supported"
-            )
-        if str(entry.get("operation", "add")).lower() in ("remove", "1"):
+        if isinstance(entry, dict) and str(entry.get("operation", "add")).lower() in (
+            "remove",
+            "1",
+        ):
             continue
-        R0, p0 = _pose(entry.get("pose"), f"{oid}.pose")
-        prims = entry.get("primitives") or []
-        poses = entry.get("primitive_poses") or []
-        if not isinstance(prims, list) or not isinstance(poses, list):
-            raise PlanningInputError(f"{oid}: primitives and primitive_poses must be lists")
-        if len(prims) != len(poses):
-            raise PlanningInputError(
-                f"{oid}: {len(prims)} primitives but {len(poses)} primitive_poses"
-            )
-        for m, (prim, pose) in enumerate(zip(prims, poses, strict=True)):
-            what = f"{oid}.primitives[{m}]"
-            if not isinstance(prim, dict) or "type" not in prim:
-                raise PlanningInputError(f"{what} lacks a type")
-            kind = str(prim["type"]).lower()
-            try:
-                dims = tuple(float(x) for x in prim.get("dimensions", []))
-            except (TypeError, ValueError) as exc:
-                raise PlanningInputError(f"{what} has non-numeric dimensions") from exc
-            geometry = _shape(kind, dims, what)
-            R1, p1 = _pose(pose, f"{oid}.primitive_poses[{m}]")
-            label = oid if len(prims) == 1 else f"{oid}/{m}"
-            objects.append(SceneObject(label, kind, dims, R0 @ R1, R0 @ p1 + p0, geometry))
+        objects.extend(parse_object(entry, f"collision object #{n}", f"object{n}"))
     return Scene(tuple(objects), name)
 
 

@@ -56,15 +56,21 @@ ROBOT_NODE = "panda"
 SCENE_NODE = "scene"
 TRACE_NODE = "traces"
 LEGEND_NODE = "legend"
+GHOST_NODE = "ghosts"
 LEGEND_FONT = 28  # px in the legend picture
 DURATION = 4.0  # seconds of playback for the whole trajectory
 FPS = 30
 TRACE_SAMPLES = 200
-TRACE_RADIUS = 0.006
-MARKER_RADIUS = 0.014
-CAMERA_DIRECTION = np.array([-0.2, -1.0, 0.75])  # from the target towards the eye
+TRACE_RADIUS = 0.011  # m: about 4 px at 1280x800 with the whole robot in view
+MARKER_RADIUS = 0.018
+# From the target towards the eye: a three-quarter view from behind the robot's right
+# shoulder, above the counter (the robot faces +x; scenes stand in front of it).
+CAMERA_DIRECTION = np.array([-0.75, -1.0, 0.8])
 CAMERA_FOV = 75.0  # meshcat's default perspective camera, degrees (vertical)
-ZOOM = 0.8  # of the distance at which the bounding sphere just fits the view
+ZOOM = 1.0  # of the distance at which the bounding sphere just fits the view
+NEAR_OBJECTS = 0.25  # m: scene objects this close to the arm's motion are framed too
+GHOST_ALPHA = 0.25  # opacity of the start and goal ghosts of the arm
+GHOST_COLORS = {"start": (0.35, 0.55, 0.95), "goal": (0.3, 0.75, 0.35)}
 
 Color = int | str | Sequence[float]
 TraceSource = Callable[..., np.ndarray] | np.ndarray
@@ -348,8 +354,11 @@ def draw_markers(
     vis.set_object(mg.TriangularMeshGeometry(V, F), mg.MeshPhongMaterial(color=color_int(color)))
 
 
-def set_camera(vis: meshcat.Visualizer, target: np.ndarray, eye: np.ndarray) -> None:
-    """Look from `eye` at `target` with meshcat's default camera, through the scene tree.
+def set_camera(
+    vis: meshcat.Visualizer, target: np.ndarray, eye: np.ndarray, floor: float = 0.0
+) -> None:
+    """Look from `eye` at `target` with meshcat's default camera, through the scene tree;
+    meshcat's grid lies at height `floor` (below the scene, not through it).
 
     meshcat 0.3.2's orbit controls always look at the origin of the page's world, so the
     drawing under vis (and meshcat's grid and axes with it) moves by -target instead; the
@@ -357,10 +366,52 @@ def set_camera(vis: meshcat.Visualizer, target: np.ndarray, eye: np.ndarray) -> 
     """
     target, eye = np.asarray(target, dtype=float), np.asarray(eye, dtype=float)
     shift = _homogeneous(p=-target)
-    for node in (vis, vis["/Grid"], vis["/Axes"]):
-        node.set_transform(shift)
+    vis.set_transform(shift)
+    vis["/Axes"].set_transform(shift)
+    vis["/Grid"].set_transform(_homogeneous(p=np.array([0.0, 0.0, floor]) - target))
     d = eye - target
     vis["/Cameras/default/rotated/<object>"].set_property("position", [d[0], d[2], -d[1]])
+
+
+def object_corners(obj) -> np.ndarray:
+    """The 8 corners (8, 3) of a scene object's local bounding box, in the world."""
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    return (signs * obj.half_extents) @ obj.rotation.T + obj.translation
+
+
+def scene_floor(scene: Scene) -> float:
+    """A height just below every scene object and the robot's base (m)."""
+    lows = [object_corners(o)[:, 2].min() for o in scene.objects]
+    return min([0.0, *lows]) - 0.002
+
+
+def framing_points(
+    scene: Scene, body: np.ndarray, traces: Sequence[np.ndarray], near: float = NEAR_OBJECTS
+) -> np.ndarray:
+    """What the camera frames: the arm's joints along the motion and its base, every
+    trace, and the corners of the scene objects whose bounding box comes within `near`
+    m of the arm's joints (large ones, a counter or a wall, clipped to that reach)."""
+    points = [np.zeros((1, 3)), body, *traces]
+    reach_lo, reach_hi = body.min(axis=0) - near, body.max(axis=0) + near
+    for obj in scene.objects:
+        corners = object_corners(obj)
+        lo, hi = corners.min(axis=0), corners.max(axis=0)
+        if np.any(lo > reach_hi) or np.any(hi < reach_lo):
+            continue
+        closest = np.clip(body, lo, hi)
+        if np.linalg.norm(closest - body, axis=1).min() <= near:
+            points.append(np.clip(corners, reach_lo, reach_hi))
+    return np.vstack(points)
+
+
+def draw_ghosts(vis: meshcat.Visualizer, robot: Robot, states: dict[str, np.ndarray]) -> None:
+    """Translucent copies of the arm at the given configurations (start and goal)."""
+    for name, q in states.items():
+        ghost = MeshcatVisualizer(robot.model, None, robot.visual_model)
+        ghost.initViewer(viewer=vis)
+        rgb = GHOST_COLORS.get(name, (0.6, 0.6, 0.6))
+        ghost.loadViewerModel(f"{GHOST_NODE}/{name}", visual_color=[*rgb, GHOST_ALPHA])
+        ghost.display(robot.full_configuration(np.asarray(q, dtype=float)))
 
 
 def camera_view(
@@ -486,7 +537,7 @@ def draw_plan(
     motion = result.trajectory if result is not None else straight_line(problem)
     overlays = [seed_overlay(problem)] if overlays is None else list(overlays)
 
-    for node in (ROBOT_NODE, SCENE_NODE, TRACE_NODE, LEGEND_NODE):  # an earlier drawing
+    for node in (ROBOT_NODE, SCENE_NODE, TRACE_NODE, LEGEND_NODE, GHOST_NODE):  # earlier
         vis[node].delete()
     viz = MeshcatVisualizer(robot.model, None, robot.visual_model)
     viz.initViewer(viewer=vis)
@@ -509,11 +560,12 @@ def draw_plan(
     marker = _shade(traces[0].color, 0.55)
     draw_markers(vis[TRACE_NODE][traces[0].node]["support_points"], s_points, marker)
 
-    # Frame what matters: the whole arm along the motion and every trace.
+    ends = motion(np.array([0.0, 1.0]))
+    draw_ghosts(vis, robot, {"start": ends[0], "goal": ends[-1]})
     body = joint_positions(robot, motion(np.linspace(0.0, 1.0, 21)))
-    focus = np.vstack([body.reshape(-1, 3), *[tr.points for tr in traces]])
+    focus = framing_points(problem.scene, body.reshape(-1, 3), [tr.points for tr in traces])
     target, eye = camera_view(focus, np.asarray(camera_direction, dtype=float), zoom=zoom)
-    set_camera(vis, target, eye)
+    set_camera(vis, target, eye, floor=scene_floor(problem.scene))
     if labels:
         entries = [(tr.label, tr.color, "line") for tr in traces]
         if s_times.size:

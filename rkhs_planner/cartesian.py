@@ -1,0 +1,127 @@
+"""Straight hand motions (approach, retreat, lift): the frame moves along one of its own
+axes with its orientation held, solved as a chain of poses by damped least squares, then
+certified like any trajectory."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import PlanningInputError
+from .result import PlanResult
+from .robot import Robot
+
+STEP = 0.005  # m between the poses solved exactly; the polyline between them is certified
+MAX_JOINT_STEP = 0.1  # rad: a larger jump between two poses 5 mm apart means a singularity
+POSE_TOL = 1e-5  # norm of log6(error): ~10 um and ~1e-5 rad
+
+
+def reach(
+    robot: Robot, q: np.ndarray, target: pin.SE3, frame: str, iterations: int = 100
+) -> np.ndarray | None:
+    """A configuration near q with `frame` at `target`: damped least squares from q, in
+    steps of at most 0.1 rad (grasps sit near wrist singularities, where undamped steps
+    leap), held within the joint limits. None if the pose is not reached, or once the error
+    has stalled (less than 1% smaller than 10 steps before, after the first 30: held at a
+    limit; on the MBM sample no retreat that stalled so went on to converge)."""
+    model = robot.model
+    if not model.existFrame(frame):
+        return None
+    data = model.createData()
+    fid = model.getFrameId(frame)
+    x = np.array(q, dtype=float)
+    errors: list[float] = []
+    for k in range(iterations):
+        qf = robot.full_configuration(x)
+        pin.framesForwardKinematics(model, data, qf)
+        err = pin.log6(data.oMf[fid].actInv(target)).vector
+        errors.append(float(np.linalg.norm(err)))
+        if errors[-1] < POSE_TOL:
+            return x
+        if k >= 30 and errors[-1] > 0.99 * errors[-11]:
+            return None
+        J = pin.computeFrameJacobian(model, data, qf, fid, pin.LOCAL)[:, : robot.dof]
+        step = J.T @ np.linalg.solve(J @ J.T + 1e-3 * np.eye(6), err)
+        step *= min(1.0, 0.1 / max(np.abs(step).max(), 1e-12))
+        x = np.clip(x + step, robot.lower, robot.upper)
+    return None
+
+
+def straight_path(
+    robot: Robot,
+    q0: np.ndarray,
+    distance: float,
+    frame: str = "panda_hand",
+    axis=(0.0, 0.0, 1.0),
+    step: float = STEP,
+) -> np.ndarray:
+    """Configurations (N, dof) from q0 that move `frame` `distance` m along `axis` (in the
+    frame's own coordinates at q0; +z of panda_hand points out of the palm), orientation
+    held, one every `step` m or less. PlanningInputError where a pose is out of reach, past
+    a joint limit, or behind a singularity (a joint jump over MAX_JOINT_STEP)."""
+    axis = np.asarray(axis, dtype=float)
+    if axis.shape != (3,) or not np.all(np.isfinite(axis)) or np.linalg.norm(axis) < 1e-9:
+        raise PlanningInputError(f"straight motion axis must be a nonzero 3-vector, got {axis}")
+    if not (np.isfinite(distance) and distance > 0 and np.isfinite(step) and step > 0):
+        raise PlanningInputError(
+            f"straight motion needs a positive distance and step, got {distance}, {step}"
+        )
+    if not robot.model.existFrame(frame):
+        raise PlanningInputError(f"no frame {frame!r} in the robot model")
+    q0 = robot.check_configuration(q0, "straight motion start")
+    axis = axis / np.linalg.norm(axis)
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.full_configuration(q0))
+    M0 = data.oMf[robot.model.getFrameId(frame)].copy()
+    n = max(1, int(np.ceil(distance / step)))
+    path = [q0]
+    for s in np.linspace(0.0, distance, n + 1)[1:]:
+        target = M0 * pin.SE3(np.eye(3), s * axis)
+        q = reach(robot, path[-1], target, frame)
+        if q is None:
+            raise PlanningInputError(
+                f"{frame} cannot move {distance:g} m straight: the pose {s:.3f} m along is "
+                "out of reach within the joint limits"
+            )
+        if np.abs(q - path[-1]).max() > MAX_JOINT_STEP:
+            raise PlanningInputError(
+                f"{frame} cannot move {distance:g} m straight: a singularity {s:.3f} m along"
+            )
+        path.append(q)
+    return np.array(path)
+
+
+def plan_straight(
+    problem_or_robot,
+    scene=None,
+    start: np.ndarray | None = None,
+    distance: float = 0.1,
+    frame: str = "panda_hand",
+    axis=(0.0, 0.0, 1.0),
+) -> PlanResult:
+    """The straight motion (`straight_path`) as a plan: a PlanResult on the polyline
+    through its poses, successful only if that polyline is certified collision-free
+    against `scene` (`CollisionChecker.check_path`). Give a Problem (its robot, scene and
+    start) or a robot, a scene and a start."""
+    from .sampling import PolylineTrajectory, arc_times
+    from .validation import CollisionChecker
+
+    t0 = time.perf_counter()
+    if scene is None:
+        robot, scene, start = problem_or_robot.robot, problem_or_robot.scene, problem_or_robot.start
+    else:
+        robot = problem_or_robot
+    Q = straight_path(robot, start, distance, frame, axis)
+    report = CollisionChecker(robot, scene).check_path(arc_times(Q), Q, Q[0], Q[-1])
+    return PlanResult(
+        success=report.ok,
+        status="success" if report.ok else "collision",
+        message=report.reason,
+        trajectory=PolylineTrajectory(Q),  # type: ignore[arg-type]
+        joint_names=robot.joint_names,
+        planning_time=time.perf_counter() - t0,
+        validation=report,
+        seed_kind="straight hand motion",
+    )

@@ -1,0 +1,145 @@
+"""What each motion-time lever gives, side by side on the same first plans.
+
+    python scripts/bench_refine.py scenes/mbm_panda [--every 3]
+
+For every `--every`-th problem of each class, in one warm process: the multi-start's first
+certified plan (no refinement), then each lever applied to that same plan, every result
+timed by `timing.certified_timing` (TOPP-RA, jerk smoothing, certificate of the timed
+samples as written; a lever's result that does not certify counts as no gain):
+
+- shrink: `refine.shorten`, the product's refinement (the kernel expansion scaled toward the
+  line while the certificate holds);
+- shortcut: OMPL's vertex reduction of the plan's 100 samples (`sampling.shortened`), the
+  polyline then timed with its corners cut within the timing's deviation budget;
+- the straight line's motion time (a floor that ignores the obstacles) and TOPP-RA's
+  velocity/acceleration optimum of the shrunk path (what a perfect jerk-limited timing could
+  at most give back).
+
+Prints median motion times, median ratios to the first plan and the levers' median costs,
+for the tuning classes, the checking classes and all.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rkhs_planner import load_problem, plan
+from rkhs_planner.benchmark import TUNING_CLASSES, find_problems
+from rkhs_planner.errors import PlanningInputError
+from rkhs_planner.optimizer import PlannerOptions, make_kernel
+from rkhs_planner.progress import progress
+from rkhs_planner.refine import shorten
+from rkhs_planner.sampling import PolylineTrajectory, shortened
+from rkhs_planner.timing import (
+    PANDA_ACCELERATION_LIMIT,
+    PANDA_JERK_LIMIT,
+    certified_timing,
+    time_parameterize,
+)
+from rkhs_planner.trajectory import KernelTrajectory
+from rkhs_planner.validation import CollisionChecker
+
+COLUMNS = ("first plan", "shrink", "shortcut", "straight line", "shrink, v/a optimum")
+
+
+def _timed(problem, result, checker) -> float:
+    try:
+        return certified_timing(problem, result, checker).timed.duration
+    except (RuntimeError, ValueError):
+        return float("inf")
+
+
+def measure(problem) -> dict | None:
+    """Motion times (s) and costs (s) of the levers on one problem; None if it failed."""
+    first = plan(problem, refine=False)
+    if not first.success:
+        return None
+    checker = CollisionChecker(problem.robot, problem.scene)
+    base = _timed(problem, first, checker)
+    t0 = time.perf_counter()
+    shrunk = shorten(problem, first, checker=checker)
+    shrink_cost = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    waypoints = shortened(problem, first.trajectory.sample(100)[1], checker)
+    shortcut_cost = time.perf_counter() - t0
+    polyline = dataclasses.replace(first, trajectory=PolylineTrajectory(waypoints))
+    limits = (problem.robot.velocity_limit, PANDA_ACCELERATION_LIMIT, PANDA_JERK_LIMIT)
+    line = KernelTrajectory.straight(
+        problem.start, problem.goal, make_kernel(problem, PlannerOptions())
+    )
+    shrunk_timed = certified_timing(problem, shrunk, checker).timed
+    return {
+        "first plan": base,
+        "shrink": min(base, shrunk_timed.duration),
+        "shortcut": min(base, _timed(problem, polyline, checker)),
+        "straight line": time_parameterize(line, *limits).duration,
+        "shrink, v/a optimum": shrunk_timed.optimal_duration,
+        "shrink cost": shrink_cost,
+        "shortcut cost": shortcut_cost,
+    }
+
+
+def table(rows: list[tuple[str, dict]]) -> str:
+    head = (
+        "| classes | problems | "
+        + " | ".join(f"{c} (s)" for c in COLUMNS)
+        + " | shrink / first | shortcut / first | shrink cost (ms) | shortcut cost (ms) |"
+    )
+    lines = [head, "|---" * (len(COLUMNS) + 6) + "|"]
+    groups = {
+        "tuning": lambda c: c in TUNING_CLASSES,
+        "checking": lambda c: c not in TUNING_CLASSES,
+        "all": lambda c: True,
+    }
+    for label, member in groups.items():
+        got = [m for c, m in rows if member(c)]
+        if not got:
+            continue
+
+        def med(key, scale=1.0, got=got):
+            return float(np.median([m[key] for m in got])) * scale
+
+        def ratio(key, got=got):
+            return float(np.median([m[key] / m["first plan"] for m in got]))
+
+        cells = [label, str(len(got))] + [f"{med(c):.3f}" for c in COLUMNS]
+        cells += [f"{ratio('shrink'):.3f}", f"{ratio('shortcut'):.3f}"]
+        cells += [f"{med('shrink cost', 1e3):.1f}", f"{med('shortcut cost', 1e3):.1f}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("folders", nargs="+", type=Path)
+    p.add_argument("--every", type=int, default=3, help="every N-th problem of each class")
+    p.add_argument("--finger", type=float, default=0.065)
+    args = p.parse_args(argv)
+    problems = find_problems(args.folders)
+    chosen = [
+        x
+        for k in dict.fromkeys(c for c, _, _ in problems)
+        for x in [y for y in problems if y[0] == k][:: max(args.every, 1)]
+    ]
+    rows = []
+    for klass, scene, request in progress(chosen, "levers"):
+        try:
+            problem = load_problem(scene, request, finger=args.finger)
+        except PlanningInputError as exc:  # a rejected request (out-of-limit goal)
+            print(f"{klass}/{request.name}: skipped ({exc})", file=sys.stderr)
+            continue
+        m = measure(problem)
+        if m is not None:
+            rows.append((klass, m))
+    print(table(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
