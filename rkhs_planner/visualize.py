@@ -63,11 +63,13 @@ FPS = 30
 TRACE_SAMPLES = 200
 TRACE_RADIUS = 0.011  # m: about 4 px at 1280x800 with the whole robot in view
 MARKER_RADIUS = 0.018
-# From the target towards the eye: a three-quarter view from behind the robot's right
-# shoulder, above the counter (the robot faces +x; scenes stand in front of it).
-CAMERA_DIRECTION = np.array([-0.75, -1.0, 0.8])
+# From the target towards the eye when a plan has no horizontal extent to show: from the
+# robot's right, a little behind and above it (it faces +x; walls stand beyond the work).
+CAMERA_DIRECTION = np.array([-0.4, -1.0, 0.65])
+THREE_QUARTER = np.radians(30.0)  # the view's turn off square to the trace's main direction
+ELEVATION = np.radians(40.0)  # above the horizon: over the arm onto the work in front of it
 CAMERA_FOV = 75.0  # meshcat's default perspective camera, degrees (vertical)
-ZOOM = 1.0  # of the distance at which the bounding sphere just fits the view
+ZOOM = 1.05  # of the distance at which the bounding sphere just fits the view
 NEAR_OBJECTS = 0.25  # m: scene objects this close to the arm's motion are framed too
 GHOST_ALPHA = 0.25  # opacity of the start and goal ghosts of the arm
 GHOST_COLORS = {"start": (0.35, 0.55, 0.95), "goal": (0.3, 0.75, 0.35)}
@@ -341,8 +343,13 @@ def draw_scene(
 def draw_trace(
     vis: meshcat.Visualizer, points: np.ndarray, color: Color, radius: float = TRACE_RADIUS
 ) -> None:
+    """A tube along points, drawn over whatever lies in front of it (no depth test), so
+    that the whole path reads even where the arm or an object hides it."""
     V, F = tube_mesh(points, radius)
-    vis.set_object(mg.TriangularMeshGeometry(V, F), mg.MeshLambertMaterial(color=color_int(color)))
+    material = mg.MeshLambertMaterial(
+        color=color_int(color), transparent=True, opacity=0.95, depthTest=False
+    )
+    vis.set_object(mg.TriangularMeshGeometry(V, F), material)
 
 
 def draw_markers(
@@ -404,10 +411,29 @@ def framing_points(
     return np.vstack(points)
 
 
+def view_direction(
+    trace: np.ndarray, target: np.ndarray, default: np.ndarray = CAMERA_DIRECTION
+) -> np.ndarray:
+    """A three-quarter view of a trace: from the side of its main horizontal extent that
+    faces the robot's base (walls and cabinets stand on the far side of the work), turned
+    THREE_QUARTER off square to it and ELEVATION above the horizon; a trace seen end-on
+    would show as a dot. The default where the trace has no horizontal extent."""
+    xy = np.asarray(trace, dtype=float)[:, :2]
+    if len(xy) < 2 or np.ptp(xy, axis=0).max() < 1e-3:
+        return np.asarray(default, dtype=float)
+    _, _, Vt = np.linalg.svd(xy - xy.mean(axis=0), full_matrices=False)
+    n = np.array([-Vt[0, 1], Vt[0, 0]])
+    if n @ -np.asarray(target, dtype=float)[:2] < 0:
+        n = -n
+    c, s = np.cos(THREE_QUARTER), np.sin(THREE_QUARTER)
+    return np.array([c * n[0] - s * n[1], s * n[0] + c * n[1], np.tan(ELEVATION)])
+
+
 def draw_ghosts(vis: meshcat.Visualizer, robot: Robot, states: dict[str, np.ndarray]) -> None:
-    """Translucent copies of the arm at the given configurations (start and goal)."""
+    """Translucent copies of the arm at the given configurations (start and goal), drawn
+    from its collision meshes (the visual meshes carry their own opaque materials)."""
     for name, q in states.items():
-        ghost = MeshcatVisualizer(robot.model, None, robot.visual_model)
+        ghost = MeshcatVisualizer(robot.model, None, robot.collision_model)
         ghost.initViewer(viewer=vis)
         rgb = GHOST_COLORS.get(name, (0.6, 0.6, 0.6))
         ghost.loadViewerModel(f"{GHOST_NODE}/{name}", visual_color=[*rgb, GHOST_ALPHA])
@@ -522,7 +548,7 @@ def draw_plan(
     play: bool = True,
     repetitions: int = 1,
     labels: bool = True,
-    camera_direction: Sequence[float] = CAMERA_DIRECTION,
+    camera_direction: Sequence[float] | None = None,
     zoom: float = ZOOM,
     scene_opacity: float = SCENE_OPACITY,
 ) -> DrawnPlan:
@@ -564,6 +590,9 @@ def draw_plan(
     draw_ghosts(vis, robot, {"start": ends[0], "goal": ends[-1]})
     body = joint_positions(robot, motion(np.linspace(0.0, 1.0, 21)))
     focus = framing_points(problem.scene, body.reshape(-1, 3), [tr.points for tr in traces])
+    if camera_direction is None:
+        centre = 0.5 * (focus.min(axis=0) + focus.max(axis=0))
+        camera_direction = view_direction(traces[0].points, centre)
     target, eye = camera_view(focus, np.asarray(camera_direction, dtype=float), zoom=zoom)
     set_camera(vis, target, eye, floor=scene_floor(problem.scene))
     if labels:
@@ -922,11 +951,16 @@ def show(
     then stops the server; without, it returns the running LiveViewer for the caller to
     close.
     """
+    return serve(lambda vis: draw_plan(vis, problem, result, overlays, **options), block, seconds)
+
+
+def serve(draw: Callable, block: bool = True, seconds: float | None = None) -> LiveViewer:
+    """Start meshcat, print its URL, `draw(vis)` there, and serve as `show` does."""
     with sigterm_raises():
         viewer = LiveViewer()
         try:
             print(f"meshcat: {viewer.url}", flush=True)
-            draw_plan(viewer.vis, problem, result, overlays, **options)
+            draw(viewer.vis)
             if not block:
                 return viewer
             print("serving; Ctrl-C stops", flush=True)
