@@ -33,6 +33,7 @@ from .visualize import (
     frame_positions,
     framing_points,
     joint_positions,
+    near_objects,
     scene_floor,
     set_camera,
     view_direction,
@@ -54,6 +55,7 @@ class DrawnTask:
     target: np.ndarray
     eye: np.ndarray
     trace: np.ndarray  # (N, 3) end-effector positions over the whole task
+    framed: tuple[str, ...] = ()  # the scene objects near the motion, kept in view
 
 
 def _timeline(task: TaskResult) -> list[tuple[float, np.ndarray, np.ndarray, int]]:
@@ -133,7 +135,8 @@ def draw_task(vis: meshcat.Visualizer, task: TaskResult, fps: int = FPS, play: b
                 frame[OBJECT_NODE].set_transform(_object_pose(step, q, k, task, before, after))
     viz.viewer = vis
     vis.set_animation(animation, play=play, repetitions=1)
-    return DrawnTask(steps, float(duration), fps, target, eye, trace)
+    framed = tuple(o.name for o in near_objects(scene, body))
+    return DrawnTask(steps, float(duration), fps, target, eye, trace, framed)
 
 
 def _object_pose(step, q, k: int, task: TaskResult, before: SceneObject, after: SceneObject):
@@ -171,6 +174,7 @@ def render_task_html(task: TaskResult, title: str = "rkhs-planner: pick and plac
         "steps": [{"name": n, "color": color_hex(c), "start": s} for n, c, s in drawn.steps],
         "camera": {"target": drawn.target.tolist(), "eye": drawn.eye.tolist()},
         "trace": drawn.trace.tolist(),
+        "framed_objects": list(drawn.framed),
     }
     return window.html(title, '<div id="legend">' + "<br>".join(rows) + "</div>", info)
 

@@ -392,23 +392,26 @@ def scene_floor(scene: Scene) -> float:
     return min([0.0, *lows]) - 0.002
 
 
+def near_objects(scene: Scene, body: np.ndarray, near: float = NEAR_OBJECTS) -> list:
+    """The scene objects whose bounding box comes within `near` m of the points `body`."""
+    found = []
+    for obj in scene.objects:
+        corners = object_corners(obj)
+        closest = np.clip(body, corners.min(axis=0), corners.max(axis=0))
+        if np.linalg.norm(closest - body, axis=1).min() <= near:
+            found.append(obj)
+    return found
+
+
 def framing_points(
     scene: Scene, body: np.ndarray, traces: Sequence[np.ndarray], near: float = NEAR_OBJECTS
 ) -> np.ndarray:
     """What the camera frames: the arm's joints along the motion and its base, every
-    trace, and the corners of the scene objects whose bounding box comes within `near`
-    m of the arm's joints (large ones, a counter or a wall, clipped to that reach)."""
-    points = [np.zeros((1, 3)), body, *traces]
-    reach_lo, reach_hi = body.min(axis=0) - near, body.max(axis=0) + near
-    for obj in scene.objects:
-        corners = object_corners(obj)
-        lo, hi = corners.min(axis=0), corners.max(axis=0)
-        if np.any(lo > reach_hi) or np.any(hi < reach_lo):
-            continue
-        closest = np.clip(body, lo, hi)
-        if np.linalg.norm(closest - body, axis=1).min() <= near:
-            points.append(np.clip(corners, reach_lo, reach_hi))
-    return np.vstack(points)
+    trace, and the corners of the objects `near_objects` finds (large ones, a counter or a
+    wall, clipped to the arm's reach grown by `near`)."""
+    lo, hi = body.min(axis=0) - near, body.max(axis=0) + near
+    corners = [np.clip(object_corners(o), lo, hi) for o in near_objects(scene, body, near)]
+    return np.vstack([np.zeros((1, 3)), body, *traces, *corners])
 
 
 def view_direction(
@@ -533,6 +536,7 @@ class DrawnPlan:
     fps: int
     target: np.ndarray
     eye: np.ndarray
+    framed: tuple[str, ...] = ()  # the scene objects near the motion, kept in view
 
 
 def draw_plan(
@@ -612,7 +616,8 @@ def draw_plan(
             viz.display(q)
     viz.viewer = vis
     vis.set_animation(animation, play=play, repetitions=repetitions)
-    return DrawnPlan(traces, s_times, s_points, (n_frames - 1) / fps, fps, target, eye)
+    framed = tuple(o.name for o in near_objects(problem.scene, body.reshape(-1, 3)))
+    return DrawnPlan(traces, s_times, s_points, (n_frames - 1) / fps, fps, target, eye, framed)
 
 
 # --- HTML export: meshcat commands recorded in process ---------------------------------------
@@ -786,6 +791,8 @@ def plan_info(drawn: DrawnPlan, problem: Problem, result: PlanResult | None) -> 
         "traces": [{"label": t.label, "color": color_hex(t.color)} for t in drawn.traces],
         "support_times": drawn.support_times.tolist(),
         "camera": {"target": drawn.target.tolist(), "eye": drawn.eye.tolist()},
+        "trace": drawn.traces[0].points.tolist(),
+        "framed_objects": list(drawn.framed),
     }
 
 

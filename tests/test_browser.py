@@ -133,8 +133,11 @@ def browser():
             b.close()
 
 
-def open_and_check(browser, url: str, visuals: list[str], name: str) -> list[str]:
-    """Load url, wait for the meshes, check the robot is drawn and moves; return requests."""
+def open_and_check(
+    browser, url: str, visuals: list[str], name: str, min_robot: float = 0.02
+) -> list[str]:
+    """Load url, wait for the meshes, check the robot is drawn (on at least `min_robot` of
+    the page) and moves; return the page's requests."""
     started = time.perf_counter()
     context = browser.new_context(viewport=VIEWPORT, device_scale_factor=1)
     page = context.new_page()
@@ -171,7 +174,7 @@ def open_and_check(browser, url: str, visuals: list[str], name: str) -> list[str
     # The robot: what changes when it is hidden (the scene and traces stay).
     m0, m1 = changed(start, background), changed(end, background)
     for m in (m0, m1):
-        assert m.mean() > 0.02, f"the robot covers only {m.mean():.2%} of the page"
+        assert m.mean() > min_robot, f"the robot covers only {m.mean():.2%} of the page"
     # ... and it is where the camera should see it: inside its projected bounding box,
     # which lies in the page.
     assert 0 <= x0 < x1 <= W and 0 <= y0 < y1 <= H, (x0, y0, x1, y1)
@@ -209,3 +212,113 @@ def test_live_viewer_draws_the_robot_and_its_motion(page_file, browser):
         viewer.close()  # the server would outlive the test otherwise
     assert not viewer.running
     assert all(r.startswith("http://127.0.0.1:") for r in requests), requests
+
+
+FRAMING_VIEWPORT = {"width": 1280, "height": 800}
+SMALL_OBJECT = 0.4  # m: a framed object no larger than this must be wholly in view
+
+PROJECTED = """() => {
+  const THREE = MeshCat.THREE;
+  const root = viewer.scene_tree.children["meshcat"];
+  root.object.updateMatrixWorld(true);
+  viewer.camera.updateMatrixWorld();
+  const w = viewer.renderer.domElement.clientWidth, h = viewer.renderer.domElement.clientHeight;
+  const screen = (v) => {
+    const p = v.project(viewer.camera);
+    return [(p.x + 1) / 2 * w, (1 - p.y) / 2 * h];
+  };
+  const world = root.object.matrixWorld;
+  const trace = rkhsPlan.trace.map((p) => screen(new THREE.Vector3(...p).applyMatrix4(world)));
+  const objects = rkhsPlan.framed_objects.map((name) => {
+    const box = new THREE.Box3().setFromObject(root.children["scene"].children[name].object);
+    const size = new THREE.Vector3(); box.getSize(size);
+    const corners = [];
+    for (const x of [box.min.x, box.max.x]) for (const y of [box.min.y, box.max.y])
+      for (const z of [box.min.z, box.max.z]) corners.push(screen(new THREE.Vector3(x, y, z)));
+    return [name, Math.max(size.x, size.y, size.z), corners];
+  });
+  return {trace, objects, w, h};
+}"""
+
+
+def _hide(page, names: list[str], hidden: bool) -> None:
+    page.evaluate(
+        """([names, hidden]) => new Promise((done) => {
+             const root = viewer.scene_tree.children["meshcat"];
+             for (const n of names) if (root.children[n]) root.children[n].object.visible = !hidden;
+             viewer.set_dirty();
+             requestAnimationFrame(() => requestAnimationFrame(done));
+           })""",
+        [names, hidden],
+    )
+
+
+def check_framing(browser, url: str, name: str) -> None:
+    """At 1280x800: the robot, the small objects near the motion and every trace point are
+    in the frame, and the trace is drawn along its whole projected length (trace pixels
+    within a few pixels of 95% of its projected points, with the rest of the view hidden)."""
+    context = browser.new_context(viewport=FRAMING_VIEWPORT, device_scale_factor=1)
+    page = context.new_page()
+    try:
+        page.goto(url, wait_until="load", timeout=LOAD_TIMEOUT_MS)
+        page.wait_for_function(
+            "window.rkhsPlan && rkhsPlan.loaded && viewer.animator.actions.length > 0",
+            timeout=LOAD_TIMEOUT_MS,
+        )
+        seek(page, 0.0)
+        x0, y0, x1, y1, w, h = page.evaluate(ROBOT_SCREEN_BOX)
+        got = page.evaluate(PROJECTED)
+        others = [ROBOT_NODE, "ghosts", "scene", "object"]
+        _hide(page, others, True)
+        traced = screenshot(page, f"{name}_trace_only")
+        _hide(page, ["traces"], True)
+        empty = screenshot(page, f"{name}_nothing")
+        _hide(page, others + ["traces"], False)
+        screenshot(page, f"{name}_framed")
+    finally:
+        context.close()
+    assert 0 <= x0 < x1 <= w and 0 <= y0 < y1 <= h, ("robot", x0, y0, x1, y1)
+    trace = np.array(got["trace"])
+    assert trace.size and np.all((trace >= 0) & (trace <= [w, h])), "the trace leaves the frame"
+    for label, size, corners in got["objects"]:
+        c = np.array(corners)
+        if size <= SMALL_OBJECT:
+            assert np.all((c >= 0) & (c <= [w, h])), f"{label} is cut off"
+        else:  # a counter or a wall: in view, not necessarily whole
+            assert c[:, 0].max() > 0 and c[:, 0].min() < w and c[:, 1].max() > 0, label
+    drawn = changed(traced, empty)
+    H, W = drawn.shape
+    r = 6
+    near = []
+    for u, v in trace[:: max(1, len(trace) // 120)]:
+        i, j = int(round(v)), int(round(u))
+        near.append(drawn[max(0, i - r) : i + r + 1, max(0, j - r) : j + r + 1].any())
+    assert np.mean(near) >= 0.95, f"the trace shows at {np.mean(near):.0%} of its points"
+
+
+def test_the_plan_page_frames_the_robot_the_nearby_objects_and_the_whole_trace(page_file, browser):
+    path, _, _ = page_file
+    check_framing(browser, path.as_uri(), "framing")
+
+
+@pytest.fixture(scope="module")
+def task_page(tmp_path_factory):
+    from rkhs_planner import load_scene
+    from rkhs_planner.problem import SCENES_DIR
+    from rkhs_planner.task_playback import export_task_html
+    from rkhs_planner.tasks import pick_and_place
+
+    problem = load_problem()
+    scene = load_scene(SCENES_DIR / "countertop" / "pick_and_place.yaml")
+    task = pick_and_place(scene, problem.start, "can", (0.30, -0.25), robot=problem.robot)
+    path = tmp_path_factory.mktemp("task") / "pick_and_place.html"
+    export_task_html(task, path)
+    return path, [g.name for g in problem.robot.visual_model.geometryObjects]
+
+
+def test_the_pick_and_place_page_plays_the_task_and_frames_it(task_page, browser):
+    path, visuals = task_page
+    # The task's view frames the whole counter-top work, so the arm is smaller in it.
+    requests = open_and_check(browser, path.as_uri(), visuals, "task", min_robot=0.01)
+    assert requests == [path.as_uri()], requests
+    check_framing(browser, path.as_uri(), "task_framing")
