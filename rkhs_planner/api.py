@@ -66,9 +66,11 @@ def _scene_held(scene: str | Path, start: np.ndarray) -> tuple:
     )
 
 
-def pose_goal_configuration(robot, scene, start, goal) -> np.ndarray:
+def pose_goal_configuration(robot, scene, start, goal, goal_set: bool = False) -> np.ndarray:
     """The collision-free IK solution of a pose goal nearest the start (`ik_solutions`),
-    or PlanningInputError when there is none (an unreachable or blocked pose)."""
+    or PlanningInputError when there is none (an unreachable or blocked pose). For a goal
+    set (`goal_set`), where no solution is free, the nearest colliding one: the optimizer
+    slides the goal out of collision along the pose's self-motion."""
     from .pose_goal import ik_solutions
     from .validation import CollisionChecker
 
@@ -77,6 +79,8 @@ def pose_goal_configuration(robot, scene, start, goal) -> np.ndarray:
     found = ik_solutions(
         robot, goal, start, free=lambda q: checker.state_is_free(q)[0], scene=scene
     )
+    if not found and goal_set:
+        found = ik_solutions(robot, goal, start)
     if not found:
         raise PlanningInputError(
             f"pose goal of {goal.frame} is unreachable: no collision-free IK solution "
@@ -94,6 +98,7 @@ def plan_to_pose(
     robot=None,
     position_tolerance: float = 1e-3,
     axis_tolerance: float = 0.01,
+    goal_set: bool = False,
     **plan_options,
 ):
     """Plan from `start` until `frame` is at `pose` (a pinocchio SE3 or (position,
@@ -101,8 +106,9 @@ def plan_to_pose(
     (`pose_goal_configuration`), then `plan`. Give a Problem (its robot, scene and start)
     or a Scene with `start` (and optionally `robot`, default the Panda at 0.04 m fingers).
     The tolerances (m, rad about each axis) are what the IK must meet; `plan_options` go
-    to `plan`. PlanningInputError for an unknown frame, a bad pose or tolerance, or an
-    unreachable pose."""
+    to `plan`. With `goal_set` the plan's end may slide along the configurations that meet
+    the pose (`Problem.goal_set`) instead of staying at the IK solution. PlanningInputError
+    for an unknown frame, a bad pose or tolerance, or an unreachable pose."""
     from .pose_goal import PoseGoal
     from .scene import Scene, placement
 
@@ -128,9 +134,10 @@ def plan_to_pose(
     R, p = placement(pose, "pose")
     goal = PoseGoal(frame, p, R, np.zeros(3), position_tolerance, np.full(3, axis_tolerance))
     start = robot.check_configuration(start, "start")
-    q = pose_goal_configuration(robot, scene, start, goal)
+    q = pose_goal_configuration(robot, scene, start, goal, goal_set)
     name = getattr(problem_or_scene, "name", "")
-    return plan(Problem(robot, scene, start, q, name=name, pose_goal=goal), **plan_options)
+    problem = Problem(robot, scene, start, q, name=name, pose_goal=goal, goal_set=goal_set)
+    return plan(problem, **plan_options)
 
 
 METHODS = ("multistart", "single", "chomp", "rrtconnect")

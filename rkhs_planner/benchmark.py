@@ -97,7 +97,7 @@ def _solve(name: str, problem, settings: dict):
     return result, seeds, kind, clearance
 
 
-def as_pose_goal(problem, frame: str = "panda_hand"):
+def as_pose_goal(problem, frame: str = "panda_hand", goal_set: bool = False):
     """The problem with its joint goal turned into that configuration's `frame` pose
     (1 mm, 0.01 rad), solved again by IK as a pose request is (`api.pose_goal_configuration`),
     as cuRobo benchmarks MotionBenchMaker; and the IK's time, which counts as planning."""
@@ -112,8 +112,8 @@ def as_pose_goal(problem, frame: str = "panda_hand"):
         frame, M.translation.copy(), M.rotation.copy(), np.zeros(3), 1e-3, np.full(3, 0.01)
     )
     t0 = time.perf_counter()
-    q = pose_goal_configuration(problem.robot, problem.scene, problem.start, goal)
-    return replace(problem, goal=q, pose_goal=goal), time.perf_counter() - t0
+    q = pose_goal_configuration(problem.robot, problem.scene, problem.start, goal, goal_set)
+    return replace(problem, goal=q, pose_goal=goal, goal_set=goal_set), time.perf_counter() - t0
 
 
 @cache
@@ -146,7 +146,7 @@ def run_task(task: tuple) -> Record:
         problem = load_problem(scene, request, finger=finger)
         ik_time = 0.0
         if settings.get("pose_goals"):
-            problem, ik_time = as_pose_goal(problem)
+            problem, ik_time = as_pose_goal(problem, goal_set=bool(settings.get("goal_sets")))
         result, seeds, kind, clearance = _solve(name, problem, settings)
         result.planning_time += ik_time
     except PlanningInputError as exc:

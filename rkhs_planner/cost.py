@@ -123,13 +123,19 @@ class WorkspaceCost:
     fading out over the same ramp.
     """
 
-    def __init__(self, robot, scene, start, goal, margin: float, ramp: float):
+    def __init__(
+        self, robot, scene, start, goal, margin: float, ramp: float, tolerate_goal: bool = True
+    ):
+        """`tolerate_goal` False: no penetration is tolerated at the goal (a goal set's end
+        can move out of it)."""
         self.robot, self.scene = robot, scene
         self.margin, self.ramp = margin, ramp
         self.moving = robot.spheres.joint > 0  # base spheres move with no joint
         ends = np.stack([start, goal])
         d_ends = self._distances(robot.joint_placements(ends))[0]
         self.tolerated = np.maximum(-d_ends, 0.0)  # (2, K)
+        if not tolerate_goal:
+            self.tolerated[1] = 0.0
         # how far the body spheres are from the scene at start and goal (m)
         self.end_clearance = d_ends[:, : len(robot.spheres)].min(axis=1, initial=np.inf)
 

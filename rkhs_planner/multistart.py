@@ -443,11 +443,13 @@ def last_resort_seeds(planner: Planner, rrt_time: float = RRT_TIME, roomier: flo
     from .sampling import kernel_seed, rrt_connect
 
     start, goal = planner.workspace.end_clearance
+    goal_q = planner.problem.goal
     if start >= goal + roomier:
         yield from approach_path_seeds(planner)
     yield from sphere_path_seeds(planner)
     yield from waypoint_seeds(planner)
-    if rrt_time > 0 and not planner.late():
+    goal_free = not planner.problem.goal_set or planner.checker.state_is_free(goal_q)[0]
+    if rrt_time > 0 and not planner.late() and goal_free:  # (a goal set's may collide)
         limit = min(rrt_time, planner.remaining() or rrt_time)
         found = rrt_connect(planner.problem, time_limit=limit, checker=planner.checker)
         if found.solved:

@@ -11,11 +11,13 @@ joint-limit violations back to the limits (the KKT solution of the appendix).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 
 from .cost import WorkspaceCost, chomp_gradient, gauss_legendre, hinge, max_points
 from .errors import PlanningInputError, check_field_types
@@ -34,6 +36,7 @@ from .validation import CollisionChecker, ValidationReport
 
 LIMIT_CHECK_SAMPLES = 400
 LIMIT_TOL = 1e-10  # below the dense check's tolerance
+GOAL_STEP = 0.05  # rad: most a goal-set step moves the end (the pose solver's own step cap)
 LIMIT_RAMP = 0.05  # normalized time over which a start or goal on its limit moves off it
 WITNESS_MARGIN = 0.005  # hinge width of witness terms from the mesh check (m)
 WITNESS_CLEAR = 0.001  # a witness counts as clear past this hull distance (m)
@@ -307,15 +310,19 @@ class Planner:
         robot, scene = problem.robot, problem.scene
         self.data = robot.create_data()
         self.checker = checker or CollisionChecker(robot, scene)
-        for what, q in (("start", problem.start), ("goal", problem.goal)):
+        ends = (("start", problem.start),) + (
+            (("goal", problem.goal),) if not problem.goal_set else ()
+        )
+        for what, q in ends:  # a goal set's first goal may collide: the goal slides off
             free, pair = self.checker.state_is_free(q)
             if not free:
                 raise PlanningInputError(f"{what} configuration is in collision ({pair})")
         self.kernel = make_kernel(problem, options)
         self.limits = limit_targets(self.straight(), robot.lower, robot.upper, options.limit_margin)
         self.workspace = WorkspaceCost(
-            robot, scene, problem.start, problem.goal, options.margin, options.endpoint_ramp
-        )
+            robot, scene, problem.start, problem.goal, options.margin, options.endpoint_ramp,
+            tolerate_goal=not problem.goal_set,
+        )  # fmt: skip
         travel = np.abs(problem.goal - problem.start).max()
         n_samples = max(options.min_samples, int(np.ceil(travel / options.sample_step)))
         self.samples = (np.arange(n_samples) + 0.5) / n_samples
@@ -455,9 +462,42 @@ class Planner:
         )
 
     def _check(self, traj: KernelTrajectory, collect: int = 1) -> ValidationReport:
-        """The dense check and certificate of traj against this problem's start and goal."""
-        ends = (self.problem.start, self.problem.goal)
-        return self.checker.check(traj, collect=collect, deadline=self.deadline, ends=ends)
+        """The dense check and certificate of traj against this problem's start and goal
+        (with a goal set: its own end, which must meet the pose)."""
+        problem = self.problem
+        report = self.checker.check(
+            traj, collect=collect, deadline=self.deadline, ends=problem.ends(traj)
+        )
+        if report.ok and not problem.goal_reached(traj.goal):
+            return dataclasses.replace(
+                report, ok=False, reason="the trajectory's end has left the pose goal"
+            )
+        return report
+
+    def _slid(self, traj: KernelTrajectory, times: np.ndarray, grads: np.ndarray, lam: float):
+        """The goal-set step: the trajectory's end moved along the self-motion that keeps
+        the pose goal (the null space of the frame's Jacobian), down the obstacle cost's
+        gradient with respect to the end, then put back on the pose by damped least squares.
+        With xi(t) = start + t (goal - start) + f(t) and f(1) = 0, that gradient is
+        sum_i t_i g_i over the functional gradient's terms; the step is the kernel step's
+        1 / lambda, at most GOAL_STEP rad. Unchanged where the pose cannot be re-met."""
+        from .cartesian import reach
+
+        problem, robot = self.problem, self.problem.robot
+        goal = problem.pose_goal
+        g = times @ grads
+        q = traj.goal
+        model, data = robot.model, self.data.data
+        fid = model.getFrameId(goal.frame)
+        J = pin.computeFrameJacobian(model, data, robot.full_configuration(q), fid, pin.LOCAL)
+        J = J[:, : robot.dof]
+        step = -(np.eye(robot.dof) - np.linalg.pinv(J) @ J) @ g / lam
+        step *= min(1.0, GOAL_STEP / max(np.abs(step).max(), 1e-12))
+        target = pin.SE3(goal.rotation, goal.position - goal.rotation @ goal.offset)
+        moved = reach(robot, np.clip(q + step, robot.lower, robot.upper), target, goal.frame)
+        if moved is None or not goal.met_by(robot, moved):
+            return traj
+        return KernelTrajectory(traj.start, moved, traj.kernel, traj.times, traj.coeffs)
 
     def _evaluate(self, run: Run, validate: bool) -> bool:
         """Costs at the current trajectory, and the dense check when it is due; False
@@ -576,6 +616,8 @@ class Planner:
             (q <= robot.lower + active) & (grads > 0)
         )
         grads = np.where(into, 0.0, grads)
+        if self.problem.goal_set:
+            traj = self._slid(traj, grad_times, grads, lam)
         traj = traj.scaled(1.0 - beta / lam)
         if run.prior is not None:
             traj = traj.added(run.prior.times, beta / lam * run.prior.coeffs)

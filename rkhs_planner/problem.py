@@ -43,12 +43,66 @@ class Problem:
     name: str = ""
     time_limit: float | None = None  # s of wall time a plan may take (None: no limit)
     pose_goal: object = None  # the pose_goal.PoseGoal that `goal` was solved for, if any
+    # the goal may slide along the configurations that meet `pose_goal` (a goal set, as in
+    # CHOMP's goal-set formulation): `goal` is then only where the optimizer starts
+    goal_set: bool = False
 
     def __post_init__(self):
         object.__setattr__(self, "start", self.robot.check_configuration(self.start, "start"))
         object.__setattr__(self, "goal", self.robot.check_configuration(self.goal, "goal"))
         if self.time_limit is not None:
             object.__setattr__(self, "time_limit", time_limit_seconds(self.time_limit))
+        if self.goal_set and self.pose_goal is None:
+            raise PlanningInputError("a goal set needs a pose goal")
+
+    def ends(self, trajectory) -> tuple[np.ndarray, np.ndarray]:
+        """The start and goal a trajectory must meet: the problem's, or with a goal set the
+        trajectory's own end (which `goal_reached` then judges)."""
+        return self.start, (trajectory.goal if self.goal_set else self.goal)
+
+    def goal_reached(self, q: np.ndarray) -> bool:
+        """Whether configuration q is an acceptable end: the goal itself, or with a goal set
+        any configuration that meets the pose goal."""
+        if not self.goal_set:
+            return bool(np.abs(np.asarray(q) - self.goal).max() <= 1e-6)
+        return self.pose_goal.met_by(self.robot, np.asarray(q, dtype=float))
+
+
+def request_spec(problem: Problem, held=()) -> dict:
+    """A MoveIt motion-plan request for the problem (`parse_request` reads it back): the
+    start state with the fingers and the `held` objects (attached.HeldObject, poses in
+    the link frame), and the goal as joint constraints."""
+    from .scene import object_spec
+
+    robot = problem.robot
+    names = list(robot.joint_names) + list(FINGER_JOINTS[: len(robot.fixed_values)])
+    state = {
+        "joint_state": {
+            "name": names,
+            "position": [float(v) for v in problem.start] + [float(v) for v in robot.fixed_values],
+        }
+    }
+    if held:
+        state["attached_collision_objects"] = [
+            {
+                "link_name": h.link,
+                "touch_links": list(h.touch_links),
+                "object": object_spec(h.name, h.parts, h.link),
+            }
+            for h in held
+        ]
+    goal = [
+        {"joint_name": n, "position": float(v)}
+        for n, v in zip(robot.joint_names, problem.goal, strict=True)
+    ]
+    out = {
+        "group_name": "panda_arm",
+        "start_state": state,
+        "goal_constraints": [{"joint_constraints": goal}],
+    }
+    if problem.time_limit is not None:
+        out["allowed_planning_time"] = float(problem.time_limit)
+    return out
 
 
 def time_limit_seconds(value) -> float:

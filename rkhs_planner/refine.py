@@ -177,7 +177,7 @@ def shorten(
         report = checker.check(
             candidate,
             deadline=deadline,
-            ends=(problem.start, problem.goal),
+            ends=problem.ends(traj),
             max_splits=REFINE_MAX_SPLITS,
         )
         if report.timed_out:

@@ -358,13 +358,14 @@ def kernel_seed(
     W = np.asarray(waypoints, dtype=float)
     if W.ndim != 2 or W.shape[1] != problem.robot.dof or len(W) < 2:
         raise PlanningInputError(f"waypoints must be (N >= 2, {problem.robot.dof}), got {W.shape}")
-    ends = max(np.abs(W[0] - problem.start).max(), np.abs(W[-1] - problem.goal).max())
+    goal = W[-1] if problem.goal_set and problem.goal_reached(W[-1]) else problem.goal
+    ends = max(np.abs(W[0] - problem.start).max(), np.abs(W[-1] - goal).max())
     if ends > ENDPOINT_TOL:
         raise PlanningInputError(f"waypoints miss start or goal by {ends:.2e} rad")
-    W = np.vstack([problem.start, W[1:-1], problem.goal])
+    W = np.vstack([problem.start, W[1:-1], goal])
     t, V = via_points(W, n_via)
     dim = W.shape[1]
     times = np.repeat(t, dim)
     joints = np.tile(np.arange(dim), t.size)
-    straight = KernelTrajectory.straight(problem.start, problem.goal, kernel)
+    straight = KernelTrajectory.straight(problem.start, goal, kernel)
     return project(straight, times, joints, V.reshape(-1))

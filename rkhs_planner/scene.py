@@ -172,23 +172,7 @@ class Scene:
 
     def to_spec(self) -> dict:
         """The scene as a MoveIt planning-scene mapping (`parse_scene` reads it back)."""
-        objects = []
-        for o in self.objects:
-            x, y, z, w = (float(c) for c in pin.Quaternion(o.rotation).coeffs())
-            objects.append(
-                {
-                    "id": o.name,
-                    "header": {"frame_id": "world"},
-                    "primitives": [{"type": o.kind, "dimensions": list(o.dimensions)}],
-                    "primitive_poses": [
-                        {
-                            "position": [float(v) for v in o.translation],
-                            "orientation": [x, y, z, w],
-                        }
-                    ],
-                    "operation": "add",
-                }
-            )
+        objects = [object_spec(o.name, (o,), "world") for o in self.objects]
         return {"name": self.name, "world": {"collision_objects": objects}, "is_diff": False}
 
     def save(self, path: str | Path) -> None:
@@ -250,6 +234,22 @@ class Scene:
             C, r, sphere, obj, R, t_local, half, self._codes, float(gradient_below), d, grad, owner
         )
         return d.reshape(shape), grad.reshape(shape + (3,)), owner.reshape(shape)
+
+
+def object_spec(oid: str, parts, frame: str) -> dict:
+    """A MoveIt CollisionObject mapping of primitives posed in `frame` (`parse_object`
+    reads it back)."""
+    poses = []
+    for o in parts:
+        x, y, z, w = (float(c) for c in pin.Quaternion(o.rotation).coeffs())
+        poses.append({"position": [float(v) for v in o.translation], "orientation": [x, y, z, w]})
+    return {
+        "id": oid,
+        "header": {"frame_id": frame},
+        "primitives": [{"type": o.kind, "dimensions": list(o.dimensions)} for o in parts],
+        "primitive_poses": poses,
+        "operation": "add",
+    }
 
 
 def parse_object(entry, what: str, default_id: str) -> list[SceneObject]:

@@ -595,9 +595,9 @@ def _certified_timing(problem, result: PlanResult, checker, path=None) -> Certif
     from .sampling import PolylineTrajectory
 
     path = result.trajectory if path is None else path
+    ends = problem.ends(path)
     if isinstance(path, PolylineTrajectory):  # a sampling planner's path: its vertices
         path = path.coeffs
-    ends = (problem.start, problem.goal)
     reason = ""
     for deviation in TIMED_DEVIATIONS:
         timed = time_parameterize(

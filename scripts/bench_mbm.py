@@ -50,6 +50,12 @@ def main(argv: list[str] | None = None) -> int:
         help="RRT-Connect's time limit, as a planner and as rkhs's last-resort seed (s)",
     )
     p.add_argument(
+        "--goal-sets",
+        action="store_true",
+        help="with --pose-goals: the plan's end slides along the configurations that meet the "
+        "pose (a goal set) instead of staying at the best IK solution",
+    )
+    p.add_argument(
         "--no-refine",
         action="store_true",
         help="rkhs: keep the first certified plan (no motion-time refinement)",
@@ -81,6 +87,8 @@ def main(argv: list[str] | None = None) -> int:
         settings["save_dir"] = str(args.save)
     if args.pose_goals:
         settings["pose_goals"] = True
+    if args.goal_sets:
+        settings["goal_sets"] = True
     if args.no_refine:
         settings["refine"] = False
     tasks = [

@@ -1,7 +1,7 @@
 """Pick a can off the counter and put it down elsewhere, every step certified and timed.
 
     python scripts/pick_and_place.py [--scene S.yaml] [--object can] [--place X Y]
-        [--html pick_and_place.html] [--out steps.json] [--no-show] [--seconds N]
+        [--html pick_and_place.html] [--out DIR] [--no-show] [--seconds N]
 
 From the counter-top request's start: to a pre-grasp pose above the object, a straight
 approach down, grasp (the object becomes the hand's: it may touch the hand and fingers,
@@ -20,7 +20,10 @@ import json
 import sys
 from pathlib import Path
 
-from rkhs_planner import PlanningInputError, load_problem, load_scene
+import yaml
+
+from rkhs_planner import PlanningInputError, Problem, load_problem, load_scene
+from rkhs_planner.problem import request_spec
 from rkhs_planner.tasks import pick_and_place
 from rkhs_planner.timing import timed_result_dict
 
@@ -36,10 +39,33 @@ def build_parser() -> argparse.ArgumentParser:
         help="where the object's centre goes (m, world frame)",
     )  # fmt: skip
     p.add_argument("--html", type=Path, default=Path("pick_and_place.html"))
-    p.add_argument("--out", type=Path, default=None, help="also write every step's timed file")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="also write, per step NN_name: the timed trajectory (.json), its scene "
+        "(.scene.yaml) and a request with its start, goal and held object (.request.yaml), "
+        "for independent checks",
+    )
     p.add_argument("--no-show", action="store_true", help="headless: no meshcat server")
     p.add_argument("--seconds", type=float, default=None, help="serve this long, then stop")
     return p
+
+
+def write_steps(task, folder: Path) -> None:
+    """Each timed step as a trajectory file with the scene and request it was planned in."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for k, step in enumerate(s for s in task.steps if s.timing is not None):
+        stem = folder / f"{k:02d}_{step.name.replace(' ', '_')}"
+        traj = step.result.trajectory
+        problem = Problem(step.robot, step.scene, traj.start, traj.goal, name=step.name)
+        record = timed_result_dict(
+            step.result, step.timing.timed, certificate=step.timing.certificate
+        )
+        Path(f"{stem}.json").write_text(json.dumps({"step": step.name, **record}, indent=1))
+        step.scene.save(f"{stem}.scene.yaml")
+        held = (step.held,) if step.held is not None else ()
+        Path(f"{stem}.request.yaml").write_text(yaml.safe_dump(request_spec(problem, held)))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -63,16 +89,8 @@ def main(argv: list[str] | None = None) -> int:
         export_task_html(task, args.html)
         print(f"playback: {args.html}")
     if args.out is not None:
-        record = [
-            {
-                "step": s.name,
-                **timed_result_dict(s.result, s.timing.timed, certificate=s.timing.certificate),
-            }
-            for s in task.steps
-            if s.timing is not None
-        ]
-        args.out.write_text(json.dumps(record, indent=1))
-        print(f"steps: {args.out}")
+        write_steps(task, args.out)
+        print(f"steps: {args.out}/")
     if not args.no_show and any(s.timing is not None for s in task.steps):
         from rkhs_planner.visualize import serve
 

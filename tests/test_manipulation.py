@@ -255,7 +255,7 @@ def test_pick_and_place_refuses_what_it_cannot_grasp():
 
 
 def test_the_pick_and_place_script_runs_headless_and_writes_its_playback(tmp_path):
-    page, steps = tmp_path / "task.html", tmp_path / "steps.json"
+    page, steps = tmp_path / "task.html", tmp_path / "steps"
     done = subprocess.run(
         [sys.executable, str(ROOT / "scripts" / "pick_and_place.py"), "--no-show",
          "--html", str(page), "--out", str(steps)],
@@ -263,12 +263,39 @@ def test_the_pick_and_place_script_runs_headless_and_writes_its_playback(tmp_pat
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
     assert "whole task: success" in done.stdout and page.stat().st_size > 100_000
-    record = json.loads(steps.read_text())
-    assert [r["step"] for r in record][-1] == "retreat"
-    assert all(r["time_unit"] == "s" and r["certified_clearance_m"] > 0 for r in record)
+    records = [json.loads(p.read_text()) for p in sorted(steps.glob("*.json"))]
+    assert [r["step"] for r in records][-1] == "retreat" and len(records) == 6
+    assert all(r["time_unit"] == "s" and r["certified_clearance_m"] > 0 for r in records)
+    lift = yaml.safe_load(next(steps.glob("02_lift.request.yaml")).read_text())
+    held = lift["start_state"]["attached_collision_objects"][0]
+    assert held["link_name"] == "panda_hand" and held["object"]["id"] == "can"
+    reread = load_problem(
+        next(steps.glob("02_lift.scene.yaml")), next(steps.glob("02_lift.request.yaml"))
+    )
+    assert reread.robot.collision_model.ngeoms == load_problem().robot.collision_model.ngeoms + 1
 
 
 def test_a_held_plan_is_deterministic(tmp_path):
     holding = load_problem(DEFAULT_SCENE, _request_with(tmp_path, [_rod()]))
     a, b = plan(holding), plan(dataclasses.replace(holding))
     assert np.array_equal(a.trajectory.coeffs, b.trajectory.coeffs)
+
+
+def test_a_goal_set_plan_ends_anywhere_on_the_pose_and_is_certified_there():
+    problem = load_problem()
+    target = frame_pose(problem.robot, problem.goal, "panda_hand")
+    result = plan_to_pose(problem, pose=target, goal_set=True)
+    assert result.success and result.certified_clearance > 0
+    end = result.trajectory.goal
+    M = frame_pose(problem.robot, end, "panda_hand")
+    assert np.linalg.norm(M.translation - target.translation) <= 1e-3
+    assert np.abs(pin.log3(target.rotation.T @ M.rotation)).max() <= 0.01
+    assert np.abs(result.trajectory(np.array([0.0]))[0] - problem.start).max() < 1e-9
+    checker = CollisionChecker(problem.robot, problem.scene)
+    assert checker.check(result.trajectory, ends=(problem.start, end)).ok
+
+
+def test_a_goal_set_needs_a_pose_goal():
+    problem = load_problem()
+    with pytest.raises(PlanningInputError, match="goal set needs a pose goal"):
+        dataclasses.replace(problem, goal_set=True)
