@@ -123,6 +123,12 @@ class LaplacianRBF(Kernel):
             raise ValueError(f"kernel width must be positive, got {self.width}")
 
     def __call__(self, s, t, ds: int = 0, dt: int = 0) -> np.ndarray:
+        if ds and dt:
+            raise ValueError(
+                "the Laplacian kernel's mixed derivative d2k/dsdt holds a Dirac term at s = t "
+                "(2 / width times delta(s - t)), so it is not a kernel function: "
+                "Derivative(LaplacianRBF) is refused"
+            )
         s, t = _grid(s, t)
         u = np.subtract.outer(s, t)
         k = np.exp(-np.abs(u) / self.width)
@@ -273,6 +279,10 @@ class Derivative(Kernel):
 
     base: Kernel
     order: int = 1
+
+    def __post_init__(self):
+        if isinstance(self.base, LaplacianRBF) and self.order > 0:
+            self.base(0.0, 0.0, 1, 1)  # raises: its mixed derivative is not a function
 
     def __call__(self, s, t, ds: int = 0, dt: int = 0) -> np.ndarray:
         return self.base(s, t, ds + self.order, dt + self.order)

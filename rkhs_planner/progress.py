@@ -1,35 +1,41 @@
-"""A one-line progress bar on stderr for long sweeps."""
+"""Progress bars on stderr for long sweeps, by tqdm (rate, ETA, and sparse plain lines when
+stderr is not a terminal, as in CI logs)."""
 
 from __future__ import annotations
 
 import sys
-import time
 from collections.abc import Iterable, Iterator
+
+from tqdm import tqdm
+
+NOT_A_TERMINAL_INTERVAL = 10.0  # s between lines when stderr is a log, not a terminal
+
+
+def _options(label: str) -> dict:
+    terminal = sys.stderr.isatty()
+    return {
+        "desc": label,
+        "file": sys.stderr,
+        "mininterval": 0.1 if terminal else NOT_A_TERMINAL_INTERVAL,
+        "ascii": not terminal,
+        "dynamic_ncols": terminal,
+    }
 
 
 class Progress:
-    """Counts steps towards a total and redraws `label [####    ] done/total  elapsed`."""
+    """A bar counting `total` steps; `step()` after each."""
 
-    def __init__(self, total: int, label: str, width: int = 30):
-        self.total, self.label, self.width, self.done = max(total, 1), label, width, 0
-        self.start = time.perf_counter()
-        self._draw()
-
-    def _draw(self) -> None:
-        bar = "#" * (self.width * self.done // self.total)
-        elapsed = time.perf_counter() - self.start
-        line = f"\r{self.label} [{bar:<{self.width}}] {self.done}/{self.total} {elapsed:5.0f} s"
-        print(line, end="", file=sys.stderr, flush=True)
+    def __init__(self, total: int, label: str):
+        self._bar = tqdm(total=max(total, 1), **_options(label))
 
     def step(self) -> None:
-        self.done += 1
-        self._draw()
-        if self.done >= self.total:
-            print(file=sys.stderr, flush=True)
+        self._bar.update(1)
+        if self._bar.n >= self._bar.total:
+            self._bar.close()
 
 
 def progress(items: Iterable, label: str) -> Iterator:
-    """Yield items while drawing the bar; each item counts once it has been handled."""
+    """Yield items while the bar counts them (each once it has been handled)."""
     items = list(items)
     bar = Progress(len(items), label)
     for item in items:

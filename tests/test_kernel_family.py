@@ -102,3 +102,13 @@ def test_gauss_legendre_is_exact_up_to_its_degree(n):
         assert np.dot(w, t**degree) == pytest.approx(1.0 / (degree + 1), rel=1e-10)
     if n <= 5:  # and not beyond: t^(2n) is integrated with a visible error
         assert abs(np.dot(w, t ** (2 * n)) - 1.0 / (2 * n + 1)) > 1e-8
+
+
+def test_the_laplacian_mixed_derivative_is_refused_not_truncated():
+    from rkhs_planner.kernels import LaplacianRBF
+
+    with pytest.raises(ValueError, match="Dirac"):
+        Derivative(LaplacianRBF(0.1))
+    with pytest.raises(ValueError, match="Dirac"):
+        LaplacianRBF(0.1)(np.array([0.2]), np.array([0.3]), 1, 1)
+    assert np.isfinite(LaplacianRBF(0.1)(np.array([0.2]), np.array([0.3]), 1, 0)).all()
