@@ -7,9 +7,8 @@ joint limits (every state is a convex combination of the plan's and the line's, 
 the limit box), and pulls the path toward the line, which is the shortest in time unless an
 obstacle is in the way. The smallest r whose motion is still certified is searched for
 from r = 1 toward the line (FIRST_STEP), each candidate judged by the same certificate as
-the plan; the result is compared with the plan by TOPP-RA's time-optimal duration under
-the velocity and acceleration limits on a coarse grid (a proxy for the timed motion's
-duration, which adds the jerk smoothing).
+the plan; the result is compared with the plan by the duration at full speed under the
+velocity limits (`velocity_duration`, a proxy for the timed motion's duration).
 
 The search is decided by a number of certificates (`RefineOptions.candidates`), not by wall
 time, so a seeded plan stays deterministic; a time limit only cuts it short, and then the
@@ -42,7 +41,8 @@ REFINE_MAX_SPLITS = 200
 # five keep r >= 0.75), and one that cannot be shrunk costs one or two certificates.
 FIRST_STEP = 1.0 / 8.0
 RESOLUTION = 1.0 / 16.0
-PROXY_GRIDPOINTS = 100  # TOPP-RA grid of the proxy duration (a comparison, not the timing)
+PROXY_GRIDPOINTS = 100  # TOPP-RA grid of `optimal_duration` (a comparison, not the timing)
+PROXY_SAMPLES = 400  # states of `velocity_duration` (within 1e-5 of 4000 on five sample plans)
 
 
 @dataclass(frozen=True)
@@ -50,12 +50,13 @@ class RefineOptions:
     """`candidates`: most certificates spent on the search over the shrink factor r (see
     FIRST_STEP). 3 keep the refinement's median cost under 20 ms of planning time: on every
     12th problem of the sample they cost 18.6 ms at the median and shorten the motion by
-    3.4% on average, 5 cost 22.5 ms for 3.8%. `min_gain`: the refined trajectory replaces
-    the plan only if it is at least this much faster by the proxy (relative), so clearance
-    is not traded for nothing."""
+    3.4% on average, 5 cost 22.5 ms for 3.8% (with TOPP-RA as the proxy; the velocity
+    proxy brought the 3 down to 14 ms). `min_gain`: the refined trajectory replaces the
+    plan only if it is at least this much faster by the proxy (relative), so clearance is
+    not traded for nothing; 0.1% is the timing's own resolution (1 ms on a 1.5 s motion)."""
 
     candidates: int = 3
-    min_gain: float = 0.005
+    min_gain: float = 0.001
 
     def __post_init__(self):
         if isinstance(self.candidates, bool) or not isinstance(self.candidates, int):
@@ -111,6 +112,17 @@ class _KernelPath(toppra.interpolator.AbstractGeometricPath):
         return np.array([0.0, 1.0])
 
 
+def velocity_duration(
+    trajectory: KernelTrajectory, velocity_limit, samples: int = PROXY_SAMPLES
+) -> float:
+    """The path's duration at full speed under the velocity limits alone (s): the sum over
+    `samples` - 1 segments of max_j |dq_j| / v_j. A lower bound on any timing's duration
+    and the refinement's proxy: shrinking toward the line shortens it where it shortens
+    the path, in microseconds rather than TOPP-RA's milliseconds."""
+    Q = trajectory(np.linspace(0.0, 1.0, samples))
+    return float((np.abs(np.diff(Q, axis=0)) / np.asarray(velocity_limit)).max(axis=1).sum())
+
+
 def optimal_duration(
     trajectory: KernelTrajectory, velocity_limit, acceleration_limit=None
 ) -> float:
@@ -149,7 +161,6 @@ def shorten(
     module); `result` itself if it failed, is not a KernelTrajectory, or nothing shorter is
     certified. The refinement's wall time is added to `planning_time` and kept in
     `timings["refine"]`; `result.refinement` (a Refinement) says what it did."""
-    from .timing import PANDA_ACCELERATION_LIMIT
     from .validation import CollisionChecker
 
     options = options or RefineOptions()
@@ -159,8 +170,6 @@ def shorten(
     t0 = time.perf_counter()
     checker = checker or CollisionChecker(problem.robot, problem.scene)
     robot = problem.robot
-    panda = all(name.startswith("panda_") for name in robot.joint_names)  # else: velocity only
-    limits = (robot.velocity_limit, PANDA_ACCELERATION_LIMIT if panda else None)
     lo, hi, cut = None, 1.0, False  # lo: the largest factor that failed, once one has
     found, checks = None, 0
     for _ in range(options.candidates):
@@ -190,10 +199,10 @@ def shorten(
                 break
         else:
             lo = factor
-    before = optimal_duration(traj, *limits)
+    before = velocity_duration(traj, robot.velocity_limit)
     best = (1.0, before, traj, result.validation)
     if found is not None:
-        duration = optimal_duration(found[1], *limits)
+        duration = velocity_duration(found[1], robot.velocity_limit)
         if duration < before * (1.0 - options.min_gain):
             best = (found[0], duration, found[1], found[2])
     factor, duration, refined, report = best
