@@ -21,6 +21,10 @@ from .robot import Robot
 POSITION_TOL = 2e-4  # m: IK solutions meet the target this closely (the goal's test: 1 mm)
 ROTATION_TOL = 2e-3  # rad: and this (the goal's test: 0.01 rad)
 IK_SEEDS = 16  # seeds tried (the start first, then uniform within the limits)
+# ... and while none of them gave a collision-free solution, more seeds up to this many: on
+# the sample's pose goals whose 16 seeds found none, 256 found one for 11 of the first 12
+# (0.04-0.2 s each); a truly blocked pose costs about 0.3 s before it is refused
+IK_MORE_SEEDS = 256
 IK_SOLUTIONS = 4  # distinct collision-free solutions kept: the nearest is planned to
 IK_ITERATIONS = 200
 IK_DAMPING = 1e-4  # of the damped least-squares step
@@ -118,20 +122,24 @@ def ik_solutions(
     free=None,
     n_solutions: int = IK_SOLUTIONS,
     n_seeds: int = IK_SEEDS,
+    more_seeds: int = IK_MORE_SEEDS,
     rng_seed: int = 0,
     scene=None,
 ) -> list[np.ndarray]:
     """Up to `n_solutions` distinct configurations that meet the goal within POSITION_TOL
     and ROTATION_TOL, inside the joint limits and, when `free(q)` is given, free of
-    collision; from the start, then seeds drawn uniformly within the limits. Ordered by
+    collision; from the start, then seeds drawn uniformly within the limits (`n_seeds`,
+    and up to `more_seeds` while none has given a solution). Ordered by
     joint-space distance from the start. With `scene`, a solution that collides first
     slides along the arm's self-motion (the Jacobian's null space) away from the scene
     (`_repaired`). Deterministic for a given `rng_seed`."""
     rng = np.random.default_rng(rng_seed)
     seeds = [np.asarray(start, float)]
-    seeds += list(rng.uniform(robot.lower, robot.upper, (n_seeds - 1, robot.dof)))
+    seeds += list(rng.uniform(robot.lower, robot.upper, (max(n_seeds, more_seeds) - 1, robot.dof)))
     found: list[np.ndarray] = []
-    for q0 in seeds:
+    for k, q0 in enumerate(seeds):
+        if k >= n_seeds and found:
+            break
         q = _solve(robot, goal, q0)
         if q is not None and free is not None and not free(q) and scene is not None:
             q = _repaired(robot, goal, q, scene, free)  # slide along the pose's self-motion

@@ -47,9 +47,15 @@ def main(argv: list[str] | None = None) -> int:
         floor.append(timed.duration)
         planned.append(float(r["motion_time_s"]))
     ratio = np.array(planned) / np.array(floor)
+    for klass in sorted({r["problem_class"] for r in rows}):
+        mine = [k for k, r in enumerate(rows) if r["problem_class"] == klass]
+        print(
+            f"{klass}: straight line median {np.median(np.array(floor)[mine]):.3f} s, "
+            f"planned {np.median(np.array(planned)[mine]):.3f} s"
+        )
     print(
-        f"{len(rows)} problems: straight line median {np.median(floor):.2f} s, planned "
-        f"median {np.median(planned):.2f} s, planned / line median {np.median(ratio):.2f}"
+        f"{len(rows)} problems: straight line median {np.median(floor):.3f} s, planned "
+        f"median {np.median(planned):.3f} s, planned / line median {np.median(ratio):.3f}"
     )
     return 0
 
