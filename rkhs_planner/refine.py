@@ -41,6 +41,13 @@ REFINE_MAX_SPLITS = 200
 # five keep r >= 0.75), and one that cannot be shrunk costs one or two certificates.
 FIRST_STEP = 1.0 / 8.0
 RESOLUTION = 1.0 / 16.0
+# The second lever, after the shrink, for plans that still detour: one whose full-speed
+# duration exceeds the straight line's by this factor has its path shortcut (OMPL's vertex
+# reduction under the exact checks), refitted in the kernel and optimized (at most
+# SHORTCUT_ITERATIONS, from the refit, anchored to it) until certified; it replaces the
+# shrunk plan if TOPP-RA finds it faster. A cost of 20-40 ms, spent only on such plans.
+DETOUR = 1.3
+SHORTCUT_ITERATIONS = 30
 PROXY_GRIDPOINTS = 100  # TOPP-RA grid of `optimal_duration` (a comparison, not the timing)
 PROXY_SAMPLES = 400  # states of `velocity_duration` (within 1e-5 of 4000 on five sample plans)
 
@@ -57,23 +64,38 @@ class RefineOptions:
 
     candidates: int = 3
     min_gain: float = 0.001
+    detour: float = DETOUR
+    shortcut_iterations: int = SHORTCUT_ITERATIONS
 
     def __post_init__(self):
         if isinstance(self.candidates, bool) or not isinstance(self.candidates, int):
             raise PlanningInputError(f"candidates must be an integer, got {self.candidates!r}")
-        if self.candidates < 0 or not 0.0 <= self.min_gain < 1.0:
+        if isinstance(self.shortcut_iterations, bool) or not isinstance(
+            self.shortcut_iterations, int
+        ):
+            raise PlanningInputError(
+                f"shortcut_iterations must be an integer, got {self.shortcut_iterations!r}"
+            )
+        if (
+            self.candidates < 0
+            or not 0.0 <= self.min_gain < 1.0
+            or not self.detour >= 1.0
+            or self.shortcut_iterations < 0
+        ):
             raise PlanningInputError(
                 f"impossible refine settings: candidates={self.candidates}, "
-                f"min_gain={self.min_gain} (need candidates >= 0, 0 <= min_gain < 1)"
+                f"min_gain={self.min_gain}, detour={self.detour}, shortcut_iterations="
+                f"{self.shortcut_iterations} (need candidates >= 0, 0 <= min_gain < 1, "
+                "detour >= 1, shortcut_iterations >= 0)"
             )
 
 
 @dataclass(frozen=True)
 class Refinement:
-    """What `shorten` did: the shrink factor kept (1.0: the plan unchanged), the proxy
-    durations (s) before and after, the certificates spent, whether the time limit cut the
-    search, and the plan's own trajectory and report (`timing.certified_timing` times it
-    too and keeps the shorter motion)."""
+    """What `shorten` did: the shrink factor kept (1.0: none; of the shortcut path where
+    `shortcut`), the proxy durations (s) before and after, the certificates the shrink
+    spent, whether the time limit cut the search, and the plan's own trajectory and report
+    (`timing.certified_timing` times it too and keeps the shorter motion)."""
 
     factor: float
     proxy_duration_before_s: float
@@ -82,6 +104,7 @@ class Refinement:
     cut_by_time_limit: bool
     original: KernelTrajectory
     original_validation: object  # the plan's validation.ValidationReport
+    shortcut: bool = False  # the path was shortcut and refitted (DETOUR) before the shrink
 
     def to_dict(self) -> dict:
         """The figures, without the plan's own trajectory and report."""
@@ -110,6 +133,49 @@ class _KernelPath(toppra.interpolator.AbstractGeometricPath):
     @property
     def path_interval(self) -> np.ndarray:
         return np.array([0.0, 1.0])
+
+
+def _shortcut(problem, traj: KernelTrajectory, options: RefineOptions, checker, deadline):
+    """The path shortcut, refitted and certified (see DETOUR), if TOPP-RA's velocity and
+    acceleration optimum (`optimal_duration`: the velocity proxy misjudges a shortcut,
+    which trades length for sharper bends) says it is faster; else None."""
+    from .optimizer import Planner
+    from .sampling import kernel_seed, shortened
+
+    vlim = problem.robot.velocity_limit
+    line = KernelTrajectory.straight(traj.start, traj.goal, traj.kernel)
+    duration = velocity_duration(traj, vlim)
+    if not options.shortcut_iterations or duration <= options.detour * velocity_duration(
+        line, vlim
+    ):
+        return None
+    if problem.goal_set or (deadline is not None and time.perf_counter() > deadline):
+        return None
+    _, Q = traj.sample(64)
+    try:
+        planner = Planner(problem, None, checker)
+        planner.deadline = deadline
+        seed = kernel_seed(problem, shortened(problem, Q, checker), traj.kernel)
+        run = planner.advance(planner.start(seed, anchored=True), options.shortcut_iterations)
+    except PlanningInputError:
+        return None
+    found = planner.finish(run)
+    if not found.success:
+        return None
+    limits = (vlim, _acceleration_limit(problem.robot))
+    if optimal_duration(found.trajectory, *limits) >= optimal_duration(traj, *limits) * (
+        1.0 - options.min_gain
+    ):
+        return None
+    return found
+
+
+def _acceleration_limit(robot):
+    """The Panda's documented acceleration limits for a Panda, else None (velocity only)."""
+    from .timing import PANDA_ACCELERATION_LIMIT
+
+    panda = all(name.startswith("panda_") for name in robot.joint_names)
+    return PANDA_ACCELERATION_LIMIT if panda else None
 
 
 def velocity_duration(
@@ -170,6 +236,7 @@ def shorten(
     t0 = time.perf_counter()
     checker = checker or CollisionChecker(problem.robot, problem.scene)
     robot = problem.robot
+    original, original_report = traj, result.validation
     lo, hi, cut = None, 1.0, False  # lo: the largest factor that failed, once one has
     found, checks = None, 0
     for _ in range(options.candidates):
@@ -199,20 +266,30 @@ def shorten(
                 break
         else:
             lo = factor
-    before = velocity_duration(traj, robot.velocity_limit)
-    best = (1.0, before, traj, result.validation)
+    before = velocity_duration(original, robot.velocity_limit)
+    best = (1.0, velocity_duration(traj, robot.velocity_limit), traj, result.validation)
     if found is not None:
         duration = velocity_duration(found[1], robot.velocity_limit)
-        if duration < before * (1.0 - options.min_gain):
+        if duration < best[1] * (1.0 - options.min_gain):
             best = (found[0], duration, found[1], found[2])
     factor, duration, refined, report = best
+    shortcut = _shortcut(problem, refined, options, checker, deadline)
+    if shortcut is not None:
+        factor, duration, refined, report = (
+            1.0,
+            velocity_duration(shortcut.trajectory, robot.velocity_limit),
+            shortcut.trajectory,
+            shortcut.validation,
+        )
     spent = time.perf_counter() - t0
     out = dataclasses.replace(
         result, trajectory=refined, validation=report, timings=dict(result.timings)
     )
-    if refined is not traj:
+    if refined is not original:
         refined.freeze()
     out.timings["refine"] = spent
     out.planning_time = result.planning_time + spent
-    out.refinement = Refinement(factor, before, duration, checks, cut, traj, result.validation)
+    out.refinement = Refinement(
+        factor, before, duration, checks, cut, original, original_report, shortcut is not None
+    )
     return out

@@ -77,17 +77,25 @@ def test_refinement_leaves_failed_plans_and_sampled_paths_alone():
 
 def test_zero_candidates_keep_the_plan_and_a_past_deadline_cuts_the_search(planned):
     problem, first, _ = planned
-    kept = shorten(problem, first, RefineOptions(candidates=0))
+    kept = shorten(problem, first, RefineOptions(candidates=0, shortcut_iterations=0))
     assert kept.refinement.factor == 1.0 and kept.trajectory is first.trajectory
     cut = shorten(problem, first, deadline=0.0)
     assert cut.refinement.cut_by_time_limit and cut.trajectory is first.trajectory
 
 
 @pytest.mark.parametrize(
-    "kwargs", [{"candidates": -1}, {"candidates": 2.5}, {"min_gain": 1.0}, {"min_gain": -0.1}]
+    "kwargs",
+    [
+        {"candidates": -1},
+        {"candidates": 2.5},
+        {"min_gain": 1.0},
+        {"min_gain": -0.1},
+        {"detour": 0.5},
+        {"shortcut_iterations": -1},
+    ],
 )
 def test_impossible_refine_settings_are_refused(kwargs):
-    with pytest.raises(PlanningInputError, match="candidates|min_gain"):
+    with pytest.raises(PlanningInputError, match="candidates|min_gain|shortcut_iterations"):
         RefineOptions(**kwargs)
 
 
