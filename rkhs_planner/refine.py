@@ -135,7 +135,7 @@ class _KernelPath(toppra.interpolator.AbstractGeometricPath):
         return np.array([0.0, 1.0])
 
 
-def _shortcut(problem, traj: KernelTrajectory, options: RefineOptions, checker, deadline):
+def shortcut_refit(problem, traj: KernelTrajectory, options: RefineOptions, checker, deadline):
     """The path shortcut, refitted and certified (see DETOUR), if TOPP-RA's velocity and
     acceleration optimum (`optimal_duration`: the velocity proxy misjudges a shortcut,
     which trades length for sharper bends) says it is faster; else None."""
@@ -273,7 +273,7 @@ def shorten(
         if duration < best[1] * (1.0 - options.min_gain):
             best = (found[0], duration, found[1], found[2])
     factor, duration, refined, report = best
-    shortcut = _shortcut(problem, refined, options, checker, deadline)
+    shortcut = shortcut_refit(problem, refined, options, checker, deadline)
     if shortcut is not None:
         factor, duration, refined, report = (
             1.0,

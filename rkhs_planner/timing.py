@@ -564,30 +564,37 @@ def certified_timing(problem, result: PlanResult, checker=None) -> CertifiedTimi
     closer, each of TIMED_DEVIATIONS in turn; RuntimeError if none is certified.
 
     A refined plan (`refine.shorten`) is timed both refined and as it was before, and the
-    shorter motion is kept, so refinement never lengthens the motion."""
+    shorter motion is kept (the one before where the refined one does not time within
+    its certificate), so refinement never lengthens the motion or loses a success."""
     from .validation import CollisionChecker
 
     if not result.success:
         raise RuntimeError("only a successful plan is timed")
     checker = checker or CollisionChecker(problem.robot, problem.scene)
-    done = _certified_timing(problem, result, checker)
     refinement = result.refinement
     if refinement is None or refinement.original is result.trajectory:
-        return done
+        return _certified_timing(problem, result, checker)
+    try:
+        done = _certified_timing(problem, result, checker)
+    except RuntimeError:  # the refined path does not time within its certificate
+        done = None
     try:
         before = _certified_timing(problem, result, checker, refinement.original)
     except RuntimeError:
+        if done is None:
+            raise
         return done
-    if before.timed.duration >= done.timed.duration:
+    if done is not None and done.timed.duration <= before.timed.duration:
         return done
     kept = dataclasses.replace(
         result,
         trajectory=refinement.original,
         validation=refinement.original_validation,
         refinement=dataclasses.replace(
-            refinement, factor=1.0, proxy_duration_s=refinement.proxy_duration_before_s
+            refinement, factor=1.0, proxy_duration_s=refinement.proxy_duration_before_s,
+            shortcut=False,
         ),
-    )
+    )  # fmt: skip
     return dataclasses.replace(before, result=kept)
 
 

@@ -7,16 +7,18 @@ certified plan (no refinement), then each lever applied to that same plan, every
 timed by `timing.certified_timing` (TOPP-RA, jerk smoothing, certificate of the timed
 samples as written; a lever's result that does not certify counts as no gain):
 
-- shrink: `refine.shorten`, the product's refinement (the kernel expansion scaled toward the
-  line while the certificate holds);
+- refined: `refine.shorten`, the product's refinement (both levers below as it applies them);
+- shrink: the kernel expansion scaled toward the line while the certificate holds, alone;
 - shortcut: OMPL's vertex reduction of the plan's 100 samples (`sampling.shortened`), the
   polyline then timed with its corners cut within the timing's deviation budget;
+- shortcut, refitted: the same reduction refitted in the kernel and optimized until
+  certified (`refine`'s second lever), applied to every plan, not only those that detour;
 - the straight line's motion time (a floor that ignores the obstacles) and TOPP-RA's
-  velocity/acceleration optimum of the shrunk path (what a perfect jerk-limited timing could
-  at most give back).
+  velocity/acceleration optimum of the refined path (what a perfect jerk-limited timing
+  could at most give back).
 
-Prints median motion times, median ratios to the first plan and the levers' median costs,
-for the tuning classes, the checking classes and all.
+Prints median motion times, mean ratios to the first plan and the median costs of the
+refinement and of OMPL's shortcut, for the tuning classes, the checking classes and all.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from rkhs_planner.benchmark import TUNING_CLASSES, find_problems
 from rkhs_planner.errors import PlanningInputError
 from rkhs_planner.optimizer import PlannerOptions, make_kernel
 from rkhs_planner.progress import progress
-from rkhs_planner.refine import shorten
+from rkhs_planner.refine import RefineOptions, shortcut_refit, shorten
 from rkhs_planner.sampling import PolylineTrajectory, shortened
 from rkhs_planner.timing import (
     PANDA_ACCELERATION_LIMIT,
@@ -45,7 +47,15 @@ from rkhs_planner.timing import (
 from rkhs_planner.trajectory import KernelTrajectory
 from rkhs_planner.validation import CollisionChecker
 
-COLUMNS = ("first plan", "shrink", "shortcut", "straight line", "shrink, v/a optimum")
+COLUMNS = (
+    "first plan",
+    "refined",
+    "shrink",
+    "shortcut",
+    "shortcut, refitted",
+    "straight line",
+    "refined, v/a optimum",
+)
 
 
 def _timed(problem, result, checker) -> float:
@@ -63,8 +73,10 @@ def measure(problem) -> dict | None:
     checker = CollisionChecker(problem.robot, problem.scene)
     base = _timed(problem, first, checker)
     t0 = time.perf_counter()
-    shrunk = shorten(problem, first, checker=checker)
-    shrink_cost = time.perf_counter() - t0
+    refined = shorten(problem, first, checker=checker)
+    refine_cost = time.perf_counter() - t0
+    shrunk = shorten(problem, first, RefineOptions(shortcut_iterations=0), checker=checker)
+    refit = shortcut_refit(problem, first.trajectory, RefineOptions(detour=1.0), checker, None)
     t0 = time.perf_counter()
     waypoints = shortened(problem, first.trajectory.sample(100)[1], checker)
     shortcut_cost = time.perf_counter() - t0
@@ -73,14 +85,16 @@ def measure(problem) -> dict | None:
     line = KernelTrajectory.straight(
         problem.start, problem.goal, make_kernel(problem, PlannerOptions())
     )
-    shrunk_timed = certified_timing(problem, shrunk, checker).timed
+    refined_timed = certified_timing(problem, refined, checker).timed
     return {
         "first plan": base,
-        "shrink": min(base, shrunk_timed.duration),
+        "refined": refined_timed.duration,
+        "shrink": min(base, _timed(problem, shrunk, checker)),
         "shortcut": min(base, _timed(problem, polyline, checker)),
+        "shortcut, refitted": min(base, _timed(problem, refit, checker)) if refit else base,
         "straight line": time_parameterize(line, *limits).duration,
-        "shrink, v/a optimum": shrunk_timed.optimal_duration,
-        "shrink cost": shrink_cost,
+        "refined, v/a optimum": refined_timed.optimal_duration,
+        "refine cost": refine_cost,
         "shortcut cost": shortcut_cost,
     }
 
@@ -89,9 +103,10 @@ def table(rows: list[tuple[str, dict]]) -> str:
     head = (
         "| classes | problems | "
         + " | ".join(f"{c} (s)" for c in COLUMNS)
-        + " | shrink / first | shortcut / first | shrink cost (ms) | shortcut cost (ms) |"
+        + " | refined / first | shrink / first | refitted shortcut / first | refine cost (ms)"
+        + " | shortcut cost (ms) |"
     )
-    lines = [head, "|---" * (len(COLUMNS) + 6) + "|"]
+    lines = [head, "|---" * (len(COLUMNS) + 7) + "|"]
     groups = {
         "tuning": lambda c: c in TUNING_CLASSES,
         "checking": lambda c: c not in TUNING_CLASSES,
@@ -106,11 +121,11 @@ def table(rows: list[tuple[str, dict]]) -> str:
             return float(np.median([m[key] for m in got])) * scale
 
         def ratio(key, got=got):
-            return float(np.median([m[key] / m["first plan"] for m in got]))
+            return float(np.mean([m[key] / m["first plan"] for m in got]))
 
         cells = [label, str(len(got))] + [f"{med(c):.3f}" for c in COLUMNS]
-        cells += [f"{ratio('shrink'):.3f}", f"{ratio('shortcut'):.3f}"]
-        cells += [f"{med('shrink cost', 1e3):.1f}", f"{med('shortcut cost', 1e3):.1f}"]
+        cells += [f"{ratio(k):.3f}" for k in ("refined", "shrink", "shortcut, refitted")]
+        cells += [f"{med('refine cost', 1e3):.1f}", f"{med('shortcut cost', 1e3):.1f}"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
