@@ -135,6 +135,45 @@ class _KernelPath(toppra.interpolator.AbstractGeometricPath):
         return np.array([0.0, 1.0])
 
 
+def _shrunk(problem, traj: KernelTrajectory, report, options: RefineOptions, checker, deadline):
+    """Lever 1 on traj (FIRST_STEP): (factor, proxy duration, trajectory, report,
+    certificates spent, cut by the deadline); factor 1.0 and traj itself where no
+    candidate is certified and faster."""
+    vlim = problem.robot.velocity_limit
+    lo, hi, cut = None, 1.0, False  # lo: the largest factor that failed, once one has
+    found, checks = None, 0
+    for _ in range(options.candidates):
+        if lo is None:
+            factor = 1.0 - FIRST_STEP if hi == 1.0 else max(2.0 * hi - 1.0, 0.0)
+        elif hi - lo <= RESOLUTION:
+            break
+        else:
+            factor = 0.5 * (lo + hi)
+        if deadline is not None and time.perf_counter() > deadline:
+            cut = True
+            break
+        candidate = traj.scaled(factor)
+        verdict = checker.check(
+            candidate, deadline=deadline, ends=problem.ends(traj), max_splits=REFINE_MAX_SPLITS
+        )
+        if verdict.timed_out:
+            cut = True
+            break
+        checks += 1
+        if verdict.ok:
+            hi, found = factor, (factor, candidate, verdict)
+            if factor == 0.0:
+                break
+        else:
+            lo = factor
+    best = (1.0, velocity_duration(traj, vlim), traj, report)
+    if found is not None:
+        duration = velocity_duration(found[1], vlim)
+        if duration < best[1] * (1.0 - options.min_gain):
+            best = (found[0], duration, found[1], found[2])
+    return (*best, checks, cut)
+
+
 def shortcut_refit(problem, traj: KernelTrajectory, options: RefineOptions, checker, deadline):
     """The path shortcut, refitted and certified (see DETOUR), if TOPP-RA's velocity and
     acceleration optimum (`optimal_duration`: the velocity proxy misjudges a shortcut,
@@ -237,50 +276,16 @@ def shorten(
     checker = checker or CollisionChecker(problem.robot, problem.scene)
     robot = problem.robot
     original, original_report = traj, result.validation
-    lo, hi, cut = None, 1.0, False  # lo: the largest factor that failed, once one has
-    found, checks = None, 0
-    for _ in range(options.candidates):
-        if lo is None:
-            factor = 1.0 - FIRST_STEP if hi == 1.0 else max(2.0 * hi - 1.0, 0.0)
-        elif hi - lo <= RESOLUTION:
-            break
-        else:
-            factor = 0.5 * (lo + hi)
-        if deadline is not None and time.perf_counter() > deadline:
-            cut = True
-            break
-        candidate = traj.scaled(factor)
-        report = checker.check(
-            candidate,
-            deadline=deadline,
-            ends=problem.ends(traj),
-            max_splits=REFINE_MAX_SPLITS,
-        )
-        if report.timed_out:
-            cut = True
-            break
-        checks += 1
-        if report.ok:
-            hi, found = factor, (factor, candidate, report)
-            if factor == 0.0:
-                break
-        else:
-            lo = factor
     before = velocity_duration(original, robot.velocity_limit)
-    best = (1.0, velocity_duration(traj, robot.velocity_limit), traj, result.validation)
-    if found is not None:
-        duration = velocity_duration(found[1], robot.velocity_limit)
-        if duration < best[1] * (1.0 - options.min_gain):
-            best = (found[0], duration, found[1], found[2])
-    factor, duration, refined, report = best
-    shortcut = shortcut_refit(problem, refined, options, checker, deadline)
-    if shortcut is not None:
-        factor, duration, refined, report = (
-            1.0,
-            velocity_duration(shortcut.trajectory, robot.velocity_limit),
-            shortcut.trajectory,
-            shortcut.validation,
+    factor, duration, refined, report, checks, cut = _shrunk(
+        problem, traj, result.validation, options, checker, deadline
+    )
+    shortcut = None if cut else shortcut_refit(problem, refined, options, checker, deadline)
+    if shortcut is not None:  # the refitted shortcut, shrunk in turn
+        factor, duration, refined, report, more, cut = _shrunk(
+            problem, shortcut.trajectory, shortcut.validation, options, checker, deadline
         )
+        checks += more
     spent = time.perf_counter() - t0
     out = dataclasses.replace(
         result, trajectory=refined, validation=report, timings=dict(result.timings)
