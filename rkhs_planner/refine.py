@@ -1,4 +1,5 @@
-"""Anytime motion-time refinement of a certified plan: shrink the kernel expansion.
+"""Anytime motion-time refinement of a certified plan: shrink the kernel expansion, and
+shortcut a plan that still detours.
 
 A KernelTrajectory is the straight line plus a deformation f in the RKHS. Scaling f by a
 factor r in [0, 1) is the gradient flow of the RKHS norm alone (the optimizer's own
@@ -10,9 +11,13 @@ from r = 1 toward the line (FIRST_STEP), each candidate judged by the same certi
 the plan; the result is compared with the plan by the duration at full speed under the
 velocity limits (`velocity_duration`, a proxy for the timed motion's duration).
 
-The search is decided by a number of certificates (`RefineOptions.candidates`), not by wall
-time, so a seeded plan stays deterministic; a time limit only cuts it short, and then the
-best certified trajectory so far is kept. Timing (`timing.refined_timing`) then times both
+A plan that still detours (DETOUR) has its path shortcut by OMPL's vertex reduction,
+refitted in the kernel and optimized until certified (`shortcut_refit`), and that path is
+shrunk in turn; it is kept where TOPP-RA finds it faster.
+
+The search is decided by numbers of certificates and iterations, not by wall time, so a
+seeded plan stays deterministic; a time limit only cuts it short, and then the best
+certified trajectory so far is kept. Timing (`timing.certified_timing`) then times both
 the refined and the original path and keeps the shorter motion.
 """
 
