@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import html
+import itertools
 from pathlib import Path
 
 import meshcat
@@ -21,22 +22,16 @@ from .visualize import (
     ROBOT_NODE,
     SCENE_NODE,
     TRACE_NODE,
-    ZOOM,
     MeshcatVisualizer,
     RecordingWindow,
     _homogeneous,
-    camera_view,
+    aim_camera,
     color_hex,
     draw_ghosts,
     draw_scene,
     draw_trace,
     frame_positions,
-    framing_points,
     joint_positions,
-    near_objects,
-    scene_floor,
-    set_camera,
-    view_direction,
 )
 
 OBJECT_NODE = "object"
@@ -84,7 +79,8 @@ def _at(timeline, t: float) -> tuple[np.ndarray, int]:
 def draw_task(vis: meshcat.Visualizer, task: TaskResult, fps: int = FPS, play: bool = True):
     """Draw the task's robot, scene, moved object, traces and ghosts, and load its playback
     (real time: each step lasts its certified motion time)."""
-    if not task.steps or _timeline(task) == []:
+    timeline = _timeline(task)
+    if not timeline:
         raise ValueError("the task has no timed step to play")
     first = task.steps[0]
     robot = first.robot
@@ -105,9 +101,8 @@ def draw_task(vis: meshcat.Visualizer, task: TaskResult, fps: int = FPS, play: b
         draw_scene(vis[OBJECT_NODE], Scene((local,)), color=OBJECT_COLOR, opacity=1.0)
         vis[OBJECT_NODE].set_transform(_homogeneous(before.rotation, before.translation))
 
-    timeline = _timeline(task)
     steps, points = [], []
-    for (start, _, Q, k), color in zip(timeline, STEP_COLORS * 4, strict=False):
+    for (start, _, Q, k), color in zip(timeline, itertools.cycle(STEP_COLORS)):
         ee = frame_positions(robot, Q[:: max(1, len(Q) // 200)], END_EFFECTOR_FRAME)
         draw_trace(vis[TRACE_NODE][f"step{k}"], ee, color)
         steps.append((task.steps[k].name, color, start))
@@ -117,10 +112,7 @@ def draw_task(vis: meshcat.Visualizer, task: TaskResult, fps: int = FPS, play: b
     draw_ghosts(vis, robot, {"start": all_q[0], "goal": all_q[-1]})
 
     body = joint_positions(robot, all_q[:: max(1, len(all_q) // 40)]).reshape(-1, 3)
-    focus = framing_points(first.scene, body, [trace])
-    centre = 0.5 * (focus.min(axis=0) + focus.max(axis=0))
-    target, eye = camera_view(focus, view_direction(trace, centre), zoom=ZOOM)
-    set_camera(vis, target, eye, floor=scene_floor(first.scene))
+    target, eye, framed = aim_camera(vis, first.scene, body, [trace])
 
     duration = sum(times[-1] for _, times, _, _ in timeline)
     n_frames = max(2, int(np.ceil(duration * fps)) + 1)
@@ -135,7 +127,7 @@ def draw_task(vis: meshcat.Visualizer, task: TaskResult, fps: int = FPS, play: b
                 frame[OBJECT_NODE].set_transform(_object_pose(step, q, k, task, before, after))
     viz.viewer = vis
     vis.set_animation(animation, play=play, repetitions=1)
-    framed = tuple(o.name for o in near_objects(scene, body))
+    framed = tuple(name for name in framed if name != moved)  # the moved one is not in it
     return DrawnTask(steps, float(duration), fps, target, eye, trace, framed)
 
 

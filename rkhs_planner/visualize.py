@@ -404,14 +404,35 @@ def near_objects(scene: Scene, body: np.ndarray, near: float = NEAR_OBJECTS) -> 
 
 
 def framing_points(
-    scene: Scene, body: np.ndarray, traces: Sequence[np.ndarray], near: float = NEAR_OBJECTS
-) -> np.ndarray:
+    body: np.ndarray, traces: Sequence[np.ndarray], objects, near: float = NEAR_OBJECTS
+):
     """What the camera frames: the arm's joints along the motion and its base, every
-    trace, and the corners of the objects `near_objects` finds (large ones, a counter or a
-    wall, clipped to the arm's reach grown by `near`)."""
+    trace, and the corners of `objects` (those `near_objects` found; large ones, a counter
+    or a wall, clipped to the arm's reach grown by `near`)."""
     lo, hi = body.min(axis=0) - near, body.max(axis=0) + near
-    corners = [np.clip(object_corners(o), lo, hi) for o in near_objects(scene, body, near)]
+    corners = [np.clip(object_corners(o), lo, hi) for o in objects]
     return np.vstack([np.zeros((1, 3)), body, *traces, *corners])
+
+
+def aim_camera(
+    vis: meshcat.Visualizer,
+    scene: Scene,
+    body: np.ndarray,
+    traces: Sequence[np.ndarray],
+    direction: Sequence[float] | None = None,
+    zoom: float = ZOOM,
+) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+    """Point the camera at the arm's joints `body` (N, 3), the traces and the scene objects
+    near the arm (`framing_points`), from `direction` (default: `view_direction` of the
+    first trace), with the grid below the scene; returns target, eye and the names of the
+    objects framed."""
+    objects = near_objects(scene, body)
+    focus = framing_points(body, traces, objects)
+    if direction is None:
+        direction = view_direction(traces[0], 0.5 * (focus.min(axis=0) + focus.max(axis=0)))
+    target, eye = camera_view(focus, np.asarray(direction, dtype=float), zoom=zoom)
+    set_camera(vis, target, eye, floor=scene_floor(scene))
+    return target, eye, tuple(o.name for o in objects)
 
 
 def view_direction(
@@ -592,13 +613,10 @@ def draw_plan(
 
     ends = motion(np.array([0.0, 1.0]))
     draw_ghosts(vis, robot, {"start": ends[0], "goal": ends[-1]})
-    body = joint_positions(robot, motion(np.linspace(0.0, 1.0, 21)))
-    focus = framing_points(problem.scene, body.reshape(-1, 3), [tr.points for tr in traces])
-    if camera_direction is None:
-        centre = 0.5 * (focus.min(axis=0) + focus.max(axis=0))
-        camera_direction = view_direction(traces[0].points, centre)
-    target, eye = camera_view(focus, np.asarray(camera_direction, dtype=float), zoom=zoom)
-    set_camera(vis, target, eye, floor=scene_floor(problem.scene))
+    body = joint_positions(robot, motion(np.linspace(0.0, 1.0, 21))).reshape(-1, 3)
+    target, eye, framed = aim_camera(
+        vis, problem.scene, body, [tr.points for tr in traces], camera_direction, zoom
+    )
     if labels:
         entries = [(tr.label, tr.color, "line") for tr in traces]
         if s_times.size:
@@ -616,7 +634,6 @@ def draw_plan(
             viz.display(q)
     viz.viewer = vis
     vis.set_animation(animation, play=play, repetitions=repetitions)
-    framed = tuple(o.name for o in near_objects(problem.scene, body.reshape(-1, 3)))
     return DrawnPlan(traces, s_times, s_points, (n_frames - 1) / fps, fps, target, eye, framed)
 
 
