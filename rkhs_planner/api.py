@@ -109,6 +109,8 @@ def plan_to_pose(
     to `plan`. With `goal_set` the plan's end may slide along the configurations that meet
     the pose (`Problem.goal_set`) instead of staying at the IK solution. PlanningInputError
     for an unknown frame, a bad pose or tolerance, or an unreachable pose."""
+    import pinocchio as pin
+
     from .pose_goal import PoseGoal
     from .scene import Scene, placement
 
@@ -132,7 +134,7 @@ def plan_to_pose(
     if pose is None:
         raise PlanningInputError("plan_to_pose needs a pose (SE3 or position, quaternion)")
     R, p = placement(pose, "pose")
-    goal = PoseGoal(frame, p, R, np.zeros(3), position_tolerance, np.full(3, axis_tolerance))
+    goal = PoseGoal.at(frame, pin.SE3(R, p), position_tolerance, axis_tolerance)
     start = robot.check_configuration(start, "start")
     q = pose_goal_configuration(robot, scene, start, goal, goal_set)
     name = getattr(problem_or_scene, "name", "")

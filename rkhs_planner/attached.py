@@ -168,12 +168,9 @@ WORLD_FRAMES = ("world", "map", "odom")  # frame ids read as the planning frame
 def _frame_pose(robot: Robot, q: np.ndarray, frame: str) -> pin.SE3:
     if frame in WORLD_FRAMES:
         return pin.SE3.Identity()
-    model = robot.model
-    if not model.existFrame(frame):
+    if not robot.model.existFrame(frame):
         raise PlanningInputError(f"held object pose is in unknown frame {frame!r}")
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, robot.full_configuration(q))
-    return data.oMf[model.getFrameId(frame)]
+    return robot.frame_pose(q, frame)
 
 
 def _moved(part: SceneObject, M: pin.SE3) -> SceneObject:

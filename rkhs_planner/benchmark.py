@@ -105,12 +105,9 @@ def as_pose_goal(problem, frame: str = "panda_hand", goal_set: bool = False):
     from dataclasses import replace
 
     from .api import pose_goal_configuration
-    from .pose_goal import PoseGoal, frame_pose
+    from .pose_goal import PoseGoal
 
-    M = frame_pose(problem.robot, problem.goal, frame)
-    goal = PoseGoal(
-        frame, M.translation.copy(), M.rotation.copy(), np.zeros(3), 1e-3, np.full(3, 0.01)
-    )
+    goal = PoseGoal.at(frame, problem.robot.frame_pose(problem.goal, frame))
     t0 = time.perf_counter()
     q = pose_goal_configuration(problem.robot, problem.scene, problem.start, goal, goal_set)
     return replace(problem, goal=q, pose_goal=goal, goal_set=goal_set), time.perf_counter() - t0

@@ -72,9 +72,7 @@ def straight_path(
         raise PlanningInputError(f"no frame {frame!r} in the robot model")
     q0 = robot.check_configuration(q0, "straight motion start")
     axis = axis / np.linalg.norm(axis)
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, robot.full_configuration(q0))
-    M0 = data.oMf[robot.model.getFrameId(frame)].copy()
+    M0 = robot.frame_pose(q0, frame)
     n = max(1, int(np.ceil(distance / step)))
     path = [q0]
     for s in np.linspace(0.0, distance, n + 1)[1:]:

@@ -493,8 +493,9 @@ class Planner:
         J = J[:, : robot.dof]
         step = -(np.eye(robot.dof) - np.linalg.pinv(J) @ J) @ g / lam
         step *= min(1.0, GOAL_STEP / max(np.abs(step).max(), 1e-12))
-        target = pin.SE3(goal.rotation, goal.position - goal.rotation @ goal.offset)
-        moved = reach(robot, np.clip(q + step, robot.lower, robot.upper), target, goal.frame)
+        moved = reach(
+            robot, np.clip(q + step, robot.lower, robot.upper), goal.frame_target, goal.frame
+        )
         if moved is None or not goal.met_by(robot, moved):
             return traj
         return KernelTrajectory(traj.start, moved, traj.kernel, traj.times, traj.coeffs)

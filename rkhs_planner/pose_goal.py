@@ -53,6 +53,26 @@ class PoseGoal:
         rotation = np.abs(pin.log3(self.rotation.T @ M.rotation))
         return float(np.linalg.norm(position - self.position)), float(rotation.max())
 
+    @classmethod
+    def at(
+        cls, frame: str, M: pin.SE3, position_tolerance: float = 1e-3, axis_tolerance: float = 0.01
+    ) -> PoseGoal:
+        """The goal of putting `frame` itself at placement M (no offset point)."""
+        return cls(
+            frame,
+            np.array(M.translation, dtype=float),
+            np.array(M.rotation, dtype=float),
+            np.zeros(3),
+            position_tolerance,
+            np.full(3, float(axis_tolerance)),
+        )
+
+    @property
+    def frame_target(self) -> pin.SE3:
+        """The placement of `frame` that puts its offset point at `position` with the goal's
+        rotation."""
+        return pin.SE3(self.rotation, self.position - self.rotation @ self.offset)
+
     def met_by(self, robot: Robot, q: np.ndarray) -> bool:
         p, r = self.error(robot, q)
         return p <= min(self.position_tolerance, 1e-3) and r <= min(
@@ -61,9 +81,8 @@ class PoseGoal:
 
 
 def frame_pose(robot: Robot, q: np.ndarray, frame: str) -> pin.SE3:
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, robot.full_configuration(q))
-    return data.oMf[robot.model.getFrameId(frame)]
+    """`Robot.frame_pose`: where `frame` is at arm configuration q."""
+    return robot.frame_pose(q, frame)
 
 
 def _xyz(value, what: str, n: int = 3) -> np.ndarray:
@@ -157,7 +176,7 @@ def _solve(robot: Robot, goal: PoseGoal, q0: np.ndarray) -> np.ndarray | None:
     point's position), steps of at most IK_STEP, clipped to the joint limits."""
     model, data = robot.model, robot.model.createData()
     fid = model.getFrameId(goal.frame)
-    target = pin.SE3(goal.rotation, goal.position - goal.rotation @ goal.offset)
+    target = goal.frame_target
     q = np.clip(q0, robot.lower, robot.upper)
     norms: list[float] = []
     for k in range(IK_ITERATIONS):

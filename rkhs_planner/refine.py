@@ -50,7 +50,8 @@ RESOLUTION = 1.0 / 16.0
 # duration exceeds the straight line's by this factor has its path shortcut (OMPL's vertex
 # reduction under the exact checks), refitted in the kernel and optimized (at most
 # SHORTCUT_ITERATIONS, from the refit, anchored to it) until certified; it replaces the
-# shrunk plan if TOPP-RA finds it faster. A cost of 20-40 ms, spent only on such plans.
+# shrunk plan if TOPP-RA finds it faster, and is shrunk in turn. A cost of 20-60 ms, spent
+# only on such plans.
 DETOUR = 1.3
 SHORTCUT_ITERATIONS = 30
 PROXY_GRIDPOINTS = 100  # TOPP-RA grid of `optimal_duration` (a comparison, not the timing)
@@ -109,7 +110,7 @@ class Refinement:
     cut_by_time_limit: bool
     original: KernelTrajectory
     original_validation: object  # the plan's validation.ValidationReport
-    shortcut: bool = False  # the path was shortcut and refitted (DETOUR) before the shrink
+    shortcut: bool = False  # the shrunk path was shortcut and refitted (DETOUR), then shrunk
 
     def to_dict(self) -> dict:
         """The figures, without the plan's own trajectory and report."""

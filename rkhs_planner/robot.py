@@ -322,6 +322,12 @@ class Robot:
         r = np.asarray(point) - data.data.oMi[int(joint)].translation
         return J[:3, : self.dof] - np.cross(r[:, None], J[3:, : self.dof], axis=0)
 
+    def frame_pose(self, q: np.ndarray, frame: str) -> pin.SE3:
+        """Where `frame` is (its world placement) at arm configuration q."""
+        data = self.model.createData()
+        pin.framesForwardKinematics(self.model, data, self.full_configuration(q))
+        return data.oMf[self.model.getFrameId(frame)].copy()
+
     def retreat(
         self, q: np.ndarray, distance: float, frame: str = "panda_hand_tcp", iterations: int = 100
     ) -> np.ndarray | None:
@@ -332,10 +338,7 @@ class Robot:
 
         if not self.model.existFrame(frame):
             return None
-        data = self.model.createData()
-        pin.framesForwardKinematics(self.model, data, self.full_configuration(q))
-        M = data.oMf[self.model.getFrameId(frame)]
-        target = M * pin.SE3(np.eye(3), np.array([0.0, 0.0, -distance]))
+        target = self.frame_pose(q, frame) * pin.SE3(np.eye(3), np.array([0.0, 0.0, -distance]))
         return reach(self, q, target, frame, iterations)
 
     def inertia(self, q: np.ndarray, data: RobotData | None = None) -> np.ndarray:

@@ -9,6 +9,7 @@ the first step that fails ends the task with its reason.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -91,12 +92,6 @@ def top_grasp_pose(part: SceneObject, yaw: float, height: float = 0.0) -> pin.SE
     return pin.SE3(R, np.array([part.translation[0], part.translation[1], z]))
 
 
-def _pose_goal(M: pin.SE3) -> PoseGoal:
-    return PoseGoal(
-        TCP, M.translation.copy(), M.rotation.copy(), np.zeros(3), 1e-3, np.full(3, 0.01)
-    )
-
-
 def pick_and_place(
     scene: Scene,
     start: np.ndarray,
@@ -123,10 +118,9 @@ def pick_and_place(
     if place.shape != (2,) or not np.all(np.isfinite(place)):
         raise PlanningInputError(f"place position must be finite (x, y), got {place_xy!r}")
     start = robot.check_configuration(start, "start")
-    placed_part = SceneObject(
-        part.name, part.kind, part.dimensions, part.rotation,
-        np.array([place[0], place[1], part.translation[2]]), part.geometry,
-    )  # fmt: skip
+    placed_part = dataclasses.replace(
+        part, translation=np.array([place[0], place[1], part.translation[2]])
+    )
 
     def finish(message: str) -> TaskResult:
         ok = not message
@@ -145,7 +139,7 @@ def pick_and_place(
 
     def free_plan(name, robot_, scene_, held, q0, target: pin.SE3):
         try:
-            q1 = pose_goal_configuration(robot_, scene_, q0, _pose_goal(target))
+            q1 = pose_goal_configuration(robot_, scene_, q0, PoseGoal.at(TCP, target))
         except PlanningInputError as exc:
             return None, f"{name}: {exc}"
         result = plan(Problem(robot_, scene_, q0, q1, name=name))
