@@ -5,11 +5,13 @@ import pytest
 
 from rkhs_planner.cost import gauss_legendre
 from rkhs_planner.kernels import (
+    ConstantKernel,
     CubicBSpline,
     Derivative,
     GaussianRBF,
     LaplacianRBF,
     MatrixKernel,
+    Product,
     WaypointMetric,
 )
 from rkhs_planner.trajectory import KernelTrajectory
@@ -23,7 +25,14 @@ KERNELS = {
     "velocity": Derivative(GaussianRBF(0.2)),
     "sum": GaussianRBF(0.1) + LaplacianRBF(0.3),
     "product": GaussianRBF(0.3) * CubicBSpline(8),
+    "scaled": 2.5 * GaussianRBF(0.2),
+    "scaled waypoints": WaypointMetric(30) * 0.5,
+    "offset": CubicBSpline(8) + 0.5,
+    "constant": ConstantKernel(2.0),
+    "velocity of a product": Derivative(GaussianRBF(0.3) * GaussianRBF(0.5)),
 }
+# where the Laplacian's mixed derivative, a Dirac term, would be needed
+NO_MIXED = {"laplacian", "sum"}
 
 
 @pytest.mark.parametrize("name", KERNELS)
@@ -46,6 +55,42 @@ def test_derivatives_match_finite_differences(name, ds, dt):
     else:
         fd = (k(s, t + h) - k(s, t - h)) / (2 * h)
     assert np.allclose(k(s, t, ds, dt), fd, rtol=1e-5, atol=1e-6 * (1 + np.abs(fd).max()))
+
+
+@pytest.mark.parametrize("name", KERNELS)
+def test_the_gram_of_a_set_with_itself_and_its_diagonal(name):
+    k = KERNELS[name]
+    t = RNG.uniform(0, 1, 9)
+    assert np.array_equal(k(t), k(t, t))
+    orders = [(0, 0), (1, 0), (0, 1)] + ([] if name in NO_MIXED else [(1, 1), (2, 1)])
+    for ds, dt in orders:
+        assert np.allclose(k.diag(t, ds, dt), np.diag(k(t, t, ds, dt)), rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", KERNELS)
+@pytest.mark.parametrize(("ds", "dt"), [(0, 0), (1, 0), (2, 0), (0, 1), (1, 1)])
+def test_apply_is_the_gram_times_the_coefficients(name, ds, dt):
+    """Composites apply through their parts (a sum term by term, a scaled kernel through
+    its own structure), with derivatives on either argument."""
+    if (ds and dt) and name in NO_MIXED:
+        pytest.skip("the Laplacian has no mixed derivative")
+    k = KERNELS[name]
+    s, t, A = RNG.uniform(0, 1, 6), RNG.uniform(0, 1, 5), RNG.normal(size=(5, 3))
+    expected = k(s, t, ds, dt) @ A
+    assert np.allclose(k.apply(s, t, A, ds, dt), expected, rtol=1e-10, atol=1e-10)
+
+
+def test_a_number_scales_or_offsets_a_kernel_like_scikit_learns_constant():
+    k, s, t = GaussianRBF(0.2), RNG.uniform(0, 1, 4), RNG.uniform(0, 1, 3)
+    for scaled in (3.0 * k, k * 3.0, np.float64(3.0) * k, ConstantKernel(3.0) * k):
+        assert isinstance(scaled, Product)
+        assert np.allclose(scaled(s, t, 1, 0), 3.0 * k(s, t, 1, 0))
+    assert np.allclose((k + 1.0)(s, t), k(s, t) + 1.0)
+    assert np.allclose((1.0 + k)(s, t, 0, 1), k(s, t, 0, 1))  # a constant has no slope
+    with pytest.raises(ValueError, match=">= 0"):
+        -1.0 * k
+    with pytest.raises(TypeError, match="kernels and numbers"):
+        k * "2"
 
 
 def test_laplacian_is_exp_of_absolute_difference():
@@ -105,10 +150,12 @@ def test_gauss_legendre_is_exact_up_to_its_degree(n):
 
 
 def test_the_laplacian_mixed_derivative_is_refused_not_truncated():
-    from rkhs_planner.kernels import LaplacianRBF
-
     with pytest.raises(ValueError, match="Dirac"):
         Derivative(LaplacianRBF(0.1))
+    for inside in (GaussianRBF(0.1) + LaplacianRBF(0.1), 2.0 * LaplacianRBF(0.1)):
+        with pytest.raises(ValueError, match="Dirac"):
+            Derivative(inside)
     with pytest.raises(ValueError, match="Dirac"):
         LaplacianRBF(0.1)(np.array([0.2]), np.array([0.3]), 1, 1)
     assert np.isfinite(LaplacianRBF(0.1)(np.array([0.2]), np.array([0.3]), 1, 0)).all()
+

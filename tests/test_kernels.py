@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from rkhs_planner import kernels
-from rkhs_planner.kernels import GaussianRBF, MatrixKernel, correlation
+from rkhs_planner.kernels import CubicBSpline, GaussianRBF, MatrixKernel, correlation
 from rkhs_planner.trajectory import KernelTrajectory, waypoint_smoothness
 
 RNG = np.random.default_rng(3)
@@ -59,10 +59,45 @@ def test_apply_is_the_kernel_times_the_coefficients(kernel, rows, ds):
 
 def test_matrix_kernel_gram_is_symmetric_psd(coupled):
     t = RNG.uniform(0, 1, 12)
-    G = coupled.gram(t, t)
+    G = coupled(t)
     assert G.shape == (84, 84)
     assert np.allclose(G, G.T)
     assert np.linalg.eigvalsh(G).min() > -1e-9
+
+
+def test_matrix_kernel_call_is_the_block_gram(coupled):
+    """K(S, T) holds k(s_i, t_j) B at rows (i, d), columns (j, e); K(S) is K(S, S), the
+    same matrix `gram` returns."""
+    s, t = RNG.uniform(0, 1, 4), RNG.uniform(0, 1, 3)
+    G = coupled(s, t, 1, 0)
+    k, B = coupled.scalar, coupled.coupling
+    assert G.shape == (28, 21)
+    assert np.allclose(G[7 * 2 + 3, 7 * 1 + 5], k(s, t, 1, 0)[2, 1] * B[3, 5])
+    assert np.array_equal(coupled(s), coupled(s, s))
+    assert np.array_equal(coupled.gram(s, t), coupled(s, t))
+    assert np.allclose(coupled.diag(s), np.diag(coupled(s)))
+
+
+def test_matrix_kernel_entries_are_the_joint_evaluations_gram(coupled):
+    s, i = RNG.uniform(0, 1, 5), np.array([0, 3, 3, 6, 1])
+    t, j = RNG.uniform(0, 1, 2), np.array([2, 4])
+    assert np.allclose(
+        coupled.entries(s, i, t, j),
+        coupled(s, t)[np.ix_(7 * np.arange(5) + i, 7 * np.arange(2) + j)],
+    )
+    assert np.allclose(
+        coupled.entries(s, i), coupled(s)[np.ix_(7 * np.arange(5) + i, 7 * np.arange(5) + i)]
+    )
+
+
+def test_a_sum_of_matrix_kernels_has_no_single_scalar_kernel(coupled):
+    both = coupled + MatrixKernel.separable(CubicBSpline(8), np.eye(7))
+    t = RNG.uniform(0, 1, 6)
+    assert np.allclose(both(t), coupled(t) + np.kron(CubicBSpline(8)(t), np.eye(7)))
+    with pytest.raises(ValueError, match="2 terms"):
+        _ = both.scalar
+    with pytest.raises(ValueError, match="2 terms"):
+        _ = both.coupling
 
 
 def test_reproducing_property(coupled):

@@ -159,7 +159,7 @@ def test_cli_default_problem_writes_trajectory(tmp_path, capsys):
 def test_chomp_baseline_runs_on_the_panda_with_the_same_result_object():
     result = plan(load_problem(), chomp_options(), method="chomp")
     assert result.success, result.message
-    assert result.validation.ok and result.trajectory.kernel.terms[0][0].n_waypoints == 100
+    assert result.validation.ok and result.trajectory.kernel.scalar.n_waypoints == 100
 
 
 @pytest.mark.parametrize(

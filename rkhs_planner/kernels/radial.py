@@ -1,0 +1,102 @@
+"""The radial kernels of the paper: Gaussian and Laplacian."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.polynomial import hermite_e
+
+from .scalar import Stationary, as_grid, as_rows
+
+VECTOR_APPLY = 2048  # products (rows x support) from which the Gaussian applies via numpy
+
+
+@dataclass(frozen=True)
+class _Radial(Stationary):
+    """A stationary kernel of |s - t| / width."""
+
+    width: float = 0.12
+
+    def __post_init__(self):
+        if not np.isfinite(self.width) or self.width <= 0:
+            raise ValueError(f"kernel width must be positive, got {self.width}")
+
+
+@dataclass(frozen=True)
+class GaussianRBF(_Radial):
+    """k(s, t) = exp(-(s - t)^2 / (2 width^2)) (the paper prints the exponent's sign wrong)."""
+
+    def _gram(self, s, t, ds, dt) -> np.ndarray:
+        x = np.subtract.outer(s, t) / self.width
+        k = np.exp(-0.5 * x * x)
+        n = ds + dt
+        if n == 0:
+            return k
+        # d^n/du^n exp(-x^2/2) = (-1/w)^n He_n(x) exp(-x^2/2), and d/dt = -d/du.
+        coef = np.zeros(n + 1)
+        coef[n] = 1.0
+        return (-1.0) ** dt * (-1.0 / self.width) ** n * hermite_e.hermeval(x, coef) * k
+
+    def apply(self, s, t, A: np.ndarray, ds: int = 0, dt: int = 0) -> np.ndarray:
+        """sum_j d^ds/ds^ds d^dt/dt^dt k(s_i, t_j) A_j for ds + dt <= 2 (higher orders
+        through the Gram matrix): small products in one compiled pass, whose calls cost a
+        microsecond where numpy's cost several; large ones through numpy, whose vectorized
+        exp is twice as fast as the compiled scalar one. d/dt is -d/ds."""
+        n = ds + dt
+        if n > 2:
+            return super().apply(s, t, A, ds, dt)
+        s, t = as_grid(s, t)
+        A = as_rows(A, t)
+        if s.size * t.size < VECTOR_APPLY:
+            out = _gaussian_apply(s, t, A, float(self.width), int(n))
+        else:
+            x = np.subtract.outer(s, t) / self.width
+            k = np.exp(-0.5 * x * x)
+            if n:
+                k *= (-1.0 / self.width) ** n * (x if n == 1 else x * x - 1.0)
+            out = k @ A
+        return -out if dt % 2 else out
+
+
+@njit(cache=True)
+def _gaussian_apply(s, t, A, width, ds):
+    """sum_j d^ds/ds^ds exp(-x^2 / 2) A_j, x = (s_i - t_j) / width: the derivative is
+    (-1/width)^ds He_ds(x) exp(-x^2 / 2) with He_0 = 1, He_1 = x, He_2 = x^2 - 1."""
+    out = np.zeros((s.size, A.shape[1]))
+    scale = (-1.0 / width) ** ds
+    for i in range(s.size):
+        for j in range(t.size):
+            x = (s[i] - t[j]) / width
+            k = math.exp(-0.5 * x * x)
+            if ds == 1:
+                k *= x
+            elif ds == 2:
+                k *= x * x - 1.0
+            k *= scale
+            for d in range(A.shape[1]):
+                out[i, d] += k * A[j, d]
+    return out
+
+
+@dataclass(frozen=True)
+class LaplacianRBF(_Radial):
+    """k(s, t) = exp(-|s - t| / width): continuous but not differentiable on the diagonal
+    (derivatives there are taken as 0, the mean of the one-sided ones). Its mixed
+    derivative holds a Dirac term, so it is refused rather than returned without it."""
+
+    def _gram(self, s, t, ds, dt) -> np.ndarray:
+        if ds and dt:
+            raise ValueError(
+                "the Laplacian kernel's mixed derivative d2k/dsdt holds a Dirac term at s = t "
+                "(2 / width times delta(s - t)), so it is not a kernel function: "
+                "Derivative(LaplacianRBF) is refused"
+            )
+        u = np.subtract.outer(s, t)
+        k = np.exp(-np.abs(u) / self.width)
+        if ds + dt == 0:
+            return k
+        sign = np.sign(u) / self.width
+        return (-sign) ** ds * sign**dt * k
