@@ -103,7 +103,7 @@ def plan_straight(
     through its poses, successful only if that polyline is certified collision-free
     against `scene` (`CollisionChecker.check_path`). Give a Problem (its robot, scene and
     start) or a robot, a scene and a start."""
-    from .sampling import PolylineTrajectory, arc_times
+    from .trajectory import PolylineTrajectory, arc_times
     from .validation import CollisionChecker
 
     t0 = time.perf_counter()

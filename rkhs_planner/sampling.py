@@ -22,64 +22,14 @@ from .kernels import MatrixKernel
 from .optimizer import project
 from .problem import Problem
 from .result import PlanResult
-from .trajectory import KernelTrajectory, uniform_samples
+from .trajectory import KernelTrajectory, PolylineTrajectory
+from .trajectory import arc_times as arc_times  # re-exported for the planner's users
 from .validation import ENDPOINT_TOL, CollisionChecker, ValidationReport
 
 RESOLUTION = 0.01  # rad between the checked states of a motion
 CHUNK = 128  # states per batched sphere-bound call (larger batches cost less per state)
 FIRST_CHUNK = 8  # the first batch of a motion: its end and coarsest midpoints
 N_VIA = 16  # kernel seed: via points evenly spaced along the path, ends included
-
-
-class PolylineTrajectory:
-    """A piecewise-linear path on [0, 1], timed by cumulative joint-space length.
-
-    Same call interface as KernelTrajectory: `times` are the vertex times and `coeffs` the
-    vertices (the coefficients of the piecewise-linear hat basis).
-    """
-
-    def __init__(self, waypoints: np.ndarray):
-        W = np.atleast_2d(np.asarray(waypoints, dtype=float))
-        if len(W) < 2:
-            W = np.vstack([W, W])
-        self.coeffs = W
-        self.times = arc_times(W)
-        self.start = W[0].copy()
-        self.goal = W[-1].copy()
-
-    @property
-    def dim(self) -> int:
-        return self.coeffs.shape[1]
-
-    @property
-    def support_size(self) -> int:
-        return self.times.size
-
-    def __call__(self, t, order: int = 0) -> np.ndarray:
-        """Positions (order 0) or the piecewise-constant velocity (1); zero beyond."""
-        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, 1.0)
-        W, s = self.coeffs, self.times
-        if order == 0:
-            return np.stack([np.interp(t, s, W[:, j]) for j in range(self.dim)], axis=1)
-        if order == 1:
-            dt = np.diff(s)
-            slope = np.diff(W, axis=0) / np.where(dt > 0, dt, 1.0)[:, None]
-            k = np.clip(np.searchsorted(s, t, side="right") - 1, 0, len(dt) - 1)
-            return slope[k]
-        return np.zeros((t.size, self.dim))
-
-    def sample(self, n: int = 100) -> tuple[np.ndarray, np.ndarray]:
-        """n uniform times on [0, 1] and the configurations there (n >= 2)."""
-        return uniform_samples(self, n)
-
-
-def arc_times(waypoints: np.ndarray) -> np.ndarray:
-    """Times on [0, 1] proportional to cumulative joint-space (Euclidean) length."""
-    W = np.asarray(waypoints, dtype=float)
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(W, axis=0), axis=1))])
-    if s[-1] <= 0.0:
-        return np.linspace(0.0, 1.0, len(W))
-    return s / s[-1]
 
 
 @dataclass

@@ -1,8 +1,11 @@
-"""A trajectory in a vector-valued RKHS: xi(t) = seed(t) + sum_i K(t, t_i) a_i on t in [0, 1]."""
+"""Trajectories on normalized time t in [0, 1]: the `Trajectory` protocol every kind
+implements, the kernel trajectory xi(t) = seed(t) + sum_i K(t, t_i) a_i of a vector-valued
+RKHS, and the piecewise-linear path of a sampling planner."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -13,9 +16,27 @@ from .kernels import MatrixKernel
 MERGE_TOL = 1e-12
 
 
+@runtime_checkable
+class Trajectory(Protocol):
+    """What the checks, timing, export and drawing need of a trajectory on t in [0, 1]:
+    its configurations and time derivatives at an array of times, its two ends and
+    uniform samples. `isinstance(x, Trajectory)` tests for these members."""
+
+    start: np.ndarray  # (D,) the configuration at t = 0
+    goal: np.ndarray  # (D,) the configuration at t = 1
+
+    def __call__(self, t, order: int = 0) -> np.ndarray:
+        """Configurations (order 0) or their order-th time derivative at times t, (len(t), D)."""
+        ...
+
+    def sample(self, n: int = 100) -> tuple[np.ndarray, np.ndarray]:
+        """n >= 2 uniform times on [0, 1] and the configurations there."""
+        ...
+
+
 @dataclass(frozen=True)
 class KernelTrajectory:
-    """Straight-line seed from start to goal plus a kernel expansion.
+    """Straight-line seed from start to goal plus a kernel expansion (a `Trajectory`).
 
     `times` (n,) are the support times, `coeffs` (n, D) their coefficients. Support points
     at the same time share one coefficient, so the support stays as small as the set of
@@ -64,7 +85,7 @@ class KernelTrajectory:
         """Squared RKHS norm of the deformation, sum_ij a_i^T K(t_i, t_j) a_j."""
         if self.times.size == 0:
             return 0.0
-        G = self.kernel.gram(self.times, self.times)
+        G = self.kernel(self.times)
         a = self.coeffs.reshape(-1)
         return float(a @ G @ a)
 
@@ -99,7 +120,61 @@ class KernelTrajectory:
             array.flags.writeable = False
 
 
-def uniform_samples(trajectory, n: int) -> tuple[np.ndarray, np.ndarray]:
+class PolylineTrajectory:
+    """A piecewise-linear path on [0, 1], timed by cumulative joint-space length (a
+    `Trajectory`).
+
+    Same attributes as KernelTrajectory: `times` are the vertex times and `coeffs` the
+    vertices (the coefficients of the piecewise-linear hat basis).
+    """
+
+    def __init__(self, waypoints: np.ndarray):
+        W = np.atleast_2d(np.asarray(waypoints, dtype=float))
+        if len(W) < 2:
+            W = np.vstack([W, W])
+        self.coeffs = W
+        self.times = arc_times(W)
+        self.start = W[0].copy()
+        self.goal = W[-1].copy()
+
+    @property
+    def dim(self) -> int:
+        """D, the number of joints."""
+        return self.coeffs.shape[1]
+
+    @property
+    def support_size(self) -> int:
+        """The number of vertices."""
+        return self.times.size
+
+    def __call__(self, t, order: int = 0) -> np.ndarray:
+        """Positions (order 0) or the piecewise-constant velocity (1); zero beyond."""
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, 1.0)
+        W, s = self.coeffs, self.times
+        if order == 0:
+            return np.stack([np.interp(t, s, W[:, j]) for j in range(self.dim)], axis=1)
+        if order == 1:
+            dt = np.diff(s)
+            slope = np.diff(W, axis=0) / np.where(dt > 0, dt, 1.0)[:, None]
+            k = np.clip(np.searchsorted(s, t, side="right") - 1, 0, len(dt) - 1)
+            return slope[k]
+        return np.zeros((t.size, self.dim))
+
+    def sample(self, n: int = 100) -> tuple[np.ndarray, np.ndarray]:
+        """n uniform times on [0, 1] and the configurations there (n >= 2)."""
+        return uniform_samples(self, n)
+
+
+def arc_times(waypoints: np.ndarray) -> np.ndarray:
+    """Times on [0, 1] proportional to cumulative joint-space (Euclidean) length."""
+    W = np.asarray(waypoints, dtype=float)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(W, axis=0), axis=1))])
+    if s[-1] <= 0.0:
+        return np.linspace(0.0, 1.0, len(W))
+    return s / s[-1]
+
+
+def uniform_samples(trajectory: Trajectory, n: int) -> tuple[np.ndarray, np.ndarray]:
     """n >= 2 uniform times on [0, 1] and a trajectory's configurations there."""
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 2:
         raise PlanningInputError(f"need an integer of at least 2 samples, got {n!r}")

@@ -37,14 +37,14 @@ from rkhs_planner.errors import PlanningInputError
 from rkhs_planner.optimizer import PlannerOptions, make_kernel
 from rkhs_planner.progress import progress
 from rkhs_planner.refine import RefineOptions, shortcut_refit, shorten
-from rkhs_planner.sampling import PolylineTrajectory, shortened
+from rkhs_planner.sampling import shortened
 from rkhs_planner.timing import (
     PANDA_ACCELERATION_LIMIT,
     PANDA_JERK_LIMIT,
     certified_timing,
     time_parameterize,
 )
-from rkhs_planner.trajectory import KernelTrajectory
+from rkhs_planner.trajectory import KernelTrajectory, PolylineTrajectory
 from rkhs_planner.validation import CollisionChecker
 
 COLUMNS = (

@@ -9,14 +9,8 @@ import pytest
 from rkhs_planner import PlannerOptions, PlanResult, load_problem
 from rkhs_planner.errors import PlanningInputError
 from rkhs_planner.optimizer import make_kernel
-from rkhs_planner.sampling import (
-    PolylineTrajectory,
-    StateChecker,
-    arc_times,
-    kernel_seed,
-    rrt_connect,
-    via_points,
-)
+from rkhs_planner.sampling import StateChecker, kernel_seed, rrt_connect, via_points
+from rkhs_planner.trajectory import PolylineTrajectory, arc_times
 from rkhs_planner.validation import CollisionChecker
 
 MBM_SAMPLES = [("table_pick", 1), ("bookshelf_small", 1)]

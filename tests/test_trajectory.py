@@ -1,0 +1,58 @@
+"""Every trajectory type implements the `Trajectory` protocol, and its parts agree."""
+
+import numpy as np
+import pytest
+
+from rkhs_planner.errors import PlanningInputError
+from rkhs_planner.kernels import GaussianRBF, MatrixKernel, WaypointMetric
+from rkhs_planner.trajectory import KernelTrajectory, PolylineTrajectory, Trajectory
+
+RNG = np.random.default_rng(5)
+START, GOAL = RNG.normal(size=7), RNG.normal(size=7)
+
+
+def kernel_trajectory(scalar):
+    """The line from START to GOAL bent by a kernel expansion vanishing at both ends."""
+    line = KernelTrajectory.straight(START, GOAL, MatrixKernel.separable(scalar, np.eye(7)))
+    bent = line.added(RNG.uniform(0.1, 0.9, 4), RNG.normal(size=(4, 7)))
+    ends = np.array([0.0, 1.0])
+    held = np.linalg.lstsq(scalar(ends), -bent.deformation(ends), rcond=None)[0]
+    return bent.added(ends, held)
+
+
+TRAJECTORIES = {
+    "gaussian": lambda: kernel_trajectory(GaussianRBF(0.2)),
+    "waypoints": lambda: kernel_trajectory(WaypointMetric(30)),
+    "polyline": lambda: PolylineTrajectory(np.vstack([START, RNG.normal(size=(3, 7)), GOAL])),
+}
+
+
+@pytest.fixture(params=TRAJECTORIES)
+def trajectory(request):
+    return TRAJECTORIES[request.param]()
+
+
+def test_each_trajectory_type_is_a_trajectory(trajectory):
+    assert isinstance(trajectory, Trajectory)
+    assert not isinstance(np.zeros((3, 7)), Trajectory)
+
+
+def test_sample_is_the_trajectory_at_uniform_times(trajectory):
+    t, Q = trajectory.sample(17)
+    assert np.array_equal(t, np.linspace(0.0, 1.0, 17))
+    assert np.array_equal(Q, trajectory(t))
+    assert Q.shape == (17, 7)
+    with pytest.raises(PlanningInputError):
+        trajectory.sample(1)
+
+
+def test_the_ends_are_start_and_goal(trajectory):
+    assert np.allclose(trajectory([0.0, 1.0]), [trajectory.start, trajectory.goal], atol=1e-9)
+    assert np.allclose(trajectory.start, START) and np.allclose(trajectory.goal, GOAL)
+
+
+def test_the_velocity_is_the_derivative_of_the_positions(trajectory):
+    """Away from a polyline's vertices and the waypoints, where the velocity jumps."""
+    t, h = np.array([0.137, 0.411, 0.853]), 1e-7
+    fd = (trajectory(t + h) - trajectory(t - h)) / (2 * h)
+    assert np.allclose(trajectory(t, 1), fd, rtol=1e-5, atol=1e-5)
