@@ -208,6 +208,35 @@ def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
     return 0.5 * (x + 1.0), 0.5 * w
 
 
+def quadrature_gradient(
+    workspace: WorkspaceCost,
+    samples: CostSamples,
+    rows: np.ndarray,
+    Q: np.ndarray,
+    weights: np.ndarray,
+    speed: np.ndarray,
+    data,
+) -> np.ndarray:
+    """The gradient of the quadrature cost sum_i w_i c(xi(t_i)) |xi'(t_i)| (the paper's
+    appendix: the arc-length integral on Gauss-Legendre nodes t_i, `gauss_legendre`) at
+    the nodes `rows` of the samples, where the arm is at Q (len(rows), D) and moves at
+    `speed` |xi'(t_i)|: w_i |xi'(t_i)| sum_k dc_k J_k^T grad d_k, (len(rows), D).
+
+    The speed weight is frozen, a deliberate approximation. Its own derivative,
+    w_i c_i xi'(t_i) / |xi'(t_i)|, reaches the trajectory through d/dt' K(., t_i), the
+    derivative of a kernel section, and a kernel trajectory holds only sections K(., t) a:
+    the paper's functional gradient (its eq. funccost) is a sum of J^T grad c K(t, .) over
+    the points the cost depends on, each weight taken as given. CHOMP's `chomp_gradient`,
+    on waypoints, does differentiate the weight.
+    """
+    out = np.zeros((rows.size, Q.shape[1]))
+    for k, s in enumerate(rows):
+        terms = np.flatnonzero(samples.cost[s] > 0)
+        if terms.size:
+            out[k] = weights[k] * speed[k] * workspace.gradient(samples, s, terms, Q[k], data)
+    return out
+
+
 def chomp_gradient(
     workspace: WorkspaceCost,
     samples: CostSamples,

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from rkhs_planner.cost import gauss_legendre
+from rkhs_planner import load_problem
+from rkhs_planner.cost import WorkspaceCost, gauss_legendre, quadrature_gradient
 from rkhs_planner.kernels import (
     ConstantKernel,
     CubicBSpline,
@@ -14,6 +15,7 @@ from rkhs_planner.kernels import (
     Product,
     WaypointMetric,
 )
+from rkhs_planner.problem import SCENES_DIR
 from rkhs_planner.trajectory import KernelTrajectory
 
 RNG = np.random.default_rng(11)
@@ -159,3 +161,28 @@ def test_the_laplacian_mixed_derivative_is_refused_not_truncated():
         LaplacianRBF(0.1)(np.array([0.2]), np.array([0.3]), 1, 1)
     assert np.isfinite(LaplacianRBF(0.1)(np.array([0.2]), np.array([0.3]), 1, 0)).all()
 
+
+def test_the_quadrature_gradient_is_the_cost_gradient_with_the_speed_frozen():
+    """At each Gauss-Legendre node of the straight line through the counter-top obstacles,
+    the gradient is w_i |xi'(t_i)| times the configuration gradient of the summed cost
+    (central differences; the speed weight held at its value)."""
+    problem = load_problem(request=SCENES_DIR / "countertop" / "request01.yaml")
+    robot, start, goal = problem.robot, problem.start, problem.goal
+    workspace = WorkspaceCost(robot, problem.scene, start, goal, margin=0.04, ramp=0.15)
+    t, w = gauss_legendre(20)
+    Q = start + np.outer(t, goal - start)
+    samples = workspace.evaluate(t, robot.joint_placements(Q))
+    speed = np.full(t.size, np.linalg.norm(goal - start))
+    rows = np.arange(t.size)
+    grads = quadrature_gradient(workspace, samples, rows, Q, w, speed, robot.create_data())
+    costly = np.flatnonzero(samples.cost.sum(axis=1) > 0)
+    assert costly.size >= 3 and np.all(grads[samples.cost.sum(axis=1) == 0] == 0)
+
+    def cost(k, q):
+        return workspace.evaluate(t[[k]], robot.joint_placements(q[None])).cost.sum()
+
+    h = 1e-6
+    for k in costly:
+        fd = [(cost(k, Q[k] + h * e) - cost(k, Q[k] - h * e)) / (2 * h) for e in np.eye(7)]
+        expected = w[k] * speed[k] * np.array(fd)
+        assert np.allclose(grads[k], expected, rtol=1e-4, atol=1e-6 * np.abs(expected).max())
