@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{task.planning_time:.3f} s (fresh plans, IK and certified timing of every step), "
         f"motion {task.motion_time:.2f} s"
     )
-    from rkhs_planner.task_playback import draw_task, export_task_html
+    from rkhs_planner.visualize import draw_task, export_task_html, serve
 
     if any(s.timing is not None for s in task.steps):
         export_task_html(task, args.html)
@@ -92,8 +92,6 @@ def main(argv: list[str] | None = None) -> int:
         write_steps(task, args.out)
         print(f"steps: {args.out}/")
     if not args.no_show and any(s.timing is not None for s in task.steps):
-        from rkhs_planner.visualize import serve
-
         serve(lambda vis: draw_task(vis, task), seconds=args.seconds)
     return 0 if task.success else 1
 

@@ -305,8 +305,8 @@ def test_the_plan_page_frames_the_robot_the_nearby_objects_and_the_whole_trace(p
 def task_page(tmp_path_factory):
     from rkhs_planner import load_scene
     from rkhs_planner.problem import SCENES_DIR
-    from rkhs_planner.task_playback import export_task_html
     from rkhs_planner.tasks import pick_and_place
+    from rkhs_planner.visualize import export_task_html
 
     problem = load_problem()
     scene = load_scene(SCENES_DIR / "countertop" / "pick_and_place.yaml")

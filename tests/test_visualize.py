@@ -1,7 +1,6 @@
 """The meshcat view of a plan: HTML export (self-contained, animated), traces, plots, live."""
 
 import base64
-import importlib.util
 import re
 import sys
 from pathlib import Path
@@ -32,8 +31,8 @@ from rkhs_planner.visualize import (
     support_times,
     tube_mesh,
 )
+from rkhs_planner.visualize.command import main as watch_main
 
-ROOT = Path(__file__).resolve().parent.parent
 # XML namespace names in three.js's source: identifiers, never fetched.
 NAMESPACES = {"http://www.w3.org/1999/xhtml", "http://www.w3.org/2000/svg"}
 
@@ -212,30 +211,19 @@ def test_cli_writes_html(tmp_path):
     assert out.exists() and "new MeshCat.Viewer" in page.read_text()
 
 
-def _script():
-    spec = importlib.util.spec_from_file_location(
-        "plan_and_visualize", ROOT / "scripts" / "plan_and_visualize.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_script_refuses_a_bad_colour_before_planning_and_an_unwritable_output(tmp_path, capsys):
-    module = _script()
     with pytest.raises(SystemExit) as exit_:
-        module.main(["--no-show", "--overlay", f"x:notacolour:{tmp_path / 'none.json'}"])
+        watch_main(["--no-show", "--overlay", f"x:notacolour:{tmp_path / 'none.json'}"])
     assert exit_.value.code == 2 and "'notacolour' in" in capsys.readouterr().err
     blocked = tmp_path / "file"
     blocked.write_text("")
-    assert module.main(["--no-show", "--plots", str(blocked / "p.png")]) == 2
+    assert watch_main(["--no-show", "--plots", str(blocked / "p.png")]) == 2
     assert capsys.readouterr().err.startswith("error: cannot write output")
 
 
 def test_script_writes_html_and_plots(tmp_path, capsys):
-    module = _script()
     page, png = tmp_path / "s.html", tmp_path / "s.png"
-    code = module.main(["--no-show", "--html", str(page), "--plots", str(png)])
+    code = watch_main(["--no-show", "--html", str(page), "--plots", str(png)])
     assert code in (0, 1)
     assert page.stat().st_size > 1_000_000 and png.stat().st_size > 10_000
     assert "playback:" in capsys.readouterr().out

@@ -8,31 +8,33 @@ import dataclasses
 import html
 import itertools
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import meshcat
 import numpy as np
-from meshcat.animation import Animation
 
-from .attached import held_in_world
-from .scene import Scene, SceneObject
-from .tasks import TaskResult
-from .visualize import (
-    END_EFFECTOR_FRAME,
+from ..attached import held_in_world
+from ..scene import Scene, SceneObject
+from .camera import aim_camera
+from .colors import color_hex
+from .geometry import homogeneous
+from .html import legend_div, page_info, recorded, swatch, write_page
+from .meshcat_imports import meshcat
+from .paths import END_EFFECTOR_FRAME, frame_positions, joint_positions
+from .scene import (
     FPS,
+    GHOST_NODE,
     ROBOT_NODE,
     SCENE_NODE,
     TRACE_NODE,
-    MeshcatVisualizer,
-    RecordingWindow,
-    _homogeneous,
-    aim_camera,
-    color_hex,
+    animate,
     draw_ghosts,
+    draw_robot,
     draw_scene,
     draw_trace,
-    frame_positions,
-    joint_positions,
 )
+
+if TYPE_CHECKING:
+    from ..tasks import TaskResult, TaskStep
 
 OBJECT_NODE = "object"
 OBJECT_COLOR = 0xF28C28
@@ -76,7 +78,9 @@ def _at(timeline, t: float) -> tuple[np.ndarray, int]:
     return Q[-1], k
 
 
-def draw_task(vis: meshcat.Visualizer, task: TaskResult, fps: int = FPS, play: bool = True):
+def draw_task(
+    vis: meshcat.Visualizer, task: TaskResult, fps: int = FPS, play: bool = True
+) -> DrawnTask:
     """Draw the task's robot, scene, moved object, traces and ghosts, and load its playback
     (real time: each step lasts its certified motion time)."""
     timeline = _timeline(task)
@@ -90,16 +94,12 @@ def draw_task(vis: meshcat.Visualizer, task: TaskResult, fps: int = FPS, play: b
     before = next((o for o in first.scene.objects if o.name == moved), None)
     after = next((o for o in task.steps[-1].scene.objects if o.name == moved), before)
 
-    for node in (ROBOT_NODE, SCENE_NODE, TRACE_NODE, OBJECT_NODE, "ghosts"):
-        vis[node].delete()
-    viz = MeshcatVisualizer(robot.model, None, robot.visual_model)
-    viz.initViewer(viewer=vis)
-    viz.loadViewerModel(rootNodeName=ROBOT_NODE)
+    viz = draw_robot(vis, robot, (ROBOT_NODE, SCENE_NODE, TRACE_NODE, OBJECT_NODE, GHOST_NODE))
     draw_scene(vis[SCENE_NODE], scene)
     if before is not None:
         local = dataclasses.replace(before, rotation=np.eye(3), translation=np.zeros(3))
         draw_scene(vis[OBJECT_NODE], Scene((local,)), color=OBJECT_COLOR, opacity=1.0)
-        vis[OBJECT_NODE].set_transform(_homogeneous(before.rotation, before.translation))
+        vis[OBJECT_NODE].set_transform(homogeneous(before.rotation, before.translation))
 
     steps, points = [], []
     for (start, _, Q, k), color in zip(timeline, itertools.cycle(STEP_COLORS)):
@@ -116,64 +116,45 @@ def draw_task(vis: meshcat.Visualizer, task: TaskResult, fps: int = FPS, play: b
 
     duration = sum(times[-1] for _, times, _, _ in timeline)
     n_frames = max(2, int(np.ceil(duration * fps)) + 1)
-    animation = Animation(default_framerate=fps)
-    for f in range(n_frames):
-        q, k = _at(timeline, min(f / fps, duration))
-        step = task.steps[k]
-        with animation.at_frame(vis, f) as frame:
-            viz.viewer = frame
-            viz.display(robot.full_configuration(q))
-            if before is not None:
-                frame[OBJECT_NODE].set_transform(_object_pose(step, q, k, task, before, after))
-    viz.viewer = vis
-    vis.set_animation(animation, play=play, repetitions=1)
+    states = [_at(timeline, min(f / fps, duration)) for f in range(n_frames)]
+
+    def move_object(frame: meshcat.Visualizer, f: int) -> None:
+        q, k = states[f]
+        frame[OBJECT_NODE].set_transform(_object_pose(task.steps[k], q, k, task, before, after))
+
+    configurations = (robot.full_configuration(q) for q, _ in states)
+    animate(vis, viz, configurations, fps, play, 1, move_object if before is not None else None)
     framed = tuple(name for name in framed if name != moved)  # the moved one is not in it
     return DrawnTask(steps, float(duration), fps, target, eye, trace, framed)
 
 
-def _object_pose(step, q, k: int, task: TaskResult, before: SceneObject, after: SceneObject):
+def _object_pose(
+    step: TaskStep, q, k: int, task: TaskResult, before: SceneObject, after: SceneObject
+) -> np.ndarray:
     if step.held is not None:
         part = held_in_world(step.robot, q, step.held)[0]
     else:
         grasped = any(s.held is not None for s in task.steps[:k])
         part = after if grasped else before
-    return _homogeneous(part.rotation, part.translation)
+    return homogeneous(part.rotation, part.translation)
 
 
 def render_task_html(task: TaskResult, title: str = "rkhs-planner: pick and place") -> str:
     """The task's animation as one self-contained HTML page."""
-    window = RecordingWindow()
-    vis = meshcat.Visualizer(window=window)
-    drawn = draw_task(vis, task)
+    window, drawn = recorded(lambda vis: draw_task(vis, task))
     rows = [
         f"<b>{html.escape(title)}</b> &mdash; "
         + ("success" if task.success else f"failed: {html.escape(task.message)}")
         + f", planned in {task.planning_time * 1e3:.0f} ms, motion {task.motion_time:.2f} s"
     ]
-    for name, color, start in drawn.steps:
-        rows.append(
-            f'<span class="swatch" style="background:{color_hex(color)}"></span>'
-            f"{html.escape(name)} (from {start:.2f} s)"
-        )
-    info = {
-        "problem": "pick and place",
-        "status": "success" if task.success else "failed",
-        "success": bool(task.success),
-        "duration": drawn.duration,
-        "fps": drawn.fps,
-        "robot_node": ROBOT_NODE,
-        "visuals": [g.name for g in task.steps[0].robot.visual_model.geometryObjects],
-        "steps": [{"name": n, "color": color_hex(c), "start": s} for n, c, s in drawn.steps],
-        "camera": {"target": drawn.target.tolist(), "eye": drawn.eye.tolist()},
-        "trace": drawn.trace.tolist(),
-        "framed_objects": list(drawn.framed),
-    }
-    return window.html(title, '<div id="legend">' + "<br>".join(rows) + "</div>", info)
+    rows += [swatch(color, f"{name} (from {start:.2f} s)") for name, color, start in drawn.steps]
+    listing = {"steps": [{"name": n, "color": color_hex(c), "start": s} for n, c, s in drawn.steps]}
+    status = "success" if task.success else "failed"
+    robot = task.steps[0].robot
+    info = page_info("pick and place", status, bool(task.success), robot, drawn, listing)
+    return window.html(title, legend_div(rows), info)
 
 
 def export_task_html(task: TaskResult, path: str | Path, **options) -> Path:
     """Write the task's playback to one HTML file that opens offline."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(render_task_html(task, **options), encoding="utf-8")
-    return path
+    return write_page(path, render_task_html(task, **options))
