@@ -16,8 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .body_spheres import BodySpheres
 from .errors import PlanningInputError
-from .robot import BodySpheres, Robot
+from .robot import Robot
 from .scene import SceneObject, parse_object
 
 # Edge of the cells whose circumscribed spheres cover a primitive (m): the smallest side

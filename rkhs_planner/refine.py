@@ -216,11 +216,8 @@ def shortcut_refit(problem, traj: KernelTrajectory, options: RefineOptions, chec
 
 
 def _acceleration_limit(robot):
-    """The Panda's documented acceleration limits for a Panda, else None (velocity only)."""
-    from .timing import PANDA_ACCELERATION_LIMIT
-
-    panda = all(name.startswith("panda_") for name in robot.joint_names)
-    return PANDA_ACCELERATION_LIMIT if panda else None
+    """The robot's acceleration limits, or None for a robot without (velocity only)."""
+    return robot.acceleration_limit
 
 
 def velocity_duration(

@@ -15,59 +15,19 @@ import coal
 import example_robot_data
 import numpy as np
 import pinocchio as pin
-import yaml
 
 from . import chain, sdf
+from .body_spheres import DEFAULT_SPHERES, BodySpheres, load_spheres
 from .errors import PlanningInputError
 
 ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
 FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 DEFAULT_FINGER = 0.04
-ROBOTS_DIR = Path(__file__).resolve().parent.parent / "robots"
-DEFAULT_SPHERES = ROBOTS_DIR / "panda_spheres.yaml"
-
-
-@dataclass(frozen=True)
-class BodySpheres:
-    """Spheres attached to pinocchio joints: centres in the joint frame, radii, link names."""
-
-    joint: np.ndarray  # (M,) parent joint index in the pinocchio model
-    center: np.ndarray  # (M, 3) centre in the parent joint frame
-    radius: np.ndarray  # (M,)
-    link: tuple[str, ...]  # (M,) link (body frame) name
-    # every sampled surface point lies at least this far inside a sphere (the radii include
-    # it); the checks subtract it again from sphere distances, for the surface between
-    # the samples (m)
-    padding: float = 0.0
-
-    def __len__(self) -> int:
-        return len(self.radius)
-
-
-def load_spheres(model: pin.Model, path: Path = DEFAULT_SPHERES) -> BodySpheres:
-    """Read the sphere file (centres in each link's frame) and express them in joint frames."""
-    try:
-        spec = yaml.safe_load(Path(path).read_text())
-        links = spec["links"]
-    except (OSError, yaml.YAMLError, KeyError, TypeError) as exc:
-        raise PlanningInputError(f"cannot read body spheres from {path}: {exc}") from exc
-    joint, center, radius, names = [], [], [], []
-    for link, spheres in links.items():
-        if not model.existFrame(link):
-            raise PlanningInputError(f"sphere file names unknown link {link!r}")
-        frame = model.frames[model.getFrameId(link)]
-        for x, y, z, r in spheres:
-            joint.append(frame.parentJoint)
-            center.append(frame.placement.act(np.array([x, y, z], dtype=float)))
-            radius.append(float(r))
-            names.append(link)
-    return BodySpheres(
-        np.asarray(joint, dtype=int),
-        np.asarray(center),
-        np.asarray(radius),
-        tuple(names),
-        float(spec.get("padding", 0.0)),
-    )
+# The Panda's joint limits from Franka's datasheet (Franka Control Interface documentation,
+# "Robot and interface specifications", limits in joint space), joints 1 to 7; its velocity
+# limits come with the URDF (Robot.velocity_limit).
+PANDA_ACCELERATION_LIMIT = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])  # rad/s^2
+PANDA_JERK_LIMIT = np.array([7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0])  # rad/s^3
 
 
 @dataclass
@@ -84,7 +44,9 @@ class Robot:
     planned and whose remaining joints are held at `fixed_values`.
 
     For the Panda those are the two fingers (MotionBenchMaker holds them at 0.065, beyond
-    the URDF limit of 0.04, which pinocchio accepts).
+    the URDF limit of 0.04, which pinocchio accepts). `acceleration_limit` (rad/s^2) and
+    `jerk_limit` (rad/s^3) of the planned joints are what a motion is timed under; None for
+    a robot whose description has none.
     """
 
     model: pin.Model
@@ -95,6 +57,8 @@ class Robot:
     fixed_values: tuple[float, ...] = ()
     self_pairs: tuple[tuple[int, int], ...] = field(default=())
     name: str = ""
+    acceleration_limit: np.ndarray | None = None
+    jerk_limit: np.ndarray | None = None
 
     @property
     def finger(self) -> float:
@@ -116,6 +80,15 @@ class Robot:
     @cached_property
     def velocity_limit(self) -> np.ndarray:
         return self.model.velocityLimit[: self.dof].copy()
+
+    def timing_limits(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The velocity, acceleration and jerk limits a motion of this robot is timed under;
+        PlanningInputError for a robot without acceleration or jerk limits."""
+        if self.acceleration_limit is None or self.jerk_limit is None:
+            raise PlanningInputError(
+                f"robot {self.name!r} has no acceleration and jerk limits to time a motion by"
+            )
+        return self.velocity_limit, self.acceleration_limit, self.jerk_limit
 
     def create_data(self) -> RobotData:
         return RobotData(self.model.createData(), pin.GeometryData(self.collision_model))
@@ -405,4 +378,6 @@ def load_panda(finger: float = DEFAULT_FINGER, spheres_path: Path = DEFAULT_SPHE
         fixed_values=(float(finger), float(finger)),
         name="panda",
         self_pairs=_self_collision_pairs(wrapper.collision_model, loader.srdf_path, model),
+        acceleration_limit=PANDA_ACCELERATION_LIMIT,
+        jerk_limit=PANDA_JERK_LIMIT,
     )

@@ -13,7 +13,7 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from rkhs_planner.robot import DEFAULT_SPHERES
+from rkhs_planner.body_spheres import DEFAULT_SPHERES
 
 LINKS = (
     "panda_link0",

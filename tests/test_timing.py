@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from rkhs_planner import load_problem, plan
+from rkhs_planner import PlanningInputError, load_problem, plan
 from rkhs_planner.cli import main
 from rkhs_planner.timing import (
     DEFAULT_DT,
@@ -143,6 +143,31 @@ def test_sample_and_dict(planned, timed):
     assert d["time_unit"] == "s" and len(d["t"]) == 120 and len(d["q"]) == 120
     assert d["motion_time_s"] == pytest.approx(timed.duration)
     assert set(d["peak_ratios"]) == {"velocity", "acceleration", "jerk"}
+
+
+def test_a_timed_trajectory_is_a_trajectory_in_seconds(planned, timed):
+    """Called like any trajectory: positions and their derivatives at times in seconds, its
+    ends the plan's start and goal."""
+    problem, _ = planned
+    assert np.allclose(timed.start, problem.start, atol=1e-12)
+    assert np.allclose(timed.goal, problem.goal, atol=1e-12)
+    t = np.linspace(0.0, timed.duration, 7)
+    _, q, v, a, j = timed.evaluate(t)
+    for order, x in enumerate((q, v, a, j)):
+        assert np.array_equal(timed(t, order), x)
+    assert np.array_equal(timed(t), q)
+    with pytest.raises(ValueError, match="order"):
+        timed(t, 4)
+
+
+def test_the_panda_is_timed_under_its_own_limits_and_a_robot_without_none(planned):
+    from rkhs_planner.planar import planar_arm
+
+    v, a, j = planned[0].robot.timing_limits()
+    assert np.array_equal(v, planned[0].robot.velocity_limit)
+    assert np.array_equal(a, PANDA_ACCELERATION_LIMIT) and np.array_equal(j, PANDA_JERK_LIMIT)
+    with pytest.raises(PlanningInputError, match="no acceleration and jerk limits"):
+        planar_arm().timing_limits()
 
 
 def test_a_path_that_stays_put_takes_no_time(planned, limits):

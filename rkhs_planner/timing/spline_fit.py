@@ -1,0 +1,179 @@
+"""The geometric path as a smooth quintic spline p(s), s in [0, 1], for TOPP-RA.
+
+A callable path (a KernelTrajectory) is sampled by position only and fitted by least squares
+with its ends held: a smooth path is reproduced to ~1e-8 rad, a kinked one (CHOMP's
+piecewise-linear paths) is low-passed on the fewest knots that keep within `max_deviation`
+of it. Waypoints (a sampling planner's polyline) become the control polygon of a B-spline
+after densifying: straight stretches are followed exactly, corners cut within
+`max_deviation`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import toppra
+from scipy.interpolate import BSpline
+
+DEFAULT_MAX_DEVIATION = 1e-3  # rad (joint-space norm) the timed path may leave the input path
+CALLABLE_SAMPLES = 2001  # positions sampled from a callable path for its fit
+DEGREE = 5  # quintic splines: p''' is continuous, so jerk is smooth between its steps
+MIN_INTERVALS = 8  # knot intervals of the coarsest least-squares fit tried
+SMOOTH_GAIN = 16.0  # error reduction per knot doubling that marks a path as smooth
+FIT_FLOOR = 1e-8  # rad: a fit this close is exact enough
+
+
+class SplinePath(toppra.interpolator.AbstractGeometricPath):
+    """A vector-valued scipy BSpline on [0, 1] as a toppra geometric path, with p''' too."""
+
+    def __init__(self, spline: BSpline):
+        self._d = [spline] + [spline.derivative(k) for k in range(1, 4)]
+
+    def __call__(self, path_positions, order: int = 0) -> np.ndarray:
+        s = np.clip(np.asarray(path_positions, dtype=float), 0.0, 1.0)
+        return self._d[order](s)
+
+    @property
+    def dof(self) -> int:
+        return int(self._d[0].c.shape[1])
+
+    @property
+    def path_interval(self) -> np.ndarray:
+        return np.array([0.0, 1.0])
+
+    @property
+    def knots(self) -> np.ndarray:
+        """Distinct breakpoints of the spline."""
+        return np.unique(self._d[0].t)
+
+
+def _clamped_knots(intervals: int) -> np.ndarray:
+    return np.concatenate([np.zeros(DEGREE), np.linspace(0.0, 1.0, intervals + 1), np.ones(DEGREE)])
+
+
+def fit_callable(
+    path: Callable, max_deviation: float = DEFAULT_MAX_DEVIATION, samples: int = CALLABLE_SAMPLES
+) -> tuple[SplinePath, float]:
+    """A quintic spline close to path(s) on [0, 1], and its largest error |spline(s) - path(s)|.
+
+    Least squares on `samples` positions with the end control points held at path(0) and
+    path(1) (so start and goal are met exactly), on 8, 16, 32, ... uniform knot intervals,
+    the error checked at the samples and at their midpoints. While each doubling cuts the
+    error by SMOOTH_GAIN or more, the path is smooth at that scale and is resolved on, down
+    to FIT_FLOOR, at no cost in curvature. A kinked path (CHOMP's piecewise-linear one)
+    converges slowly; it keeps the coarsest fit within max_deviation, a low-pass that rounds
+    its kinks (or the finest tried if none is). Only positions are used.
+    """
+    s = np.linspace(0.0, 1.0, samples)
+    mid = 0.5 * (s[1:] + s[:-1])
+    Q, Q_mid = np.asarray(path(s), dtype=float), np.asarray(path(mid), dtype=float)
+    prev, intervals = None, MIN_INTERVALS
+    while intervals <= max(MIN_INTERVALS, (samples - 1) // 4):
+        knots = _clamped_knots(intervals)
+        B = BSpline.design_matrix(s, knots, DEGREE).tocsc()
+        ends = B[:, [0, -1]] @ np.vstack([Q[0], Q[-1]])
+        Bi = B[:, 1:-1]  # normal equations: the B-spline basis is well conditioned
+        inner = np.linalg.solve((Bi.T @ Bi).toarray(), Bi.T @ (Q - ends))
+        spline = BSpline(knots, np.vstack([Q[0], inner, Q[-1]]), DEGREE)
+        err = max(
+            float(np.linalg.norm(spline(s) - Q, axis=1).max()),
+            float(np.linalg.norm(spline(mid) - Q_mid, axis=1).max()),
+        )
+        fit = (SplinePath(spline), err)
+        if err <= FIT_FLOOR:
+            return fit
+        if prev is not None and err * SMOOTH_GAIN > prev[1]:  # slow: kinked at this scale
+            if prev[1] <= max_deviation:
+                return prev
+            if err <= max_deviation:
+                return fit
+        prev, intervals = fit, 2 * intervals
+    return prev
+
+
+def polyline_distance(points: np.ndarray, waypoints: np.ndarray, chunk: int = 256) -> np.ndarray:
+    """Joint-space distance of each point (n, D) from the polyline through waypoints (m, D)."""
+    points, waypoints = np.atleast_2d(points), np.atleast_2d(waypoints)
+    a, ab = waypoints[:-1], np.diff(waypoints, axis=0)
+    L2 = np.maximum(np.einsum("md,md->m", ab, ab), 1e-300)
+    out = np.empty(len(points))
+    for i in range(0, len(points), chunk):
+        p = points[i : i + chunk, None, :] - a[None]  # (c, m, D)
+        u = np.clip(np.einsum("cmd,md->cm", p, ab) / L2, 0.0, 1.0)
+        d = p - u[..., None] * ab[None]
+        out[i : i + chunk] = np.sqrt(np.einsum("cmd,cmd->cm", d, d).min(axis=1))
+    return out
+
+
+def _densify(waypoints: np.ndarray, h: float) -> np.ndarray:
+    """The waypoints with points inserted so that no segment is longer than h."""
+    pts = [waypoints[:1]]
+    for a, b in zip(waypoints[:-1], waypoints[1:], strict=True):
+        m = max(1, int(np.ceil(np.linalg.norm(b - a) / h)))
+        pts.append(a + np.outer(np.arange(1, m + 1) / m, b - a))
+    return np.concatenate(pts)
+
+
+def _polyline_deviation(spline: SplinePath, waypoints: np.ndarray, per_knot: int = 16) -> float:
+    """Largest distance of the spline from the polyline: dense samples, then a fine search
+    around the worst ones (the distance has kinks at corners, so sampling alone undershoots)."""
+    u = np.linspace(0.0, 1.0, per_knot * spline.knots.size + 1)
+    d = polyline_distance(spline(u), waypoints)
+    du = u[1] - u[0]
+    worst = u[np.argsort(d)[-16:]]
+    fine = np.clip((worst[:, None] + np.linspace(-du, du, 129)[None]).ravel(), 0.0, 1.0)
+    return float(max(d.max(), polyline_distance(spline(fine), waypoints).max()))
+
+
+def fit_polyline(
+    waypoints: np.ndarray, max_deviation: float = DEFAULT_MAX_DEVIATION
+) -> tuple[SplinePath, float]:
+    """A smooth path along the waypoints' polyline, and its largest distance from it.
+
+    The polyline, densified to spacing h, is the control polygon of a clamped quintic
+    B-spline, which lies in the convex hull of every six consecutive control points: it runs
+    from the first waypoint to the last, follows straight stretches exactly and cuts corners
+    without overshoot. The deviation grows with h, so h is the largest that keeps it within
+    max_deviation (larger h: rounder corners, faster motion).
+    """
+    length = float(np.sum(np.linalg.norm(np.diff(waypoints, axis=0), axis=1)))
+    h_max = length / (2 * (DEGREE + 1))  # at least 12 control points
+    h = min(max_deviation, h_max)
+    best, count = None, -1
+    for _ in range(40):
+        control = _densify(waypoints, h)
+        spline = SplinePath(BSpline(_clamped_knots(len(control) - DEGREE), control, DEGREE))
+        dev = _polyline_deviation(spline, waypoints)
+        if dev <= max_deviation:
+            if len(control) == count:  # enlarging h no longer changes the control polygon
+                break
+            best, count = (spline, dev), len(control)
+            if h >= h_max or dev >= 0.9 * max_deviation:
+                break
+            h = min(h_max, h * 0.95 * max_deviation / max(dev, 1e-12))
+        elif best is not None:  # the last enlargement overshot: keep the one before
+            break
+        else:
+            h *= min(0.5, 0.9 * max_deviation / dev)
+    if best is None:
+        raise RuntimeError(f"cannot smooth the polyline within {max_deviation} rad")
+    return best
+
+
+def smooth_path(
+    path: Callable | np.ndarray, max_deviation: float, samples: int
+) -> tuple[SplinePath | None, float, np.ndarray]:
+    """(spline, deviation, start): the spline is None for a path that never moves."""
+    if callable(path):
+        W = np.asarray(path(np.linspace(0.0, 1.0, 65)), dtype=float)
+    else:
+        W = np.asarray(path, dtype=float)
+    if W.ndim != 2 or len(W) < 2 or not np.all(np.isfinite(W)):
+        raise ValueError(f"path must give finite (N >= 2, D) positions, got shape {W.shape}")
+    if np.max(np.abs(W - W[0])) <= 1e-12:
+        return None, 0.0, W[0]
+    if callable(path):
+        return (*fit_callable(path, max_deviation, samples), W[0])
+    W = W[np.concatenate([[True], np.linalg.norm(np.diff(W, axis=0), axis=1) > 1e-12])]
+    return (*fit_polyline(W, max_deviation), W[0])
