@@ -10,10 +10,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .trajectory import KernelTrajectory, waypoint_smoothness
+from .validation import ValidationReport
 
 if TYPE_CHECKING:
     from .refine import Refinement
-from .validation import ValidationReport
 
 OUTPUT_SAMPLES = 100
 
@@ -23,10 +23,14 @@ class PlanResult:
     """Trajectory, per-iteration history, timings and the verdict of the dense check.
 
     `success` is true only when the dense exact check passed; otherwise `message` says why.
+    `status` is "success", "collision" (the check found one), "invalid_trajectory" (it
+    failed without a collision: outside the joint limits, off the start or goal) or, from
+    the optimizer and the multi-start only, "time_limit"; a straight hand motion
+    (`cartesian.plan_straight`) gives "success" or "collision", and RRT-Connect
+    (`SamplingResult.to_plan_result`) "stopped" where its search found no path.
     """
 
     success: bool
-    # "success", "collision", "invalid_trajectory", "time_limit"; "stopped": RRT found none
     status: str
     message: str
     trajectory: KernelTrajectory
@@ -46,15 +50,19 @@ class PlanResult:
 
     @property
     def min_clearance(self) -> float:
+        """Smallest robot-scene distance over the checked states (m); NaN if unchecked."""
         return self.validation.min_clearance if self.validation else float("nan")
 
     def sample(self, n: int = OUTPUT_SAMPLES) -> tuple[np.ndarray, np.ndarray]:
+        """n uniform normalized times and the trajectory's configurations there."""
         return self.trajectory.sample(n)
 
     def final_smoothness(self) -> float:
+        """The common smoothness metric (`waypoint_smoothness`) of 100 uniform samples."""
         return waypoint_smoothness(self.sample(OUTPUT_SAMPLES)[1])
 
     def summary(self) -> str:
+        """A few lines for a person: status, iterations, times, clearances, smoothness."""
         return (
             f"status: {self.status}"
             + (f" ({self.message})" if self.message else "")
@@ -83,6 +91,7 @@ class PlanResult:
         return self.sample(n)
 
     def to_dict(self, n: int = OUTPUT_SAMPLES) -> dict:
+        """The JSON record of the plan: the motion (`path`), its verdict and history."""
         t, q = self.path(n)
         traj = self.trajectory
         return {
@@ -112,6 +121,7 @@ class PlanResult:
         }
 
     def save_json(self, path: str | Path, n: int = OUTPUT_SAMPLES) -> None:
+        """Write `to_dict` as a JSON file."""
         Path(path).write_text(json.dumps(self.to_dict(n), indent=1))
 
 

@@ -3,9 +3,11 @@
 # Centres are in each link's own frame (the pinocchio frame named like the link), metres.
 # Every surface sample (all mesh vertices and box corners, refined-triangle vertices
 # at most 2 mm apart, random surface points) lies at least `padding`
-# inside a sphere of its own link: the radii include the padding.
+# inside a sphere of its own link: the radii include the padding. Every surface point
+# is closer than `padding` to a sample, so the spheres cover the whole surface; the
+# planner's checks subtract `padding` once more from sphere distances, as a margin.
 robot: panda
-padding: 0.0015  # metres: stated allowance for surface between sampled points
+padding: 0.0015  # metres: how far inside a sphere every sample lies (in the radii)
 links:
   panda_link0:
     - [-0.1325, 0.0336, 0.0124, 0.0361]

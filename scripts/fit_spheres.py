@@ -23,7 +23,9 @@ Deterministic (fixed seeds; numpy/scipy only for the fitting). For every link:
    it. The fit runs on one sample per FIT_VOXEL voxel, then is polished on all samples.
 
 Centres are rounded to 4 decimals and radii recomputed from the rounded centres and rounded
-up, so every sample stays at least PADDING inside a sphere of its own link.
+up, so every sample stays at least PADDING inside a sphere of its own link. The padding is in
+the radii, and with it the spheres cover the whole surface (step 2); the planner's checks
+subtract it once more from sphere distances, as a safety margin.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ from scipy.spatial import ConvexHull
 
 SEED = 20240531
 SPACING = 0.002  # m: longest triangle edge after refinement, and random sample spacing
-PADDING = 0.0015  # m: every sample lies at least this far inside some sphere
+PADDING = 0.0015  # m: every sample lies at least this far inside some sphere (in the radii)
 FIT_VOXEL = 0.003  # m: the spheres are fitted on one sample per voxel, then polished on all
 RESTARTS = 2  # k-means restarts tried for each K besides splitting the worst sphere
 MAX_SPHERES = 40  # per link
@@ -452,9 +454,11 @@ def write_yaml(path: Path, fits: list[Fit]) -> None:
         "# Centres are in each link's own frame (the pinocchio frame named like the link), metres.",
         "# Every surface sample (all mesh vertices and box corners, refined-triangle vertices",
         f"# at most {SPACING * 1000:g} mm apart, random surface points) lies at least `padding`",
-        "# inside a sphere of its own link: the radii include the padding.",
+        "# inside a sphere of its own link: the radii include the padding. Every surface point",
+        "# is closer than `padding` to a sample, so the spheres cover the whole surface; the",
+        "# planner's checks subtract `padding` once more from sphere distances, as a margin.",
         "robot: panda",
-        f"padding: {PADDING}  # metres: stated allowance for surface between sampled points",
+        f"padding: {PADDING}  # metres: how far inside a sphere every sample lies (in the radii)",
         "links:",
     ]
     for f in fits:

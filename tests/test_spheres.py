@@ -99,7 +99,8 @@ def test_vertices_inside_own_link_spheres(spec, link_meshes, link):
 
 @pytest.mark.parametrize("link", LINKS)
 def test_surface_between_vertices_covered(spec, link_meshes, link):
-    """Random surface points (the surface the padding stands for) are inside the spheres."""
+    """Random surface points, between the samples the fit used, are inside the spheres: with
+    the padding in their radii the spheres cover the whole surface, not only its samples."""
     rng = np.random.default_rng(12345)
     spheres = _spheres(spec, link)
     for vertices, triangles in link_meshes[link]:
