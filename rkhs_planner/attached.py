@@ -175,8 +175,10 @@ def _frame_pose(robot: Robot, q: np.ndarray, frame: str) -> pin.SE3:
 
 
 def _moved(part: SceneObject, M: pin.SE3) -> SceneObject:
-    R, p = M.rotation @ part.rotation, M.rotation @ part.translation + M.translation
-    return dataclasses.replace(part, rotation=np.array(R), translation=np.array(p))
+    placed = M * pin.SE3(part.rotation, part.translation)
+    return dataclasses.replace(
+        part, rotation=np.array(placed.rotation), translation=np.array(placed.translation)
+    )
 
 
 def held_in_world(robot: Robot, q: np.ndarray, obj: HeldObject) -> list[SceneObject]:

@@ -10,43 +10,38 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import PlanningInputError
+from .ik import damped_least_squares
 from .result import PlanResult
 from .robot import Robot
 
 STEP = 0.005  # m between the poses solved exactly; the polyline between them is certified
 MAX_JOINT_STEP = 0.1  # rad: a larger jump between two poses 5 mm apart means a singularity
 POSE_TOL = 1e-5  # norm of log6(error): ~10 um and ~1e-5 rad
+REACH_DAMPING = 1e-3  # of the damped least-squares step
+REACH_STEP = 0.1  # rad: largest joint change of one step
 
 
 def reach(
     robot: Robot, q: np.ndarray, target: pin.SE3, frame: str, iterations: int = 100
 ) -> np.ndarray | None:
-    """A configuration near q with `frame` at `target`: damped least squares from q, in
-    steps of at most 0.1 rad (grasps sit near wrist singularities, where undamped steps
-    leap), held within the joint limits. None if the pose is not reached, or once the error
-    has stalled (less than 1% smaller than 10 steps before, after the first 30: held at a
-    limit; on the MBM sample no retreat that stalled so went on to converge)."""
-    model = robot.model
-    if not model.existFrame(frame):
+    """A configuration near q with `frame` at `target` (within POSE_TOL): damped least
+    squares from q (`ik.damped_least_squares`), in steps of at most REACH_STEP rad (grasps
+    sit near wrist singularities, where undamped steps leap), held within the joint limits.
+    None if the pose is not reached, or once the error has stalled (on the MBM sample no
+    retreat that stalled so went on to converge)."""
+    if not robot.model.existFrame(frame):
         return None
-    data = model.createData()
-    fid = model.getFrameId(frame)
-    x = np.array(q, dtype=float)
-    errors: list[float] = []
-    for k in range(iterations):
-        qf = robot.full_configuration(x)
-        pin.framesForwardKinematics(model, data, qf)
-        err = pin.log6(data.oMf[fid].actInv(target)).vector
-        errors.append(float(np.linalg.norm(err)))
-        if errors[-1] < POSE_TOL:
-            return x
-        if k >= 30 and errors[-1] > 0.99 * errors[-11]:
-            return None
-        J = pin.computeFrameJacobian(model, data, qf, fid, pin.LOCAL)[:, : robot.dof]
-        step = J.T @ np.linalg.solve(J @ J.T + 1e-3 * np.eye(6), err)
-        step *= min(1.0, 0.1 / max(np.abs(step).max(), 1e-12))
-        x = np.clip(x + step, robot.lower, robot.upper)
-    return None
+    found = damped_least_squares(
+        robot,
+        np.array(q, dtype=float),
+        target,
+        frame,
+        lambda err: float(np.linalg.norm(err)) < POSE_TOL,
+        REACH_DAMPING,
+        REACH_STEP,
+        iterations,
+    )
+    return found[0] if found is not None and found[1] else None
 
 
 def straight_path(

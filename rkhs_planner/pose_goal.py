@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import PlanningInputError
+from .ik import damped_least_squares
 from .robot import Robot
 
 POSITION_TOL = 2e-4  # m: IK solutions meet the target this closely (the goal's test: 1 mm)
@@ -172,29 +173,26 @@ def ik_solutions(
 
 
 def _solve(robot: Robot, goal: PoseGoal, q0: np.ndarray) -> np.ndarray | None:
-    """Damped least squares on the frame's 6-D error (log of the pose error, the offset
-    point's position), steps of at most IK_STEP, clipped to the joint limits."""
-    model, data = robot.model, robot.model.createData()
-    fid = model.getFrameId(goal.frame)
-    target = goal.frame_target
-    q = np.clip(q0, robot.lower, robot.upper)
-    norms: list[float] = []
-    for k in range(IK_ITERATIONS):
-        qf = robot.full_configuration(q)
-        pin.framesForwardKinematics(model, data, qf)
-        err = pin.log6(data.oMf[fid].actInv(target)).vector
-        if (
+    """Damped least squares (`ik.damped_least_squares`) on the frame's 6-D error toward the
+    placement that puts the offset point on target, from q0 clipped to the joint limits,
+    steps of at most IK_STEP; the configuration if it then meets the goal within
+    POSITION_TOL and ROTATION_TOL, else None (also where the error stalled)."""
+    found = damped_least_squares(
+        robot,
+        np.clip(q0, robot.lower, robot.upper),
+        goal.frame_target,
+        goal.frame,
+        lambda err: bool(
             np.linalg.norm(err[:3]) < 0.2 * POSITION_TOL
             and np.abs(err[3:]).max() < 0.2 * ROTATION_TOL
-        ):
-            break
-        norms.append(float(np.linalg.norm(err)))
-        if k >= 30 and norms[-1] > 0.99 * norms[-11]:  # stalled (held at a limit): give up
-            return None
-        J = pin.computeFrameJacobian(model, data, qf, fid, pin.LOCAL)[:, : robot.dof]
-        step = J.T @ np.linalg.solve(J @ J.T + IK_DAMPING * np.eye(6), err)
-        step *= min(1.0, IK_STEP / max(np.abs(step).max(), 1e-12))
-        q = np.clip(q + step, robot.lower, robot.upper)
+        ),
+        IK_DAMPING,
+        IK_STEP,
+        IK_ITERATIONS,
+    )
+    if found is None:
+        return None
+    q = found[0]
     p, r = goal.error(robot, q)
     return q if p <= POSITION_TOL and r <= ROTATION_TOL else None
 

@@ -315,11 +315,11 @@ class Robot:
         return reach(self, q, target, frame, iterations)
 
     def inertia(self, q: np.ndarray, data: RobotData | None = None) -> np.ndarray:
-        """Joint-space inertia matrix (7, 7) of the arm at q (fingers fixed)."""
+        """Joint-space inertia matrix (7, 7) of the arm at q (fingers fixed); pinocchio's
+        Python crba returns it whole (its C++ fills only the upper triangle)."""
         data = data or self.create_data()
         M = pin.crba(self.model, data.data, self.full_configuration(q))
-        M = np.triu(M) + np.triu(M, 1).T
-        return M[: self.dof, : self.dof]
+        return M[: self.dof, : self.dof].copy()
 
     def check_configuration(self, q: np.ndarray, what: str) -> np.ndarray:
         """Validate an arm configuration: seven finite values within the joint limits."""

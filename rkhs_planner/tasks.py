@@ -87,8 +87,7 @@ def top_grasp_pose(part: SceneObject, yaw: float, height: float = 0.0) -> pin.SE
     top (at most to its centre), turned by `yaw` about the vertical, `height` m higher."""
     top = part.translation[2] + part.half_extents[2]
     z = max(top - GRASP_DEPTH, part.translation[2]) + height
-    c, s = np.cos(yaw), np.sin(yaw)
-    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ np.diag([1.0, -1.0, -1.0])
+    R = pin.utils.rotate("z", yaw) @ np.diag([1.0, -1.0, -1.0])
     return pin.SE3(R, np.array([part.translation[0], part.translation[1], z]))
 
 

@@ -1,0 +1,51 @@
+"""Inverse kinematics of one frame pose: damped least squares on pinocchio's pose error."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pinocchio as pin
+
+from .robot import Robot
+
+STALL_AFTER = 30  # steps before a stalled error may end the search
+STALL_SPAN = 10  # steps over which the error must fall ...
+STALL_GAIN = 0.99  # ... below this fraction of what it was, or the search has stalled
+
+
+def damped_least_squares(
+    robot: Robot,
+    q: np.ndarray,
+    target: pin.SE3,
+    frame: str,
+    done: Callable[[np.ndarray], bool],
+    damping: float,
+    max_step: float,
+    iterations: int,
+) -> tuple[np.ndarray, bool] | None:
+    """Move `frame` toward `target` from configuration q: each step solves the frame's 6-D
+    error log6(M^-1 target) (in the frame's own coordinates) by damped least squares, is
+    cut to at most `max_step` rad on every joint and clipped to the joint limits.
+
+    (q, True) once `done(error)`, (q, False) after `iterations` steps; None once the error
+    has stalled (after STALL_AFTER steps, less than 1% smaller than STALL_SPAN steps
+    before: held at a joint limit)."""
+    model = robot.model
+    data = model.createData()
+    fid = model.getFrameId(frame)
+    norms: list[float] = []
+    for k in range(iterations):
+        qf = robot.full_configuration(q)
+        pin.framesForwardKinematics(model, data, qf)
+        err = pin.log6(data.oMf[fid].actInv(target)).vector
+        if done(err):
+            return q, True
+        norms.append(float(np.linalg.norm(err)))
+        if k >= STALL_AFTER and norms[-1] > STALL_GAIN * norms[-1 - STALL_SPAN]:
+            return None
+        J = pin.computeFrameJacobian(model, data, qf, fid, pin.LOCAL)[:, : robot.dof]
+        step = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(6), err)
+        step *= min(1.0, max_step / max(np.abs(step).max(), 1e-12))
+        q = np.clip(q + step, robot.lower, robot.upper)
+    return q, False
