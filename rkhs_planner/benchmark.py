@@ -228,6 +228,7 @@ def run(
 
 
 def write_csv(records: Sequence[Record], path: str | Path) -> None:
+    """The records as a CSV file, one column per Record field."""
     with open(path, "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=[x.name for x in fields(Record)])
         writer.writeheader()

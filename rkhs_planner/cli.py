@@ -38,6 +38,7 @@ class _Help(argparse.ArgumentDefaultsHelpFormatter):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The command line of `rkhs-plan`."""
     p = argparse.ArgumentParser(
         prog="rkhs-plan",
         description="Plan a smooth collision-free Panda trajectory by functional gradient "

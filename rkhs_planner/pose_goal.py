@@ -75,6 +75,7 @@ class PoseGoal:
         return pin.SE3(self.rotation, self.position - self.rotation @ self.offset)
 
     def met_by(self, robot: Robot, q: np.ndarray) -> bool:
+        """Whether q meets the goal within its tolerances, at most 1 mm and 0.01 rad."""
         p, r = self.error(robot, q)
         return p <= min(self.position_tolerance, 1e-3) and r <= min(
             float(self.axis_tolerance.min()), 0.01

@@ -67,18 +67,22 @@ class Robot:
 
     @property
     def dof(self) -> int:
+        """Number of planned joints."""
         return len(self.joint_names)
 
     @cached_property
     def lower(self) -> np.ndarray:
+        """Lower position limits of the planned joints (rad or m)."""
         return self.model.lowerPositionLimit[: self.dof].copy()
 
     @cached_property
     def upper(self) -> np.ndarray:
+        """Upper position limits of the planned joints (rad or m)."""
         return self.model.upperPositionLimit[: self.dof].copy()
 
     @cached_property
     def velocity_limit(self) -> np.ndarray:
+        """Velocity limits of the planned joints, from the model (the URDF)."""
         return self.model.velocityLimit[: self.dof].copy()
 
     def timing_limits(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -91,6 +95,7 @@ class Robot:
         return self.velocity_limit, self.acceleration_limit, self.jerk_limit
 
     def create_data(self) -> RobotData:
+        """Fresh scratch data for one thread."""
         return RobotData(self.model.createData(), pin.GeometryData(self.collision_model))
 
     def full_configuration(self, q: np.ndarray) -> np.ndarray:

@@ -49,6 +49,7 @@ class TaskStep:
 
     @property
     def success(self) -> bool:
+        """The step was planned and its timed motion certified."""
         return self.result.success and self.timing is not None
 
 
@@ -63,6 +64,7 @@ class TaskResult:
 
     @property
     def motion_time(self) -> float:
+        """Seconds of motion over the timed steps."""
         return float(sum(s.timing.timed.duration for s in self.steps if s.timing is not None))
 
     def table(self) -> str:

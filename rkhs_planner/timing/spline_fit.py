@@ -36,10 +36,12 @@ class SplinePath(toppra.interpolator.AbstractGeometricPath):
 
     @property
     def dof(self) -> int:
+        """Number of joints."""
         return int(self._d[0].c.shape[1])
 
     @property
     def path_interval(self) -> np.ndarray:
+        """The path parameter's range, [0, 1]."""
         return np.array([0.0, 1.0])
 
     @property
