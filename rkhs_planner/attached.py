@@ -16,8 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .body_spheres import BodySpheres
 from .errors import PlanningInputError
-from .robot import BodySpheres, Robot
+from .robot import Robot
 from .scene import SceneObject, parse_object
 
 # Edge of the cells whose circumscribed spheres cover a primitive (m): the smallest side
@@ -174,8 +175,10 @@ def _frame_pose(robot: Robot, q: np.ndarray, frame: str) -> pin.SE3:
 
 
 def _moved(part: SceneObject, M: pin.SE3) -> SceneObject:
-    R, p = M.rotation @ part.rotation, M.rotation @ part.translation + M.translation
-    return dataclasses.replace(part, rotation=np.array(R), translation=np.array(p))
+    placed = M * pin.SE3(part.rotation, part.translation)
+    return dataclasses.replace(
+        part, rotation=np.array(placed.rotation), translation=np.array(placed.translation)
+    )
 
 
 def held_in_world(robot: Robot, q: np.ndarray, obj: HeldObject) -> list[SceneObject]:

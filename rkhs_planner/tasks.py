@@ -49,6 +49,7 @@ class TaskStep:
 
     @property
     def success(self) -> bool:
+        """The step was planned and its timed motion certified."""
         return self.result.success and self.timing is not None
 
 
@@ -63,6 +64,7 @@ class TaskResult:
 
     @property
     def motion_time(self) -> float:
+        """Seconds of motion over the timed steps."""
         return float(sum(s.timing.timed.duration for s in self.steps if s.timing is not None))
 
     def table(self) -> str:
@@ -87,8 +89,7 @@ def top_grasp_pose(part: SceneObject, yaw: float, height: float = 0.0) -> pin.SE
     top (at most to its centre), turned by `yaw` about the vertical, `height` m higher."""
     top = part.translation[2] + part.half_extents[2]
     z = max(top - GRASP_DEPTH, part.translation[2]) + height
-    c, s = np.cos(yaw), np.sin(yaw)
-    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ np.diag([1.0, -1.0, -1.0])
+    R = pin.utils.rotate("z", yaw) @ np.diag([1.0, -1.0, -1.0])
     return pin.SE3(R, np.array([part.translation[0], part.translation[1], z]))
 
 
