@@ -172,11 +172,13 @@ def plan(
     `options` are the PlannerOptions of the RKHS methods. `time_limit` (s; and the
     request's allowed_planning_time, whichever is shorter) cuts any method short.
     `warm_start` (a previous PlanResult or its trajectory, same start and goal) replans
-    from it after the scene changed: the multi-start tries it first.
+    from it after the scene changed: the multi-start tries it first, and where it passes
+    unchanged (`multistart.is_previous_plan`) the result is that plan, not refined again.
 
     `refine` (RefineOptions, True or False) shortens a certified plan's motion time
     (`refine.shorten`) within the same time limit: on by default for "multistart", off for
     the paper's single run and the baselines unless asked for."""
+    from .multistart import is_previous_plan
     from .optimizer import deadline_after
     from .refine import RefineOptions, shorten
 
@@ -187,9 +189,10 @@ def plan(
         refine = method == "multistart"
     if not isinstance(refine, bool | RefineOptions):
         raise PlanningInputError(f"refine must be RefineOptions, True or False, got {refine!r}")
-    unchanged_warm_start = result.seed_kind == "warm start" and result.nit == 0
-    if refine is False or not result.success or unchanged_warm_start:
-        return result  # (a warm start accepted as it was is the plan refined before)
+    if refine is False or not result.success:
+        return result
+    if is_previous_plan(result):  # the warm start itself, refined (or not) when first made
+        return result
     refine = RefineOptions() if refine is True else refine
     return shorten(
         problem, result, refine, deadline=deadline_after(t0, time_limit, problem.time_limit)

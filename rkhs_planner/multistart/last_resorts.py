@@ -1,0 +1,165 @@
+"""The last resorts: seeds found by other means when the multi-start's own seeds fail.
+
+Each is a generator of (kind, trajectory) pairs in the planner's kernel, computed only if
+the one before did not solve: a path through a backed-off goal, the sphere sampler's
+paths, CHOMP's path, then OMPL's RRT-Connect's. All stop at the planner's deadline.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from dataclasses import replace
+
+import numpy as np
+
+from ..errors import PlanningInputError
+from ..optimizer import Planner, chomp_options
+from ..trajectory import KernelTrajectory
+from ..validation import CollisionChecker
+from .options import MultiStartOptions
+from .schedule import plan_multistart
+
+# s: RRT-Connect's time limit as the last resort, the one it gets when it plans alone (the
+# benchmark's rrtconnect planner); less gives up sooner on the problems only it solves
+RRT_TIME = 10.0
+# iterations of the CHOMP run whose path seeds: about 2 ms each; on the MBM sample
+# (scripts/bench_mbm.py) a longer CHOMP run cost more than RRT-Connect's path after it
+CHOMP_ITERATIONS = 100
+# m: how far the hand backs off a tight goal along its axis for an approach path, nearest
+# first: farther leaves an easier pose to reach but a longer straight approach to certify
+# (introduced with the approach path, scripts/bench_mbm.py)
+APPROACH_DISTANCES = (0.06, 0.1, 0.15)
+# iterations of the multi-start that plans to a backed-off pose, a quarter of a full
+# search's (MultiStartOptions.iteration_budget): the pose in front of a slot is the easy
+# part; more delays the later last resorts (introduced with the iteration budget)
+APPROACH_BUDGET = 600
+# m: the approach path is tried first when the start's body spheres are at least this much
+# farther from the scene than the goal's, i.e. the goal is the tight end; larger tries it
+# on fewer problems (introduced with this order of the last resorts, scripts/bench_mbm.py)
+ROOMIER_START = 0.05
+# samples of the sphere sampler's attempts: on the covering spheres (RNG seed 1; 1500
+# samples, about 0.2 s at most), then on the relaxed ones (`RELAXED_SHRINK`, RNG seed 2),
+# which opened cage 6 and 53 (p95 over the MBM sample 2.2 -> 1.7 s, scripts/bench_mbm.py)
+SPHERE_SAMPLES = (1500, 3000)
+
+
+def waypoint_seeds(
+    planner: Planner, iterations: int = CHOMP_ITERATIONS
+) -> Iterator[tuple[str, KernelTrajectory]]:
+    """CHOMP's path, as a seed in this planner's kernel: the same optimizer with the waypoint
+    kernel (`chomp_options`), whose covariant steps move every waypoint at once and make
+    the fine corrections near a tight grasp that a Gaussian of width 0.1 cannot. First
+    shortened (`sampling.shortened`: CHOMP keeps detours it no longer needs), then, if that
+    did not solve, as it is; none unless CHOMP's trajectory passes the dense check within
+    `iterations` (a check that decides but does not measure the exact clearance: the
+    seed's own run reports that). See CHOMP_ITERATIONS."""
+    from ..sampling import kernel_seed, shortened
+
+    problem = planner.problem
+    if planner.late():
+        return
+    verdict_only = CollisionChecker(problem.robot, problem.scene, exact_below=0.0)
+    chomp = Planner(problem, chomp_options(max_iterations=iterations), verdict_only)
+    chomp.deadline = planner.deadline
+    result = chomp.optimize()
+    if not result.success or planner.late():
+        return
+    _, q = result.trajectory.sample(64)
+    short = shortened(problem, q, planner.checker)
+    yield "CHOMP path (shortened)", kernel_seed(problem, short, planner.kernel)
+    yield "CHOMP path", kernel_seed(problem, q, planner.kernel)
+
+
+def approach_path_seeds(
+    planner: Planner, distances=APPROACH_DISTANCES, iteration_budget: int = APPROACH_BUDGET
+) -> Iterator[tuple[str, KernelTrajectory]]:
+    """Seeds for a tight goal entered along the hand's axis: for each distance, the
+    configuration with the hand backed off the goal by that much (`Robot.retreat`); if the
+    joint path from it to the goal passes the dense check, a multi-start plans from the
+    start to it (within `iteration_budget` iterations and the planner's deadline), and
+    that plan joined to the approach, refitted in
+    this planner's kernel, is the seed. Reaching a pose in front of a shelf slot is far
+    easier than threading the slot; the optimizer then only smooths the join. A generator:
+    each distance is tried only if the seed before did not solve, and none after a plan to
+    a backed-off pose fails (a farther one is not easier to reach)."""
+    from ..sampling import kernel_seed
+
+    problem = planner.problem
+    for d in distances:
+        if planner.late():
+            return
+        pre = problem.robot.retreat(problem.goal, d)
+        if pre is None:
+            continue
+        approach = KernelTrajectory.straight(pre, problem.goal, planner.kernel)
+        if not planner.checker.check(approach, deadline=planner.deadline).ok:
+            continue
+        try:
+            to_pre = plan_multistart(
+                replace(problem, goal=pre),
+                planner.options,
+                MultiStartOptions(iteration_budget=iteration_budget),
+                time_limit=planner.remaining(),
+            )
+        except PlanningInputError:  # the backed-off pose is in collision
+            continue
+        if not to_pre.success:
+            return
+        path = np.vstack([to_pre.trajectory.sample(64)[1], approach.sample(16)[1][1:]])
+        yield "approach path", kernel_seed(problem, path, planner.kernel)
+
+
+def sphere_path_seeds(
+    planner: Planner, attempts: Sequence[tuple[int, float, int]] | None = None
+) -> Iterator[tuple[str, KernelTrajectory]]:
+    """Paths of the compiled RRT-Connect over the body spheres (`sphere_rrt`), for each
+    (RNG seed, radius shrink (m), samples) of `attempts`, each refitted in this planner's
+    kernel; a search stops after its samples or at the planner's deadline. By default the
+    covering spheres, then the relaxed ones (`RELAXED_SHRINK`, another seed; see
+    SPHERE_SAMPLES): a narrow way in that the covering spheres close. A generator:
+    each attempt only if the path before did not solve."""
+    from ..sampling import kernel_seed
+    from ..sphere_rrt import RELAXED_SHRINK, SphereModel, sphere_rrt_connect
+
+    if attempts is None:
+        covering, relaxed = SPHERE_SAMPLES
+        attempts = ((1, 0.0, covering), (2, RELAXED_SHRINK, relaxed))
+    models: dict[float, SphereModel] = {}
+    for seed, shrink, samples in attempts:
+        if planner.late():
+            return
+        if shrink not in models:
+            models[shrink] = SphereModel(planner.problem, shrink)
+        model = models[shrink]
+        found = sphere_rrt_connect(
+            planner.problem, seed, samples, deadline=planner.deadline, model=model
+        )
+        if found.found:
+            kind = "sphere RRT path" + (" (relaxed)" if shrink else "")
+            yield kind, kernel_seed(planner.problem, found.waypoints, planner.kernel)
+
+
+def last_resort_seeds(
+    planner: Planner, rrt_time: float = RRT_TIME, roomier: float = ROOMIER_START
+) -> Iterator[tuple[str, KernelTrajectory]]:
+    """(kind, trajectory) seeds for when the planner's own have failed: a path through a
+    backed-off goal (`approach_path_seeds`) if the goal is the tight end (the start's body
+    spheres are at least `roomier` m farther from the scene), the sphere sampler's paths
+    (`sphere_path_seeds`), CHOMP's path, then RRT-Connect's (searched for up to
+    `rrt_time` s, none if 0; both stop at the planner's deadline). A generator, so each is
+    only computed if the one before did not solve. Pass as
+    `plan_multistart(..., extra_seeds=last_resort_seeds)`."""
+    from ..sampling import kernel_seed, rrt_connect
+
+    start, goal = planner.workspace.end_clearance
+    goal_q = planner.problem.goal
+    if start >= goal + roomier:
+        yield from approach_path_seeds(planner)
+    yield from sphere_path_seeds(planner)
+    yield from waypoint_seeds(planner)
+    goal_free = not planner.problem.goal_set or planner.checker.state_is_free(goal_q)[0]
+    if rrt_time > 0 and not planner.late() and goal_free:  # (a goal set's may collide)
+        limit = min(rrt_time, planner.remaining() or rrt_time)
+        found = rrt_connect(planner.problem, time_limit=limit, checker=planner.checker)
+        if found.solved:
+            yield "RRT-Connect path", kernel_seed(planner.problem, found.waypoints, planner.kernel)

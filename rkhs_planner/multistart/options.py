@@ -1,0 +1,82 @@
+"""The multi-start's settings: how many seeds, how they are drawn, how iterations are
+shared among them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import PlanningInputError, check_field_types
+
+
+@dataclass(frozen=True)
+class MultiStartOptions:
+    """How many seeds, how they are drawn, and how the iterations are shared among them.
+
+    Provenance: every value below was set on the five tuning classes (bookshelf_small,
+    bookshelf_tall, box, table_pick, table_under_pick; their problems 1-20 at first, then
+    1-60) by `scripts/bench_mbm.py`; cage and bookshelf_thin were never tuned on and serve
+    as the check (`docs/mbm/summary.md` reports both groups apart). None was chosen for a
+    single problem: each trades the cost of a plan that succeeds early against the success
+    of the hard ones, as its comment says.
+    """
+
+    # random seeds through independent via-configurations: more find more homotopies,
+    # each costs one scoring sample set and, if tried, a quantum of iterations
+    n_seeds: int = 16
+    via_times: tuple[float, ...] = (0.25, 0.5, 0.75)  # normalized times of the via points
+    spread: float = 0.7  # rad: standard deviation of the via points about the line
+    # seeds bending the whole line one way, shortest first: the usual winners
+    n_bends: int = 32
+    bend_spreads: tuple[float, ...] = (0.2, 0.35, 0.5, 0.7)  # rad: bend sizes, split evenly
+    # seed order: score (m of summed hinge cost) + this * relative excess length; 16 ranks
+    # a seed 6% longer as one penetrating about 1 m-sample more (short paths stay short)
+    length_weight: float = 16.0
+    quantum: int = 15  # iterations a seed gets in the first round: a seed that clears at
+    # all cleared within about 10 on the tuning classes; more wastes time on stuck ones
+    keep: int = 4  # runs carried into later rounds, lowest obstacle cost first
+    run_iterations: int = 120  # most iterations of one run: past ~100 none cleared
+    # iterations of all runs together: the search's budget (deterministic, unlike a clock;
+    # about 2 s of iterations at ~0.8 ms each, the old time budget)
+    iteration_budget: int = 2400
+    explore_share: float = 0.5  # of the budget, for first rounds of new seeds
+    score_samples: int = 24  # times at which a seed's cost is scored (of [0, 1])
+    score_batch: int = 12  # seeds scored at a time, as the order needs them
+    # seeds tried before the last resorts: the own seeds' wins fall off after about 4
+    last_resort_after: int = 4
+    # ... or none if even the best seed's key is above this (m-samples of hinge cost: every
+    # seed starts deep in collision, as under a table top)
+    hopeless_key: float = 5.0
+    # lambdas of bold straight-line runs (the default is 8): which escapes from under a
+    # table varies by problem, so four are tried, the one that escaped most often first
+    bold_steps: tuple[float, ...] = (1.0, 0.6, 0.8, 1.25)
+    bold_quantum: int = 12  # iterations each bold run gets in the first round
+    rng_seed: int = 0  # of the random seeds: not tuned, the search is deterministic given it
+
+    def __post_init__(self):
+        check_field_types(self)
+        checks = {
+            "rng_seed": self.rng_seed >= 0,
+            "n_seeds": self.n_seeds >= 0,
+            "spread": self.spread >= 0,
+            "quantum": self.quantum >= 1,
+            "n_bends": self.n_bends >= 0,
+            "bend_spreads": len(self.bend_spreads) >= 1 and min(self.bend_spreads) >= 0,
+            "length_weight": self.length_weight >= 0,
+            "score_batch": self.score_batch >= 1,
+            "keep": self.keep >= 1,
+            "run_iterations": self.run_iterations >= self.quantum,
+            "iteration_budget": self.iteration_budget >= self.quantum,
+            "explore_share": 0 < self.explore_share <= 1,
+            "score_samples": self.score_samples >= 2,
+            "last_resort_after": self.last_resort_after >= 0,
+            "hopeless_key": self.hopeless_key >= 0,
+            "bold_steps": all(np.isfinite(b) and b > 0 for b in self.bold_steps),
+            "bold_quantum": self.bold_quantum >= 1,
+            "via_times": all(0 < t < 1 for t in self.via_times),
+        }
+        bad = [k for k, ok in checks.items() if not ok]
+        if bad:
+            values = ", ".join(f"{k}={getattr(self, k)!r}" for k in bad)
+            raise PlanningInputError(f"impossible multi-start settings: {values}")

@@ -1,0 +1,235 @@
+"""The multi-start's schedule: which run gets the next iterations, until one passes the
+dense check and its certificate.
+
+A low-dimensional trajectory space makes diverse seeds cheap (the paper's discussion):
+a seed is the minimum-RKHS-norm trajectory through a few random via-configurations, or
+the straight line optimized with a bolder step. Seeds are scored on a coarse grid
+by the workspace cost, weighted by their excess length, and optimized from the most
+promising on; paths found otherwise (an approach through a backed-off goal, CHOMP's,
+RRT-Connect's) are the last resorts. The first run that passes the dense check is
+returned.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable, Iterator
+
+from ..optimizer import Planner, PlannerOptions, Run, deadline_after
+from ..problem import Problem
+from ..result import PlanResult
+from ..trajectory import KernelTrajectory
+from .options import MultiStartOptions
+from .seeds import random_seeds, seed_order
+
+WARM_START = "warm start"  # the seed kind of a previous plan tried first
+
+ExtraSeeds = Callable[[Planner], Iterable[tuple[str, KernelTrajectory]]]
+
+
+def is_previous_plan(result: PlanResult) -> bool:
+    """Whether `result` is a warm start that passed the dense check before any update: the
+    previous plan itself, unchanged (the scene changed nowhere near it)."""
+    return result.seed_kind == WARM_START and result.nit == 0
+
+
+class Schedule:
+    """The state of one multi-start search on `planner`: the seeds in their order, the runs
+    started from them, the iterations spent, and the last resorts drawn so far.
+
+    Each `attempt` gives a run more iterations and counts them; the phases (`warm_start`,
+    `first_round`, `last_resort`, `later_rounds`) each return whether a run succeeded."""
+
+    def __init__(
+        self, planner: Planner, options: MultiStartOptions, extra_seeds: ExtraSeeds | None
+    ):
+        self.planner, self.options = planner, options
+        self.tried: list[tuple[str, Run]] = []  # (label, run) in the order first tried
+        self.used = 0  # iterations of all runs
+        self.line = line = planner.straight()
+        self.own = [line, *random_seeds(planner, options)]  # ordered by seed_order
+        # (label, seed, step): the own seeds, then the bold runs of the line
+        self.seeds: list[tuple[str, KernelTrajectory, float | None]] = [("straight", line, None)]
+        self.seeds += [(f"via-points #{k}", seed, None) for k, seed in enumerate(self.own[1:])]
+        self.seeds += [(f"straight (step {step:g})", line, step) for step in options.bold_steps]
+        self.bolds = range(len(self.own), len(self.seeds))
+        self.runs: dict[int, Run] = {}  # by index into `seeds`, once started
+        self._extra_seeds = extra_seeds
+        self._last_resorts: Iterator[tuple[str, KernelTrajectory]] | None = None
+
+    def attempt(self, label: str, run: Run, iterations: int) -> bool:
+        """Advance `run` by up to `iterations` (within its `run_iterations`); True if it
+        succeeded."""
+        if not any(r is run for _, r in self.tried):
+            self.tried.append((label, run))
+        before = run.nit
+        self.planner.advance(run, min(iterations, self.options.run_iterations - run.nit))
+        self.used += run.nit - before
+        return run.status == "success"
+
+    def spent(self, share: float = 1.0) -> bool:
+        """Whether more than `share` of the iteration budget is used, or the time is up."""
+        return self.used > share * self.options.iteration_budget or self.planner.late()
+
+    def attempt_seed(self, k: int, iterations: int) -> bool:
+        """`attempt` on the run of seed k, started on first use."""
+        label, seed, step = self.seeds[k]
+        if k not in self.runs:
+            self.runs[k] = self.planner.start(None if seed is self.line else seed, step=step)
+        return self.attempt(label, self.runs[k], iterations)
+
+    def last_resort(self) -> bool:
+        """Try the extra seeds, made lazily: each only if the one before failed."""
+        if self._extra_seeds is None:
+            return False
+        if self._last_resorts is None:
+            self._last_resorts = iter(self._extra_seeds(self.planner))
+        for kind, traj in self._last_resorts:
+            if self.attempt(kind, self.planner.start(traj, anchored=True), self.options.quantum):
+                return True
+            if self.planner.late():
+                break
+        return False
+
+    def order(self) -> Iterator[tuple[int, float]]:
+        """`seed_order` of the own seeds, the bold runs (the line's key) after the line."""
+        for k, key in seed_order(self.planner, self.own, self.options):
+            yield k, key
+            if k == 0:
+                yield from ((b, key) for b in self.bolds)
+
+    def warm_start(self, traj: KernelTrajectory) -> bool:
+        """A previous plan, anchored, judged by the meshes before its first step."""
+        run = self.planner.start(traj, anchored=True)
+        run.check_seed = True  # a certified plan whose spheres may still graze: judge it at once
+        return self.attempt(WARM_START, run, 2 * self.options.quantum)
+
+    def first_round(self) -> bool:
+        """A quantum for each seed in `order` while the exploration share lasts, with the
+        bold runs and the last resorts where `plan_multistart` says."""
+        ms, planner = self.options, self.planner
+        done = False
+        tried_own = 0  # seeds tried, the bold runs aside
+        for n, (k, key) in enumerate(self.order()):
+            bold = k in self.bolds
+            if n == 0 and key > ms.hopeless_key:  # every seed starts deep in collision
+                done = self.hopeless()
+            elif tried_own == ms.last_resort_after and not bold:
+                done = self.last_resort()
+            if done or planner.late() or (n and self.spent(ms.explore_share)):
+                break
+            if k not in self.runs:
+                done = self.attempt_seed(k, ms.bold_quantum if bold else ms.quantum)
+                tried_own += not bold
+                if done:
+                    break
+        return done
+
+    def hopeless(self) -> bool:
+        """Every seed starts deep in collision: the bold runs first, the closest to clear
+        then gets a second quantum, then the last resorts."""
+        ms, runs = self.options, self.runs
+        done = any(self.attempt_seed(b, ms.bold_quantum) for b in self.bolds)
+        going = [b for b in self.bolds if b in runs and runs[b].status == "running"]
+        if not done and going:
+            done = self.attempt_seed(min(going, key=lambda b: runs[b].obstacle), ms.bold_quantum)
+        return done or self.last_resort()
+
+    def later_rounds(self) -> bool:
+        """The `keep` live runs of lowest obstacle cost, their iterations doubled each round,
+        until the budget is spent."""
+        ms = self.options
+        done = False
+        quantum = 2 * ms.quantum
+        while not done and not self.spent():
+            alive = [
+                r for _, r in self.tried if r.status == "running" and r.nit < ms.run_iterations
+            ]
+            if not alive:
+                break
+            for run in sorted(alive, key=lambda r: r.obstacle)[: ms.keep]:
+                if self.attempt("", run, quantum) or self.spent():
+                    done = run.status == "success"
+                    break
+            quantum *= 2
+        return done
+
+    def chosen(self, done: bool) -> tuple[str, Run]:
+        """(label, run) to report: the success, else the live run of lowest cost, else (the
+        time limit came before the first run) the line, not stepped."""
+        if done:
+            return next((lab, r) for lab, r in self.tried if r.status == "success")
+        if self.tried:
+            return min(self.tried, key=lambda x: (x[1].status != "running", x[1].obstacle))
+        return "straight", self.planner.start()
+
+
+def plan_multistart(
+    problem: Problem,
+    options: PlannerOptions | None = None,
+    multistart: MultiStartOptions | None = None,
+    extra_seeds: ExtraSeeds | None = None,
+    time_limit: float | None = None,
+    warm_start: KernelTrajectory | None = None,
+) -> PlanResult:
+    """Share iterations among many seeds, first come first served, until one passes the
+    dense check and its certificate.
+
+    `warm_start`, a previous plan's trajectory (the same start and goal, the scene changed
+    since), is tried first, anchored: its kernel expansion is the seed, and the norm term
+    pulls towards it, not back to the line. Where nothing moved it passes as it is
+    (`is_previous_plan`).
+
+    First round: the straight line and the random via-point seeds in `seed_order` (least
+    penetrating first, length-weighted), `quantum` iterations each while `explore_share`
+    of the iteration budget lasts. Right after the straight line come *bold* runs of it,
+    `bold_quantum` iterations each with the larger steps 1/lambda of `bold_steps`, outside
+    the count of `last_resort_after`: an arm that starts deep under a table top gets out
+    in a few large steps where the default step, tuned for shallow contacts, stalls; which
+    step escapes varies from problem to problem, so several are tried.
+    `extra_seeds(planner)`, (kind, trajectory) pairs of paths found otherwise
+    (`last_resort_seeds`), each anchored, come after the first `last_resort_after` seeds.
+    When even the best seed's key exceeds `hopeless_key` (every seed starts deep in
+    collision), the bold runs go first of all, the one of lowest obstacle cost then
+    gets a second quantum, and then come the extra seeds.
+
+    A seed that clears at all clears within a few iterations; one that does not is usually
+    stuck in a local minimum, so later rounds continue only the `keep` runs of lowest
+    obstacle cost, doubling their iterations each round, until `iteration_budget`
+    iterations (all runs together) are spent.
+
+    Budgets of iterations and seeds decide the search, so it is deterministic for a given
+    `multistart.rng_seed`. `time_limit` (s; and the problem's own, the request's
+    `allowed_planning_time`, whichever is shorter) may only cut it short, between
+    iterations or inside a check: the result then has status "time_limit". On failure the
+    result is the lowest-cost run's.
+    """
+    ms = multistart or MultiStartOptions()
+    t0 = time.perf_counter()
+    deadline = deadline_after(t0, time_limit, problem.time_limit)
+    planner = Planner(problem, options)
+    planner.deadline = deadline
+    schedule = Schedule(planner, ms, extra_seeds)
+    done = warm_start is not None and schedule.warm_start(warm_start)
+    done = done or schedule.first_round()
+    done = done or (not planner.late() and schedule.last_resort())
+    done = done or schedule.later_rounds()
+    label, run = schedule.chosen(done)
+    result = planner.finish(run)
+    tried = len(schedule.tried)
+    result.seeds_tried, result.seed_kind = tried, label
+    result.total_iterations = schedule.used
+    if not result.success:
+        if planner.late():
+            result.status = "time_limit"
+            result.message = (
+                f"time limit of {deadline - t0:g} s reached ({tried} seeds tried); "
+                f"best: {result.message}"
+            )
+        else:
+            result.message = (
+                f"no seed passed the dense check ({tried} tried); best: {result.message}"
+            )
+    result.timings["setup"] = planner.setup_time
+    result.planning_time = time.perf_counter() - t0
+    return result

@@ -1,0 +1,89 @@
+"""The multi-start's own seeds: minimum-norm trajectories through random via-configurations,
+scored on a coarse grid and ordered by score and excess length."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+
+from ..optimizer import Planner, project_all
+from ..trajectory import KernelTrajectory
+from .options import MultiStartOptions
+
+# rad: via points are clipped this far inside the joint limits, so a seed does not start
+# on a limit `constrain` must first push it off; not swept (the multi-start's first value)
+VIA_INSIDE = 0.02
+
+
+def via_point_seeds(
+    planner: Planner, times: np.ndarray, configurations: np.ndarray
+) -> list[KernelTrajectory]:
+    """For each row of `configurations` (n, k, D), the minimum-norm kernel trajectory through
+    those k configurations at `times` (k,) that starts and ends where the problem does."""
+    configurations = np.asarray(configurations, dtype=float)
+    n, k, D = configurations.shape
+    line = planner.straight()
+    t = np.concatenate([np.repeat([0.0, 1.0], D), np.repeat(times, D)])
+    j = np.tile(np.arange(D), 2 + k)
+    ends = np.broadcast_to(np.concatenate([line.start, line.goal]), (n, 2 * D))
+    return project_all(line, t, j, np.concatenate([ends, configurations.reshape(n, -1)], axis=1))
+
+
+def random_seeds(planner: Planner, options: MultiStartOptions) -> list[KernelTrajectory]:
+    """Seeds through random via-configurations, within limits: `n_seeds` drawn about the
+    straight line independently at each via time, then `n_bends` that bend the whole line
+    one way, offset delta sin(pi t) with delta ~ N(0, s^2) for s in `bend_spreads`. A bend
+    leaves the line smoothly, so its length grows with its size: small bends are the
+    shortest seeds that clear an obstacle."""
+    robot = planner.problem.robot
+    rng = np.random.default_rng(options.rng_seed)
+    times = np.asarray(options.via_times)
+    base = planner.straight()(times)
+    free = base + rng.normal(0.0, options.spread, (options.n_seeds, *base.shape))
+    size = np.resize(
+        np.repeat(options.bend_spreads, -(-options.n_bends // len(options.bend_spreads))),
+        options.n_bends,
+    )
+    delta = rng.normal(0.0, 1.0, (options.n_bends, 1, base.shape[1])) * size[:, None, None]
+    bent = base + delta * np.sin(np.pi * times)[:, None]
+    q = np.clip(np.concatenate([free, bent]), robot.lower + VIA_INSIDE, robot.upper - VIA_INSIDE)
+    return via_point_seeds(planner, times, q) if len(q) else []
+
+
+def seed_scores(planner: Planner, Q: np.ndarray) -> np.ndarray:
+    """Total workspace cost of each seed from its configurations Q (seeds, n, D) at n
+    uniform times on [0, 1] (one batched evaluation): how deep a seed starts in
+    collision."""
+    k, n, D = Q.shape
+    if not k:
+        return np.empty(0)
+    t = np.tile(np.linspace(0.0, 1.0, n), k)
+    costs = planner.workspace.evaluate(t, planner.problem.robot.joint_placements(Q.reshape(-1, D)))
+    return costs.cost.reshape(k, -1).sum(axis=1)
+
+
+def seed_order(
+    planner: Planner, seeds: Sequence[KernelTrajectory], options: MultiStartOptions
+) -> Iterator[tuple[int, float]]:
+    """(index, key) of `seeds` by key = score + length_weight * (length / line length - 1),
+    lowest first: the least penetrating, and of those nearly as clear the shortest, whose
+    optimized paths stay short. Scores are computed lazily, `score_batch` seeds at a
+    time: a seed's length alone bounds its key from below, so seeds far longer than a
+    clear one are never scored unless the clear ones fail."""
+    t = np.linspace(0.0, 1.0, options.score_samples)
+    Q = np.stack([s(t) for s in seeds])  # (seeds, samples, D), for lengths and scores
+    length = np.linalg.norm(np.diff(Q, axis=1), axis=2).sum(axis=1)
+    line = max(float(np.linalg.norm(planner.problem.goal - planner.problem.start)), 1e-9)
+    bound = options.length_weight * np.maximum(length / line - 1.0, 0.0)
+    key = np.full(len(seeds), np.inf)
+    unscored = list(np.argsort(bound, kind="stable"))
+    ready: list[int] = []
+    while ready or unscored:
+        if unscored and (not ready or bound[unscored[0]] < key[ready[0]]):
+            batch, unscored = unscored[: options.score_batch], unscored[options.score_batch :]
+            key[batch] = bound[batch] + seed_scores(planner, Q[batch])
+            ready = sorted(ready + batch, key=lambda k: (key[k], k))
+            continue
+        k = ready.pop(0)
+        yield k, float(key[k])

@@ -1,0 +1,128 @@
+"""The constraints every trajectory of a run meets: its start and goal exactly, its joint
+limits on a fine grid, restored after each step by minimum-RKHS-norm corrections (the
+KKT solution of the paper's appendix)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..trajectory import KernelTrajectory
+
+# samples of [0, 1] on which the joint limits are held: finer catches shorter excursions
+# past a limit, costs a larger evaluation per step; not swept (introduced with the limit
+# ramp, for table_under_pick whose starts lie on a limit: scripts/bench_mbm.py)
+LIMIT_CHECK_SAMPLES = 400
+LIMIT_TOL = 1e-10  # rad: least tolerance past a target, below the dense check's (1e-9)
+# normalized time over which a start or goal on its limit moves off it to the full
+# margin: shorter leaves the limit more steeply; introduced with LIMIT_CHECK_SAMPLES
+LIMIT_RAMP = 0.05
+LIMIT_ROUNDS = 8  # active-set rounds of `constrain`, at most (then the dense check judges)
+
+
+def project(
+    traj: KernelTrajectory, times: np.ndarray, joints: np.ndarray, targets: np.ndarray
+) -> KernelTrajectory:
+    """Minimum-norm correction sum_c K(., t_c) e_{j_c} mu_c with xi_{j_c}(t_c) = target_c."""
+    return project_all(traj, times, joints, np.asarray(targets)[None])[0]
+
+
+def project_all(
+    traj: KernelTrajectory, times: np.ndarray, joints: np.ndarray, targets: np.ndarray
+) -> list[KernelTrajectory]:
+    """`project` for each row of targets (n, c) at once: the constraints share one Gram
+    matrix, so n corrections cost one factorization."""
+    c = np.arange(times.size)
+    residual = targets - traj(times)[c, joints]
+    G = sum(k(times, times) * B[np.ix_(joints, joints)] for k, B in traj.kernel.terms)
+    mu = np.linalg.lstsq(G, residual.T, rcond=None)[0]
+    out = []
+    for m in mu.T:
+        coeffs = np.zeros((times.size, traj.dim))
+        coeffs[c, joints] = m
+        out.append(traj.added(times, coeffs))
+    return out
+
+
+@dataclass(frozen=True)
+class LimitTargets:
+    """What `constrain` holds a problem's trajectories to, computed once: a fine grid of
+    interior times, the joint targets there (the limits less the margin, ramped near a
+    start or goal on its limit), how far past them a sample may lie, and the
+    minimum-norm solve for the 2 D endpoint equalities (their Gram matrix is fixed)."""
+
+    grid: np.ndarray  # (G,)
+    hi: np.ndarray  # (G, D)
+    lo: np.ndarray
+    tol_hi: np.ndarray
+    tol_lo: np.ndarray
+    ends: np.ndarray  # (2 D, 2 D) pseudo-inverse of the endpoint Gram matrix
+
+
+def limit_targets(traj: KernelTrajectory, lower, upper, margin: float) -> LimitTargets:
+    """The targets of `constrain` for trajectories with traj's start, goal and kernel."""
+    grid = np.linspace(0.0, 1.0, LIMIT_CHECK_SAMPLES)[1:-1]  # the ends are equalities
+    hi = upper - margin * _room(grid, upper - traj.start, upper - traj.goal, margin)
+    lo = lower + margin * _room(grid, traj.start - lower, traj.goal - lower, margin)
+    ends = np.linalg.pinv(traj.kernel.gram(np.array([0.0, 1.0]), np.array([0.0, 1.0])))
+    return LimitTargets(
+        grid,
+        hi,
+        lo,
+        np.maximum(0.5 * (upper - hi), LIMIT_TOL),
+        np.maximum(0.5 * (lo - lower), LIMIT_TOL),
+        ends,
+    )
+
+
+def constrain(traj: KernelTrajectory, targets: LimitTargets) -> KernelTrajectory:
+    """Restore start and goal exactly and bring joint-limit violations back inside.
+
+    Active set: the worst time of each run of violation per joint is held at its target
+    in `targets` (`limit_targets`: the limit less the margin, less only what a start or
+    goal closer to its limit leaves, growing to the full margin within LIMIT_RAMP of it)
+    together with the 2 D endpoint equalities; repeated until no sample of the targets'
+    grid is more than half its margin past its target, or LIMIT_ROUNDS rounds have passed.
+    """
+    D = traj.dim
+    grid, hi, lo = targets.grid, targets.hi, targets.lo
+    tol_hi, tol_lo = targets.tol_hi, targets.tol_lo
+    t_act = np.repeat([0.0, 1.0], D)
+    j_act = np.tile(np.arange(D), 2)
+    v_act = np.concatenate([traj.start, traj.goal])
+    ends = np.array([0.0, 1.0])
+    residual = v_act - traj(ends).reshape(-1)
+    if np.abs(residual).max() > 0.0:  # a trajectory that meets its ends is left as it is
+        traj = traj.added(ends, (targets.ends @ residual).reshape(2, D))
+    for round_ in range(LIMIT_ROUNDS):
+        if round_:
+            traj = project(traj, t_act, j_act, v_act)
+        Q = traj(grid)
+        over, under = Q - hi, lo - Q
+        viol = np.maximum(over, under)
+        bad = (over > tol_hi) | (under > tol_lo)
+        if not bad.any():
+            break
+        new_t, new_j, new_v = [], [], []
+        for j in np.flatnonzero(bad.any(axis=0)):
+            runs = np.flatnonzero(np.diff(np.concatenate([[0], (viol[:, j] > 0).astype(int), [0]])))
+            for a, b in zip(runs[::2], runs[1::2], strict=True):
+                if not bad[a:b, j].any():
+                    continue
+                k = a + int(np.argmax(viol[a:b, j]))
+                new_t.append(grid[k])
+                new_j.append(j)
+                new_v.append(hi[k, j] if over[k, j] > 0 else lo[k, j])
+        t_act = np.concatenate([t_act, new_t])
+        j_act = np.concatenate([j_act, np.asarray(new_j, dtype=int)])
+        v_act = np.concatenate([v_act, new_v])
+    return traj
+
+
+def _room(t: np.ndarray, start_room, goal_room, margin: float) -> np.ndarray:
+    """Fraction (len(t), D) of the limit margin kept at times t: what the start and goal
+    keep from their limits, growing linearly to all of it within LIMIT_RAMP of them."""
+    at_start = np.asarray(start_room) / max(margin, 1e-12) + t[:, None] / LIMIT_RAMP
+    at_goal = np.asarray(goal_room) / max(margin, 1e-12) + (1.0 - t[:, None]) / LIMIT_RAMP
+    return np.clip(np.minimum(at_start, at_goal), 0.0, 1.0)

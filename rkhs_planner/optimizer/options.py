@@ -1,0 +1,113 @@
+"""The settings of one optimization (`PlannerOptions`), flat but grouped by what they steer.
+
+The dataclass stays flat so that `PlannerOptions(width=...)` and
+`dataclasses.replace(options, step=...)` name any setting directly; its fields come in
+five groups, marked in the class: the kernel (the trajectory space), the step, the cost,
+sampling and joint limits, and stopping with the validation schedule.
+
+Unless a comment says otherwise, a default was tuned on the counter-top problems
+(`scripts/bench_countertop.py`: fewest iterations to a certified plan) and is used
+unchanged on the MotionBenchMaker sample (`scripts/bench_mbm.py`, `docs/mbm/summary.md`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import PlanningInputError, check_field_types
+
+KERNELS = ("gaussian", "laplacian", "bspline", "waypoints")
+COSTS = ("max", "quadrature", "integral")
+BODY_POINTS = ("max", "all")
+COUPLINGS = ("inertia", "identity")
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    """Settings of the RKHS planner (groups: see the module docstring); defaults are tuned
+    on the counter-top problems."""
+
+    # --- kernel: the trajectory space
+    kernel: str = "gaussian"  # scalar kernel: gaussian, laplacian, bspline or waypoints
+    # width of the Gaussian and Laplacian kernels (normalized time): narrower bends more
+    # sharply round obstacles but needs more support points for the same path
+    width: float = 0.1
+    n_basis: int = 12  # basis size of the B-spline kernel; not tuned (docs/paper/kernels.md)
+    # grid of the waypoint (CHOMP) kernel and of the integral cost: finer resolves tighter
+    # passages, costs a larger Gram matrix per step
+    n_waypoints: int = 100
+    coupling: str = "inertia"  # joint coupling B: "inertia" (M(q0)^-1) or "identity"
+    # B = (1 - s) I + s corr(M^-1); 0.5: fewest iterations on the counter-top problems
+    # (see `make_kernel`), 1 makes B nearly singular near parallel axes
+    coupling_strength: float = 0.5
+
+    # --- step: f <- (1 - beta/lambda) f - (1/lambda) gradient
+    step: float = 8.0  # lambda (dimensionless): larger is a smaller, steadier step
+    beta: float = 0.5  # weight of the RKHS norm: larger pulls harder towards the prior
+
+    # --- cost: what the gradient descends
+    cost: str = "max"  # reduce: max (N_x sections), quadrature (Gauss-Legendre) or integral
+    n_sections: int = 8  # N_x: max-violation points per iteration, more: costlier steps
+    n_quadrature: int = 20  # Gauss-Legendre points of the quadrature cost
+    body_points: str = "max"  # at each max time: the max body point ("max") or all in cost
+    # epsilon of the hinge (m): wider keeps farther from obstacles, closes narrow passages
+    margin: float = 0.04
+    # the margin ramps to 0 over this much normalized time near start and goal, which may
+    # lie closer to an obstacle than the margin
+    endpoint_ramp: float = 0.15
+
+    # --- sampling and limits: where costs and joint limits are evaluated
+    min_samples: int = 48  # time samples per iteration, at least
+    # and no joint moves more than this between samples (rad): finer misses fewer thin
+    # obstacles between samples, costs more kinematics per iteration
+    sample_step: float = 0.05
+    limit_margin: float = 1e-3  # joint limits are enforced this far inside (rad)
+
+    # --- stopping and the validation schedule
+    max_iterations: int = 200  # of one run (the multi-start caps its runs lower)
+    # also check the meshes when the spheres (which over-cover them) penetrate less than
+    # this (m): larger calls the costly mesh check sooner on a still-colliding path
+    validate_slack: float = 0.01
+    slack_after: int = 10  # ... from this iteration on (before, spheres must clear)
+    validate_every: int = 3  # and then every this many iterations
+    stop_when_clear: bool = True  # False: run max_iterations, validate once (experiments)
+
+    def __post_init__(self):
+        check_field_types(self)
+        checks = {
+            "width": self.width >= 1e-4,  # narrower Gaussians underflow between samples
+            "step": self.step > 0,
+            "beta": 0 <= self.beta < self.step,
+            "n_sections": self.n_sections >= 1,
+            "n_basis": self.n_basis >= 4,
+            "n_waypoints": self.n_waypoints >= 2,
+            "n_quadrature": self.n_quadrature >= 1,
+            "min_samples": self.min_samples >= 2,
+            "sample_step": self.sample_step > 0,
+            "margin": self.margin > 0,
+            "validate_slack": self.validate_slack >= 0,
+            "validate_every": self.validate_every >= 1,
+            "slack_after": self.slack_after >= 0,
+            "endpoint_ramp": 0 <= self.endpoint_ramp < 0.5,
+            "limit_margin": self.limit_margin >= 0,
+            "coupling_strength": 0 <= self.coupling_strength <= 1,
+            "max_iterations": self.max_iterations >= 0,
+        }
+        bad = [k for k, ok in checks.items() if not ok or not np.isfinite(getattr(self, k))]
+        if bad:
+            values = ", ".join(f"{k}={getattr(self, k):.6g}" for k in bad)
+            why = " (need 0 <= beta < step)" if "beta" in bad else ""
+            raise PlanningInputError(f"impossible planner settings: {values}{why}")
+        choices = {
+            "kernel": KERNELS,
+            "cost": COSTS,
+            "body_points": BODY_POINTS,
+            "coupling": COUPLINGS,
+        }
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                raise PlanningInputError(
+                    f"unknown {name} {getattr(self, name)!r} (choose from {', '.join(allowed)})"
+                )

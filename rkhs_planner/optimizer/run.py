@@ -1,0 +1,52 @@
+"""The records of the planner loop: a run in progress, and what one evaluation found."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..cost import CostSamples, MaxPoints
+from ..trajectory import KernelTrajectory
+from ..validation import ValidationReport
+from .clock import PhaseClock
+from .witnesses import Witness
+
+
+@dataclass(eq=False)
+class Run:
+    """One optimization in progress: its trajectory and what the iterations have found.
+    Made by Planner.start, stepped by Planner.advance, judged by Planner.finish."""
+
+    traj: KernelTrajectory
+    prior: KernelTrajectory | None = None  # what the norm term pulls towards (None: the line)
+    step: float | None = None  # lambda of this run (None: the options'); beta scales with it
+    check_seed: bool = False  # the meshes judge the seed itself (a previous certified plan)
+    nit: int = 0  # updates made
+    status: str = "running"  # then success, collision or invalid
+    message: str = ""
+    report: ValidationReport | None = None
+    elapsed: float = 0.0
+    witnesses: list = field(default_factory=list)  # (time, pair) the mesh check found
+    history: dict = field(default_factory=lambda: {"obstacle": [], "smooth": [], "support": []})
+    support_points: list = field(default_factory=list)
+    clock: PhaseClock = field(default_factory=PhaseClock)
+
+    @property
+    def obstacle(self) -> float:
+        """The obstacle cost at the last evaluation (inf before the first)."""
+        return self.history["obstacle"][-1] if self.history["obstacle"] else np.inf
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The costs of a run's trajectory at one iteration (Planner._evaluate), which the
+    step that follows descends (Planner._update)."""
+
+    costs: CostSamples  # the workspace cost at the sample times costs.t
+    Q: np.ndarray  # (S, D): the configurations at costs.t
+    witnesses: list[Witness]  # the run's witnessed pairs, their distances now
+    value: float  # the reduced obstacle cost (the history's entry)
+    points: MaxPoints | None = None  # cost "max": the max-violation points
+    rows: np.ndarray | None = None  # other costs: the rows of costs.t at the cost times
+    speed: np.ndarray | None = None  # other costs: |xi'| at the cost times
