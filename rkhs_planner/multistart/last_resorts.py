@@ -41,6 +41,11 @@ ROOMIER_START = 0.05
 # samples, about 0.2 s at most), then on the relaxed ones (`RELAXED_SHRINK`, RNG seed 2),
 # which opened cage 6 and 53 (p95 over the MBM sample 2.2 -> 1.7 s, scripts/bench_mbm.py)
 SPHERE_SAMPLES = (1500, 3000)
+# states at which a found path is sampled before it is shortened and refitted as a seed,
+# and of the straight approach joined to it: more follows the path more closely, costs a
+# larger refit; not swept
+PATH_SAMPLES = 64
+APPROACH_SAMPLES = 16
 
 
 def waypoint_seeds(
@@ -64,14 +69,16 @@ def waypoint_seeds(
     result = chomp.optimize()
     if not result.success or planner.late():
         return
-    _, q = result.trajectory.sample(64)
+    _, q = result.trajectory.sample(PATH_SAMPLES)
     short = shortened(problem, q, planner.checker)
     yield "CHOMP path (shortened)", kernel_seed(problem, short, planner.kernel)
     yield "CHOMP path", kernel_seed(problem, q, planner.kernel)
 
 
 def approach_path_seeds(
-    planner: Planner, distances=APPROACH_DISTANCES, iteration_budget: int = APPROACH_BUDGET
+    planner: Planner,
+    distances: Sequence[float] = APPROACH_DISTANCES,
+    iteration_budget: int = APPROACH_BUDGET,
 ) -> Iterator[tuple[str, KernelTrajectory]]:
     """Seeds for a tight goal entered along the hand's axis: for each distance, the
     configuration with the hand backed off the goal by that much (`Robot.retreat`); if the
@@ -105,7 +112,9 @@ def approach_path_seeds(
             continue
         if not to_pre.success:
             return
-        path = np.vstack([to_pre.trajectory.sample(64)[1], approach.sample(16)[1][1:]])
+        path = np.vstack(
+            [to_pre.trajectory.sample(PATH_SAMPLES)[1], approach.sample(APPROACH_SAMPLES)[1][1:]]
+        )
         yield "approach path", kernel_seed(problem, path, planner.kernel)
 
 

@@ -24,6 +24,7 @@ from .seeds import random_seeds, seed_order
 
 WARM_START = "warm start"  # the seed kind of a previous plan tried first
 
+# extra_seeds(planner): (kind, trajectory) pairs, drawn lazily (`last_resort_seeds`)
 ExtraSeeds = Callable[[Planner], Iterable[tuple[str, KernelTrajectory]]]
 
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import PlanningInputError, check_field_types
 
+# the choices of the string-valued settings
 KERNELS = ("gaussian", "laplacian", "bspline", "waypoints")
 COSTS = ("max", "quadrature", "integral")
 BODY_POINTS = ("max", "all")

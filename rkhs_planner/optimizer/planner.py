@@ -23,6 +23,7 @@ from .options import PlannerOptions
 from .run import Evaluation, Run
 from .witnesses import WITNESS_RUNS, with_witness_terms, witness_distance, witnesses_clear
 
+# callback(iteration, trajectory, {"costs": CostSamples}) after each update; True stops
 Callback = Callable[[int, KernelTrajectory, dict], bool | None]
 
 
@@ -306,7 +307,8 @@ class Planner:
             lam, beta = run.step, beta * run.step / lam
         grad_times, grads = self._gradient(run, evaluation)
         run.clock.lap("jacobian")
-        # Gradient projection: no step pushes a joint further into a limit it is held at.
+        # Gradient projection: no step pushes a joint further into a limit it is held at
+        # (within twice the limit margin of it: the targets of `constrain` lie one inside).
         q = traj(grad_times)
         active = 2.0 * options.limit_margin
         into = ((q >= robot.upper - active) & (grads < 0)) | (

@@ -27,9 +27,10 @@ class Run:
     message: str = ""
     report: ValidationReport | None = None
     elapsed: float = 0.0
-    witnesses: list = field(default_factory=list)  # (time, pair) the mesh check found
+    # (time, pair) of the colliding runs the mesh check found
+    witnesses: list[tuple[float, int]] = field(default_factory=list)
     history: dict = field(default_factory=lambda: {"obstacle": [], "smooth": [], "support": []})
-    support_points: list = field(default_factory=list)
+    support_points: list[tuple[float, int]] = field(default_factory=list)  # (time, sphere)
     clock: PhaseClock = field(default_factory=PhaseClock)
 
     @property
