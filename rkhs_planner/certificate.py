@@ -16,9 +16,13 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
+
+if TYPE_CHECKING:
+    from .validation import CollisionChecker
 
 TOLERANCE = 1e-5  # m: a certified clearance exceeds this, ten times coal's GJK tolerance
 MAX_DEPTH = 24  # bisections of one polyline segment: 2^-24 of a 0.01 rad step
@@ -136,7 +140,7 @@ class _Bounds:
     spheres' bound, then the convex hulls' (a few microseconds), then the meshes' exact
     distance (about a hundred)."""
 
-    def __init__(self, checker, Q: np.ndarray, bound: np.ndarray):
+    def __init__(self, checker: CollisionChecker, Q: np.ndarray, bound: np.ndarray):
         self.checker = checker
         self.Q = list(Q)
         self.grid_value = bound.copy()  # the polyline's own states; rows shared with `value`
@@ -160,7 +164,7 @@ class _Bounds:
         value, level = self.value[state], self.level[state]
         for p in pairs.tolist():
             if level[p] == 0:
-                value[p] = max(value[p], checker._hull_distance(p))
+                value[p] = max(value[p], checker.hull_distance(p))
                 level[p] = 1
                 self.queries += 1
             else:
@@ -176,17 +180,17 @@ class _Bounds:
         """The exact mesh distance where the last `place` put the robot (the max only
         guards against rounding below a bound already held)."""
         value = self.value[state]
-        value[pair] = max(value[pair], self.checker._mesh_distance(pair))
+        value[pair] = max(value[pair], self.checker.mesh_distance(pair))
         self.level[state][pair] = 2
         self.queries += 1
 
     def collides(self, state: int, pair: int) -> bool:
         self.checker.place(self.Q[state])
-        return self.checker._pair_hits(pair)
+        return self.checker.pair_hits(pair)
 
 
 def certify(
-    checker,
+    checker: CollisionChecker,
     t: np.ndarray,
     Q: np.ndarray,
     bound: np.ndarray,

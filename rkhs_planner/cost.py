@@ -99,7 +99,7 @@ def near_scene_pairs(robot, scene, L, cutoff: float, spheres: np.ndarray | None 
     `spheres` (M,) bool keeps only those spheres."""
     start, size = robot.sphere_runs
     keep = np.ones(len(robot.spheres), bool) if spheres is None else spheres
-    R, t_local, half = scene._boxes
+    R, t_local, half, _ = scene.primitive_arrays
     return sdf.near_pairs(
         np.ascontiguousarray(L, dtype=float),
         robot.link_balls[2],

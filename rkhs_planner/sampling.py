@@ -132,7 +132,8 @@ class SamplingResult:
 
 
 class StateChecker:
-    """Exact mesh validity of states and straight motions, sped up by the sphere bounds."""
+    """OMPL's judge of states and straight motions: the planner's own state check
+    (`CollisionChecker.first_collision`), counting the states and motions it is asked."""
 
     def __init__(self, checker: CollisionChecker, resolution: float = RESOLUTION):
         self.checker = checker
@@ -140,23 +141,13 @@ class StateChecker:
         self.states = 0
         self.motions = 0
 
-    def _exact_free(self, q: np.ndarray, pairs: np.ndarray) -> bool:
-        self.checker.place(q)
-        return not any(self.checker.pair_collides(p) for p in pairs)
-
     def batch_free(self, Q: np.ndarray) -> bool:
         """True if every state of Q is collision-free (stops at the first collision)."""
         self.states += len(Q)
-        bounds = self.checker.lower_bounds(Q)
-        flagged = bounds <= 0.0
-        rows = np.flatnonzero(flagged.any(axis=1))
-        # the most penetrating bound first: the likeliest collision is found soonest
-        for k in rows[np.argsort(bounds[rows].min(axis=1))]:
-            if not self._exact_free(Q[k], np.flatnonzero(flagged[k])):
-                return False
-        return True
+        return self.checker.first_collision(Q) is None
 
     def state_free(self, q: np.ndarray) -> bool:
+        """Whether state q is collision-free."""
         return self.batch_free(np.asarray(q, dtype=float)[None])
 
     def motion_free(self, q1: np.ndarray, q2: np.ndarray) -> bool:

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import NamedTuple
 
 import coal
 import numpy as np
@@ -117,6 +118,16 @@ def _shape(kind: str, dims: tuple[float, ...], what: str) -> coal.ShapeBase:
     return coal.Sphere(dims[0])
 
 
+class PrimitiveArrays(NamedTuple):
+    """A scene's objects as arrays, in the order of `Scene.objects`, for compiled loops
+    (`sdf`): object o sees a world point p at p @ rotation[o] - local_translation[o]."""
+
+    rotation: np.ndarray  # (O, 3, 3) each object's local frame in the world
+    local_translation: np.ndarray  # (O, 3) its position, expressed in its own frame
+    half_extents: np.ndarray  # (O, 3) `SceneObject.half_extents`
+    codes: np.ndarray  # (O,) int64 primitive kinds, indices into SUPPORTED (sdf.BOX, ...)
+
+
 @dataclass(frozen=True)
 class Scene:
     """The static world: a tuple of primitives, queried in batches for sphere distances."""
@@ -182,26 +193,30 @@ class Scene:
         Path(path).write_text(yaml.safe_dump(self.to_spec(), sort_keys=False))
 
     @cached_property
-    def _boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        if not self.objects:
-            return np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros((0, 3))
-        R = np.stack([o.rotation for o in self.objects])
-        t = np.stack([o.translation for o in self.objects])
-        h = np.stack([o.half_extents for o in self.objects])
-        return R, np.einsum("oi,oij->oj", t, R), h  # translations in each object's frame
+    def primitive_arrays(self) -> PrimitiveArrays:
+        """Every object as arrays for the compiled distance loops (`PrimitiveArrays`),
+        built once per scene."""
+        objects = self.objects
+        if not objects:
+            empty = np.zeros((0, 3))
+            return PrimitiveArrays(np.zeros((0, 3, 3)), empty, empty, np.zeros(0, np.int64))
+        R = np.stack([o.rotation for o in objects])
+        t = np.stack([o.translation for o in objects])
+        return PrimitiveArrays(
+            R,
+            np.einsum("oi,oij->oj", t, R),
+            np.stack([o.half_extents for o in objects]),
+            np.array([SUPPORTED.index(o.kind) for o in objects], dtype=np.int64),
+        )
 
     def box_distances(self, points: np.ndarray) -> np.ndarray:
         """Distances (..., O) from points (..., 3) to every object's bounding box at once."""
-        R, t_local, half = self._boxes
+        R, t_local, half, _ = self.primitive_arrays
         shape = points.shape[:-1]
         P = points.reshape(-1, 3)
         local = (P @ R.transpose(1, 0, 2).reshape(3, -1)).reshape(len(P), len(R), 3) - t_local
         gap = np.maximum(np.abs(local) - half, 0.0)
         return np.sqrt(np.einsum("nok,nok->no", gap, gap)).reshape(shape + (len(R),))
-
-    @cached_property
-    def _codes(self) -> np.ndarray:
-        return np.array([SUPPORTED.index(o.kind) for o in self.objects], dtype=np.int64)
 
     def sphere_distances(
         self,
@@ -229,9 +244,8 @@ class Scene:
             pairs = np.repeat(np.arange(N), n_obj), np.tile(np.arange(n_obj), N)
         sphere, obj = (np.ascontiguousarray(x, dtype=np.int64) for x in pairs)
         d, grad, owner = np.full(N, np.inf), np.zeros((N, 3)), np.full(N, -1)
-        R, t_local, half = self._boxes
         sdf.pair_distances(
-            C, r, sphere, obj, R, t_local, half, self._codes, float(gradient_below), d, grad, owner
+            C, r, sphere, obj, *self.primitive_arrays, float(gradient_below), d, grad, owner
         )
         return d.reshape(shape), grad.reshape(shape + (3,)), owner.reshape(shape)
 

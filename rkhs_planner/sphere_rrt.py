@@ -70,7 +70,6 @@ class SphereModel:
         run_start, run_size = robot.sphere_runs
         a, b = robot._self_links
         ia, ib, group_start = robot.self_sphere_pairs
-        R, t_local, half = scene._boxes
         self.kinematics = robot._chain
         self.fixed = np.asarray(robot.fixed_values, dtype=float)
         self.spheres = (sph.joint.astype(np.int64), np.ascontiguousarray(sph.center), radius)
@@ -81,7 +80,7 @@ class SphereModel:
             run_start.astype(np.int64),
             run_size.astype(np.int64),
         )
-        self.scene = (R, t_local, half, scene._codes)
+        self.scene = scene.primitive_arrays
         self.self_pairs = (a, b, ia, ib, group_start)
         self.lower, self.upper = robot.lower.copy(), robot.upper.copy()
         self.speed = robot.motion_radii.max(axis=1)  # (dof,) m per rad of any geometry

@@ -12,22 +12,20 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
-import coal
 import numpy as np
-import pinocchio as pin
 
-from . import sdf
-from .certificate import MAX_SPLITS, certify, pair_weights, segment_motion
+from . import collision
+from .certificate import MAX_SPLITS, certify, segment_motion
+from .collision import EXACT_BELOW
 from .robot import Robot
 from .scene import Scene
 
 MAX_STEP = 0.01
 MAX_STATES = 20000
-EXACT_BELOW = 0.02
 LIMIT_TOL = 1e-9
 ENDPOINT_TOL = 1e-6
-WITNESS_DECIMALS = 5  # witness distances, points and normals, rounded (m)
 
 
 @dataclass(frozen=True)
@@ -55,181 +53,85 @@ def _failure(reason: str, states: int = 0, at: float | None = None) -> Validatio
     return ValidationReport(False, reason, np.nan, np.nan, states, 0, at)
 
 
+def _from_model(name: str, doc: str) -> property:
+    return property(lambda self: getattr(self.model, name), doc=doc)
+
+
 class CollisionChecker:
-    """Exact collision and distance queries for one robot in one scene, with scratch data."""
+    """The state and path checker of one robot in one scene, for the sampler, the optimizer
+    and the final check: a shared `CollisionModel` (`collision.collision_model`) and this
+    checker's own `CollisionData`. `exact_below` (m): clearances below it are made exact on
+    a passing path; 0 only decides."""
 
     def __init__(self, robot: Robot, scene: Scene, exact_below: float = EXACT_BELOW):
-        self.robot = robot
-        self.scene = scene
+        self.model = collision.collision_model(robot, scene)
+        self.data = self.model.create_data()
         self.exact_below = exact_below
-        gm = robot.collision_model  # the robot's own; scene objects are queried through coal
-        self.n_robot = gm.ngeoms
-        # geometry g < n_robot is the robot's, g >= n_robot the scene's object g - n_robot;
-        # pairs are index arrays, not pinocchio collision pairs (registered one at a time,
-        # those made set-up quadratic in the number of objects)
-        self._shapes = [g.geometry for g in gm.geometryObjects] + [
-            o.geometry for o in scene.objects
-        ]
-        self._names = [g.name for g in gm.geometryObjects] + [
-            f"scene/{o.name}" for o in scene.objects
-        ]
-        self._scene_transforms = [o.transform for o in scene.objects]
-        n_robot, n_obj = self.n_robot, len(scene)
-        scene_a = np.repeat(np.arange(n_robot), n_obj)
-        scene_b = n_robot + np.tile(np.arange(n_obj), n_robot)
-        own = np.array(robot.self_pairs, dtype=int).reshape(-1, 2)
-        self.geometry_model = gm
-        pairs = np.concatenate([np.stack([scene_a, scene_b], axis=1), own])
-        self.pair_a, self.pair_b = pairs[:, 0].copy(), pairs[:, 1].copy()
-        self.is_self = self.pair_b < self.n_robot
-        self.motion_weights = pair_weights(
-            robot.motion_radii, self.pair_a, self.pair_b, self.n_robot
-        )
-        n_scene = self.n_robot * len(scene)  # scene pairs come first, then the robot's own
-        self.scene_pairs, self.own_pairs = slice(0, n_scene), slice(n_scene, len(pairs))
-        self.data = robot.model.createData()
-        self.geometry_data = pin.GeometryData(gm)
-        self._hull_request = coal.DistanceRequest()
-        self._hull_request.enable_signed_distance = True
-        self._hull_result = coal.DistanceResult()
-        self._distance_request = coal.DistanceRequest()
-        self._distance_result = coal.DistanceResult()
-        self._collision_request = coal.CollisionRequest()
-        self._collision_result = coal.CollisionResult()
-        self._prepare_bounds()
 
-    def _prepare_bounds(self) -> None:
-        """Where each pair's sphere lower bound comes from: a scene pair's (link, object)
-        cell of `sdf.link_bounds`, a self pair's group of sphere pairs."""
-        robot = self.robot
-        g = robot.geometry_links
-        groups = robot.self_link_pairs
-        links = robot.geometry_links[self.pair_a[self.scene_pairs]]
-        self._scene_pair_cell = (
-            links * len(self.scene) + self.pair_b[self.scene_pairs] - self.n_robot
-        )
-        self._self_pair_group = np.array(
-            [
-                groups.index((int(g[a]), int(g[b])))
-                for a, b in zip(self.pair_a[self.is_self], self.pair_b[self.is_self], strict=True)
-            ],
-            dtype=int,
-        )
+    robot = _from_model("robot", "The robot checked.")
+    scene = _from_model("scene", "The scene it is checked against.")
+    geometry_model = _from_model("geometry_model", "The robot's pinocchio collision model.")
+    n_robot = _from_model("n_robot", "Number of robot geometries (`CollisionModel`).")
+    pair_a = _from_model("pair_a", "(P,) each pair's first geometry, the robot's.")
+    pair_b = _from_model("pair_b", "(P,) each pair's second geometry.")
+    is_self = _from_model("is_self", "(P,) whether each pair is the robot against itself.")
+    scene_pairs = _from_model("scene_pairs", "The robot-scene pairs' columns (first).")
+    own_pairs = _from_model("own_pairs", "The self-collision pairs' columns (after).")
+    motion_weights = _from_model("motion_weights", "(P, dof) `certificate.pair_weights`.")
 
     def lower_bounds(self, Q: np.ndarray, near: float = EXACT_BELOW) -> np.ndarray:
-        """Lower bounds (S, P) on every pair's mesh distance at S states, from the spheres.
+        """Sphere lower bounds (S, P) on every pair's mesh distance at S states
+        (`CollisionModel.lower_bounds`)."""
+        return self.model.lower_bounds(Q, near)
 
-        Each link's ball (holding all its spheres) gives a first bound; only where that is
-        below `near` are the link's spheres themselves measured."""
-        robot = self.robot
-        spheres = robot.spheres
-        placements = robot.joint_placements(Q)
-        C = robot.points(placements, spheres.joint, spheres.center)  # (S, M, 3)
-        joint, centre, radius = robot.link_balls
-        L = robot.points(placements, joint, centre)  # (S, links, 3)
-        S = len(C)
-        per_link = np.empty((S, 0))
-        if self.scene_pairs.stop:
-            start, size = robot.sphere_runs
-            sc = self.scene
-            per_link = sdf.link_bounds(
-                C, spheres.radius, L, radius, start, size, *sc._boxes, sc._codes, float(near)
-            ).reshape(S, -1)  # (S, links x objects)
-        per_group = np.empty((S, 0))
-        if self.own_pairs.stop > self.own_pairs.start:
-            per_group = robot.self_distances(C, L, near)[0]
-        return sdf.pair_bounds(
-            per_link, self._scene_pair_cell, per_group, self._self_pair_group, spheres.padding
-        )
+    def pair_name(self, p: int) -> str:
+        """The names of pair p's two geometries, "first - second"."""
+        return self.model.pair_name(p)
 
     def place(self, q: np.ndarray) -> None:
         """Put every robot geometry where arm configuration q holds it."""
-        pin.updateGeometryPlacements(
-            self.robot.model,
-            self.data,
-            self.geometry_model,
-            self.geometry_data,
-            self.robot.full_configuration(q),
-        )
+        collision.place(self.model, self.data, q)
+
+    def mesh_distance(self, pair: int) -> float:
+        """Exact mesh distance of one pair where the last `place` put the robot."""
+        return collision.mesh_distance(self.model, self.data, pair)
+
+    def hull_distance(self, pair: int) -> float:
+        """Convex hulls' signed distance of one pair where the last `place` put the robot:
+        a lower bound on the meshes' distance."""
+        return collision.hull_distance(self.model, self.data, pair)
+
+    def pair_collides(self, pair: int) -> bool:
+        """coal's exact collision test of one pair where the last `place` put the robot."""
+        return collision.collides(self.model, self.data, pair)
+
+    def pair_hits(self, pair: int) -> bool:
+        """A collision as the dense check decides it (`collision.hits`), where the last
+        `place` put the robot."""
+        return collision.hits(self.model, self.data, pair)
 
     def pair_distances(self, q: np.ndarray, pairs: np.ndarray) -> np.ndarray:
         """Exact mesh distances of the given collision pairs at arm configuration q."""
         self.place(q)
-        return np.array([self._mesh_distance(p) for p in pairs])
-
-    def _transform(self, g: int) -> coal.Transform3s:
-        """Where geometry g is: a robot geometry where the last `place` put it."""
-        if g >= self.n_robot:
-            return self._scene_transforms[g - self.n_robot]
-        M = self.geometry_data.oMg[g]
-        return coal.Transform3s(M.rotation, M.translation)
-
-    def _placed(self, pair: int, hulls: bool = False) -> tuple:
-        """(shape, transform) of both sides of a pair where the last `place` put the robot;
-        robot meshes as their convex hulls when `hulls`."""
-        a, b = int(self.pair_a[pair]), int(self.pair_b[pair])
-        shape_a = self._hull(a) if hulls else self._shapes[a]
-        shape_b = self._hull(b) if hulls and b < self.n_robot else self._shapes[b]
-        return shape_a, self._transform(a), shape_b, self._transform(b)
-
-    def _mesh_distance(self, pair: int) -> float:
-        """Exact mesh distance of one pair where the last `place` put the robot."""
-        result = self._distance_result
-        result.clear()
-        return float(coal.distance(*self._placed(pair), self._distance_request, result))
-
-    def _hull(self, g: int):
-        """A convex stand-in for robot geometry g (`Robot.hulls`; a primitive as is): unlike
-        a mesh it has a signed distance with a meaningful direction in contact, and it
-        bounds the mesh's distance from below."""
-        hull = self.robot.hulls[int(g)]
-        return self._shapes[int(g)] if hull is None else hull
+        return np.array([self.mesh_distance(p) for p in pairs])
 
     def witness(self, q: np.ndarray, pair: int) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
-        """Signed distance of a pair through convex hulls at q, its witness points on both
-        sides (world) and the unit normal from the first geometry towards the second: moving
-        the first point along -normal (or the second along +normal) separates them."""
-        self.place(q)
-        d, result = self._hull_query(pair)
-        n = np.asarray(result.normal, dtype=float)
-        n = n / max(np.linalg.norm(n), 1e-12)
-        p1, p2 = result.getNearestPoint1(), result.getNearestPoint2()
-        # coal's GJK/EPA answers vary by ~1e-11 with the queries made before in the process;
-        # rounded to 10 micrometres, a plan does not depend on what was planned before it
-        return tuple(np.round(x, WITNESS_DECIMALS) for x in (float(d), p1, p2, n))
+        """Signed distance, witness points and normal of a pair at q (`collision.witness`)."""
+        return collision.witness(self.model, self.data, q, pair)
 
-    def _hull_distance(self, pair: int) -> float:
-        """Signed distance of a pair's convex hulls where the last `place` put the robot:
-        a lower bound on the meshes' distance."""
-        return float(self._hull_query(pair)[0])
-
-    def _hull_query(self, pair: int):
-        """coal's signed distance between the pair's convex stand-ins, and its result."""
-        result = self._hull_result
-        result.clear()
-        return coal.distance(*self._placed(pair, hulls=True), self._hull_request, result), result
-
-    def pair_collides(self, pair: int) -> bool:
-        """Exact collision test of one pair where the last `place` put the robot."""
-        result = self._collision_result
-        result.clear()
-        coal.collide(*self._placed(pair), self._collision_request, result)
-        return result.isCollision()
+    def first_collision(self, Q: np.ndarray, near: float = EXACT_BELOW) -> tuple[int, int] | None:
+        """A colliding (state, pair) among states Q, or None (`collision.first_collision`)."""
+        return collision.first_collision(self.model, self.data, Q, near)
 
     def state_is_free(self, q: np.ndarray) -> tuple[bool, str]:
         """Exact check of one state against the scene and itself, with the offending pair."""
-        near = np.flatnonzero(self.lower_bounds(np.asarray(q)[None], near=0.0)[0] <= 0.0)
-        self.place(q)
-        for p in near:
-            if self.pair_collides(p):
-                return False, self.pair_name(p)
-        return True, ""
+        hit = self.first_collision(np.asarray(q)[None], near=0.0)
+        return (True, "") if hit is None else (False, self.pair_name(hit[1]))
 
-    def pair_name(self, p: int) -> str:
-        return f"{self._names[self.pair_a[p]]} - {self._names[self.pair_b[p]]}"
-
-    def dense_grid(self, trajectory, max_step: float = MAX_STEP) -> tuple[np.ndarray, np.ndarray]:
-        """Times and states with joint steps of at most max_step, or raise if over MAX_STATES."""
+    @staticmethod
+    def dense_grid(trajectory: Any, max_step: float = MAX_STEP) -> tuple[np.ndarray, np.ndarray]:
+        """Times on [0, 1] and the states of `trajectory` (callable t -> (len(t), dof))
+        there, with joint steps of at most max_step; OverflowError past MAX_STATES."""
         n = 256
         while True:
             t = np.linspace(0.0, 1.0, n)
@@ -245,17 +147,18 @@ class CollisionChecker:
 
     def check(
         self,
-        trajectory,
+        trajectory: Any,
         max_step: float = MAX_STEP,
         collect: int = 1,
         deadline: float | None = None,
         ends: tuple[np.ndarray, np.ndarray] | None = None,
         max_splits: int = MAX_SPLITS,
     ) -> ValidationReport:
-        """Validate a trajectory (callable t -> (len(t), 7)) on [0, 1]: `check_path` of its
-        dense grid, the polyline whose vertices are at most `max_step` rad apart (the path
-        a user executes, written to the trajectory file). It must meet `ends`, the
-        problem's start and goal (default: the trajectory's own `start` and `goal`)."""
+        """Validate a trajectory on [0, 1]: `check_path` of its dense grid, the polyline
+        whose vertices are at most `max_step` rad apart (the path a user executes, written
+        to the trajectory file). The trajectory is a `Trajectory`: callable (t, order=0) ->
+        (len(t), dof), with `start` and `goal`. It must meet `ends`, the problem's start and
+        goal; without `ends`, its own `start` and `goal` are taken for them."""
         try:
             t, Q = self.dense_grid(trajectory, max_step)
         except OverflowError as exc:
@@ -313,7 +216,7 @@ class CollisionChecker:
             pairs = np.flatnonzero(bound[k] <= 0.0)
             self.place(Q[k])
             queries += pairs.size
-            hit = next((p for p in pairs if self._pair_hits(p)), None)
+            hit = next((p for p in pairs if self.pair_hits(p)), None)
             if hit is not None:
                 if k > last_hit + 1:
                     hits.append((int(k), int(hit)))
@@ -372,11 +275,6 @@ class CollisionChecker:
             path_states=Q,
         )
 
-    def _pair_hits(self, pair: int) -> bool:
-        """Whether a pair collides where the last `place` put the robot: coal's collision
-        test, confirmed by its distance (not positive) as the check always has."""
-        return self.pair_collides(pair) and self._mesh_distance(pair) <= 0.0
-
     def _smallest(
         self, Q, bound, columns: slice, bounds_only: bool = False, exact=None
     ) -> tuple[float, int]:
@@ -409,8 +307,8 @@ class CollisionChecker:
             if state != placed:
                 self.place(Q[state])
                 placed = state
-            if self._hull_distance(pair) >= best:
+            if self.hull_distance(pair) >= best:
                 continue
-            best = min(best, self._mesh_distance(pair))
+            best = min(best, self.mesh_distance(pair))
             queries += 1
         return min(best, float(unmeasured.min(initial=np.inf))), queries

@@ -82,6 +82,19 @@ def test_motion_check_resolution_finds_a_thin_collision():
     assert states.motion_free(problem.start, problem.start + 1e-3)
 
 
+def test_the_sampler_judges_states_as_the_planner_does():
+    """OMPL's state check and the optimizer's are one check: along the straight line through
+    the cereal box they agree state by state, colliding and free."""
+    problem = load_problem()
+    checker = CollisionChecker(problem.robot, problem.scene)
+    states = StateChecker(checker)
+    Q = np.linspace(problem.start, problem.goal, 40)
+    sampler = [states.state_free(q) for q in Q]
+    assert sampler == [checker.state_is_free(q)[0] for q in Q]
+    assert any(sampler) and not all(sampler)
+    assert states.states == len(Q)
+
+
 def test_plan_result_conversion(countertop_runs):
     problem, result, _ = countertop_runs
     plan_result = result.to_plan_result()

@@ -39,6 +39,27 @@ def cylinder_sdf(p, height, radius):
     return np.linalg.norm(np.maximum(q, 0), axis=1) + np.minimum(q.max(axis=1), 0)
 
 
+def test_primitive_arrays_put_world_points_in_each_objects_frame():
+    """The arrays the compiled loops read: object o sees p at p @ rotation[o] -
+    local_translation[o], its frame as `SceneObject` states it; codes name the kinds."""
+    from rkhs_planner.scene import SUPPORTED
+
+    scene = (
+        one("box", (0.3, 0.2, 0.4))
+        .add_cylinder("can", 0.2, 0.05, ((0.4, 0.1, 0.2), (0.3, 0.0, 0.1, 0.9)))
+        .add_sphere("ball", 0.1, ((-0.2, 0.3, 0.5), (0, 0, 0, 1)))
+    )
+    arrays = scene.primitive_arrays
+    p = np.random.default_rng(3).uniform(-1, 1, (20, 3))
+    for o, obj in enumerate(scene.objects):
+        mine = p @ arrays.rotation[o] - arrays.local_translation[o]
+        assert np.allclose(mine, (p - obj.translation) @ obj.rotation, atol=1e-12)
+        assert np.array_equal(arrays.half_extents[o], obj.half_extents)
+        assert SUPPORTED[arrays.codes[o]] == obj.kind
+    empty = parse_scene({}).primitive_arrays
+    assert [a.shape for a in empty] == [(0, 3, 3), (0, 3), (0, 3), (0,)]
+
+
 @pytest.mark.parametrize(
     ("kind", "dims", "sdf"),
     [
@@ -170,13 +191,13 @@ def test_missing_scene_file_is_a_clear_error(tmp_path):
         load_scene(tmp_path / "nope.yaml")
 
 
-def test_checker_set_up_grows_about_linearly_with_the_objects(robot):
+def test_collision_model_set_up_grows_about_linearly_with_the_objects(robot):
     """Collision pairs were registered one at a time (12 s for 3007 objects): ten times the
     objects now cost about ten times the set-up, far from a hundred."""
     import time
 
+    from rkhs_planner.collision import CollisionModel
     from rkhs_planner.scene import parse_scene
-    from rkhs_planner.validation import CollisionChecker
 
     def scene(n):
         box = {"type": "box", "dimensions": [0.01, 0.01, 0.01]}
@@ -194,15 +215,14 @@ def test_checker_set_up_grows_about_linearly_with_the_objects(robot):
         best = np.inf
         for _ in range(3):
             t = time.perf_counter()
-            CollisionChecker(robot, s)
+            CollisionModel.build(robot, s)
             best = min(best, time.perf_counter() - t)
         return best
 
     small, large = scene(300), scene(3000)
     assert set_up(large) < 30 * set_up(small) + 0.05
-    assert len(CollisionChecker(robot, large).pair_a) == 3000 * robot.collision_model.ngeoms + len(
-        robot.self_pairs
-    )
+    n_pairs = 3000 * robot.collision_model.ngeoms + len(robot.self_pairs)
+    assert len(CollisionModel.build(robot, large).pair_a) == n_pairs
 
 
 def test_a_scene_built_in_python_writes_moveit_yaml_that_loads_back_the_same(tmp_path):
