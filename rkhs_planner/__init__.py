@@ -14,12 +14,13 @@ from .problem import Problem
 from .result import PlanResult
 from .robot import Robot, load_panda
 from .scene import Scene, load_scene
-from .trajectory import KernelTrajectory
+from .trajectory import KernelTrajectory, Trajectory
 
 __all__ = [
     "METHODS",
     "GaussianRBF",
     "KernelTrajectory",
+    "Trajectory",
     "MatrixKernel",
     "PlanResult",
     "PlannerOptions",

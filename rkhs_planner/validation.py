@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -21,6 +20,7 @@ from .certificate import MAX_SPLITS, certify, segment_motion
 from .collision import EXACT_BELOW
 from .robot import Robot
 from .scene import Scene
+from .trajectory import Trajectory
 
 MAX_STEP = 0.01
 MAX_STATES = 20000
@@ -129,7 +129,9 @@ class CollisionChecker:
         return (True, "") if hit is None else (False, self.pair_name(hit[1]))
 
     @staticmethod
-    def dense_grid(trajectory: Any, max_step: float = MAX_STEP) -> tuple[np.ndarray, np.ndarray]:
+    def dense_grid(
+        trajectory: Trajectory, max_step: float = MAX_STEP
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Times on [0, 1] and the states of `trajectory` (callable t -> (len(t), dof))
         there, with joint steps of at most max_step; OverflowError past MAX_STATES."""
         n = 256
@@ -147,7 +149,7 @@ class CollisionChecker:
 
     def check(
         self,
-        trajectory: Any,
+        trajectory: Trajectory,
         max_step: float = MAX_STEP,
         collect: int = 1,
         deadline: float | None = None,

@@ -35,7 +35,7 @@ def project_all(
     matrix, so n corrections cost one factorization."""
     c = np.arange(times.size)
     residual = targets - traj(times)[c, joints]
-    G = sum(k(times, times) * B[np.ix_(joints, joints)] for k, B in traj.kernel.terms)
+    G = traj.kernel.entries(times, joints)
     mu = np.linalg.lstsq(G, residual.T, rcond=None)[0]
     out = []
     for m in mu.T:
@@ -65,7 +65,7 @@ def limit_targets(traj: KernelTrajectory, lower, upper, margin: float) -> LimitT
     grid = np.linspace(0.0, 1.0, LIMIT_CHECK_SAMPLES)[1:-1]  # the ends are equalities
     hi = upper - margin * _room(grid, upper - traj.start, upper - traj.goal, margin)
     lo = lower + margin * _room(grid, traj.start - lower, traj.goal - lower, margin)
-    ends = np.linalg.pinv(traj.kernel.gram(np.array([0.0, 1.0]), np.array([0.0, 1.0])))
+    ends = np.linalg.pinv(traj.kernel(np.array([0.0, 1.0])))
     return LimitTargets(
         grid,
         hi,

@@ -9,7 +9,13 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..cost import WorkspaceCost, chomp_gradient, gauss_legendre, max_points
+from ..cost import (
+    WorkspaceCost,
+    chomp_gradient,
+    gauss_legendre,
+    max_points,
+    quadrature_gradient,
+)
 from ..errors import PlanningInputError
 from ..problem import Problem
 from ..result import PlanResult
@@ -270,16 +276,16 @@ class Planner:
                 for s, m in zip(points.sample, points.body, strict=True)
             ]
         elif options.cost == "quadrature":
-            # the arc-length weight |xi'(t)| is frozen at its current value: a deliberate
-            # approximation (its own derivative would add a term along xi' that shortens
-            # the path where it is costly, which the RKHS norm already does)
             grad_times = self.cost_times
-            grads = np.zeros((evaluation.rows.size, robot.dof))
-            for k, s in enumerate(evaluation.rows):
-                terms = np.flatnonzero(costs.cost[s] > 0)
-                if terms.size:
-                    g = workspace.gradient(costs, s, terms, Q[s], data)
-                    grads[k] = self.cost_weights[k] * evaluation.speed[k] * g
+            grads = quadrature_gradient(
+                workspace,
+                costs,
+                evaluation.rows,
+                Q[evaluation.rows],
+                self.cost_weights,
+                evaluation.speed,
+                data,
+            )
         else:
             rows, cost_times = evaluation.rows, self.cost_times
             grad_times = cost_times
