@@ -20,12 +20,8 @@ from .body_spheres import BodySpheres
 from .errors import PlanningInputError
 from .robot import Robot
 from .scene import SceneObject, parse_object
+from .settings import CELL_RANGE
 
-# Edge of the cells whose circumscribed spheres cover a primitive (m): the smallest side
-# of the primitive, clipped to this range. Below 20 mm a small part would need dozens of
-# spheres; above 50 mm the spheres bulge past the faces by more than the arm's own
-# (scripts/fit_spheres.py allows the arm 20 mm).
-CELL_RANGE = (0.02, 0.05)
 HELD_COLOR = np.array([0.95, 0.55, 0.15, 1.0])  # RGBA of a held object in the playback
 
 

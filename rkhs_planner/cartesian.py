@@ -13,12 +13,10 @@ from .errors import PlanningInputError
 from .ik import damped_least_squares
 from .result import PlanResult
 from .robot import Robot
-
-STEP = 0.005  # m between the poses solved exactly; the polyline between them is certified
-MAX_JOINT_STEP = 0.1  # rad: a larger jump between two poses 5 mm apart means a singularity
-POSE_TOL = 1e-5  # norm of log6(error): ~10 um and ~1e-5 rad
-REACH_DAMPING = 1e-3  # of the damped least-squares step
-REACH_STEP = 0.1  # rad: largest joint change of one step
+from .settings import CARTESIAN_MAX_JOINT_STEP as MAX_JOINT_STEP
+from .settings import CARTESIAN_POSE_TOL as POSE_TOL
+from .settings import CARTESIAN_STEP as STEP
+from .settings import REACH_DAMPING, REACH_STEP
 
 
 def reach(

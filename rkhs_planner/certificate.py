@@ -21,13 +21,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from .settings import CERTIFICATE_MAX_DEPTH as MAX_DEPTH
+from .settings import CERTIFICATE_MAX_SPLITS as MAX_SPLITS
+from .settings import CERTIFICATE_TIGHTEN as TIGHTEN
+from .settings import CERTIFICATE_TOLERANCE as TOLERANCE
+
 if TYPE_CHECKING:
     from .validation import CollisionChecker
-
-TOLERANCE = 1e-5  # m: a certified clearance exceeds this, ten times coal's GJK tolerance
-MAX_DEPTH = 24  # bisections of one polyline segment: 2^-24 of a 0.01 rad step
-MAX_SPLITS = 20000  # states added by bisection in one certificate, at most
-TIGHTEN = 64  # (segment, pair) entries of lowest bound whose ends may be made exact
 
 
 @dataclass(frozen=True)

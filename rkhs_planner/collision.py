@@ -28,10 +28,7 @@ from . import sdf
 from .certificate import pair_weights
 from .robot import Robot
 from .scene import Scene
-
-EXACT_BELOW = 0.02  # m: clearances below it are made exact; the sphere bounds' default `near`
-WITNESS_DECIMALS = 5  # witness distances, points and normals, rounded (m)
-SHARED_MODELS = 8  # models kept for reuse: those of the most recent (robot, scene) pairs
+from .settings import EXACT_BELOW, SHARED_MODELS, WITNESS_DECIMALS
 
 
 def _frozen(a) -> np.ndarray:

@@ -8,10 +8,9 @@ import numpy as np
 import pinocchio as pin
 
 from .robot import Robot
-
-STALL_AFTER = 30  # steps before a stalled error may end the search
-STALL_SPAN = 10  # steps over which the error must fall ...
-STALL_GAIN = 0.99  # ... below this fraction of what it was, or the search has stalled
+from .settings import IK_STALL_AFTER as STALL_AFTER
+from .settings import IK_STALL_GAIN as STALL_GAIN
+from .settings import IK_STALL_SPAN as STALL_SPAN
 
 
 def damped_least_squares(

@@ -18,21 +18,19 @@ import pinocchio as pin
 from .errors import PlanningInputError
 from .ik import damped_least_squares
 from .robot import Robot
-
-POSITION_TOL = 2e-4  # m: IK solutions meet the target this closely (the goal's test: 1 mm)
-ROTATION_TOL = 2e-3  # rad: and this (the goal's test: 0.01 rad)
-IK_SEEDS = 16  # seeds tried (the start first, then uniform within the limits)
-# ... and while none of them gave a collision-free solution, more seeds up to this many: on
-# the sample's pose goals whose 16 seeds found none, 256 found one for 11 of the first 12
-# (0.04-0.2 s each); a truly blocked pose costs about 0.3 s before it is refused
-IK_MORE_SEEDS = 256
-IK_SOLUTIONS = 4  # distinct collision-free solutions kept: the nearest is planned to
-IK_ITERATIONS = 200
-IK_DAMPING = 1e-4  # of the damped least-squares step
-IK_STEP = 0.2  # rad: largest joint change of one step
-REPAIR_STEPS = 60  # null-space steps that try to move a colliding solution clear
-REPAIR_MARGIN = 0.01  # m: the body spheres are pushed this far off the scene
-REPAIR_STEP = 0.05  # rad: largest joint change of one repair step
+from .settings import (
+    IK_DAMPING,
+    IK_ITERATIONS,
+    IK_MORE_SEEDS,
+    IK_SEEDS,
+    IK_SOLUTIONS,
+    IK_STEP,
+    REPAIR_MARGIN,
+    REPAIR_STEP,
+    REPAIR_STEPS,
+)
+from .settings import IK_POSITION_TOL as POSITION_TOL
+from .settings import IK_ROTATION_TOL as ROTATION_TOL
 
 
 @dataclass(frozen=True)

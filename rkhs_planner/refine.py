@@ -34,28 +34,16 @@ import toppra.constraint
 
 from .errors import PlanningInputError
 from .result import PlanResult
+from .settings import (
+    DETOUR,
+    PROXY_GRIDPOINTS,
+    PROXY_SAMPLES,
+    REFINE_MAX_SPLITS,
+    SHORTCUT_ITERATIONS,
+)
+from .settings import SHRINK_FIRST_STEP as FIRST_STEP
+from .settings import SHRINK_RESOLUTION as RESOLUTION
 from .trajectory import KernelTrajectory
-
-# A candidate the certificate cannot settle within this many bisections (each a few mesh
-# distances) is rejected: it grazes an obstacle, and settling it could cost more than the
-# whole refinement; a work bound, so the outcome does not depend on the machine's speed.
-REFINE_MAX_SPLITS = 200
-# The search on the factor r: 1 - 1/8 first, then the step toward the line doubles while
-# the certificate holds (0.75, 0.5, 0), and after the first failure it bisects until the
-# interval is 1/16 wide. Plans are mostly shrunk by little (on the tuning classes four in
-# five keep r >= 0.75), and one that cannot be shrunk costs one or two certificates.
-FIRST_STEP = 1.0 / 8.0
-RESOLUTION = 1.0 / 16.0
-# The second lever, after the shrink, for plans that still detour: one whose full-speed
-# duration exceeds the straight line's by this factor has its path shortcut (OMPL's vertex
-# reduction under the exact checks), refitted in the kernel and optimized (at most
-# SHORTCUT_ITERATIONS, from the refit, anchored to it) until certified; it replaces the
-# shrunk plan if TOPP-RA finds it faster, and is shrunk in turn. A cost of 20-60 ms, spent
-# only on such plans.
-DETOUR = 1.3
-SHORTCUT_ITERATIONS = 30
-PROXY_GRIDPOINTS = 100  # TOPP-RA grid of `optimal_duration` (a comparison, not the timing)
-PROXY_SAMPLES = 400  # states of `velocity_duration` (within 1e-5 of 4000 on five sample plans)
 
 
 @dataclass(frozen=True)
@@ -68,10 +56,10 @@ class RefineOptions:
     plan only if it is at least this much faster by the proxy (relative), so clearance is
     not traded for nothing; 0.1% is the timing's own resolution (1 ms on a 1.5 s motion)."""
 
-    candidates: int = 3
-    min_gain: float = 0.001
-    detour: float = DETOUR
-    shortcut_iterations: int = SHORTCUT_ITERATIONS
+    candidates: int = 3  # certificates of the shrink search, at most (see above)
+    min_gain: float = 0.001  # relative proxy gain a refined plan needs to replace the plan
+    detour: float = DETOUR  # ratio: plans detouring more are shortcut (settings.DETOUR)
+    shortcut_iterations: int = SHORTCUT_ITERATIONS  # of the shortcut's refit, at most
 
     def __post_init__(self):
         if isinstance(self.candidates, bool) or not isinstance(self.candidates, int):

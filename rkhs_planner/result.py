@@ -9,13 +9,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .settings import OUTPUT_SAMPLES
 from .trajectory import KernelTrajectory, waypoint_smoothness
 from .validation import ValidationReport
 
 if TYPE_CHECKING:
     from .refine import Refinement
-
-OUTPUT_SAMPLES = 100
 
 
 @dataclass

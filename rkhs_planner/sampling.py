@@ -22,14 +22,13 @@ from .kernels import MatrixKernel
 from .optimizer import project
 from .problem import Problem
 from .result import PlanResult
+from .settings import MOTION_CHUNK as CHUNK
+from .settings import MOTION_FIRST_CHUNK as FIRST_CHUNK
+from .settings import MOTION_RESOLUTION as RESOLUTION
+from .settings import N_VIA
 from .trajectory import KernelTrajectory, PolylineTrajectory
 from .trajectory import arc_times as arc_times  # re-exported for the planner's users
 from .validation import ENDPOINT_TOL, CollisionChecker, ValidationReport
-
-RESOLUTION = 0.01  # rad between the checked states of a motion
-CHUNK = 128  # states per batched sphere-bound call (larger batches cost less per state)
-FIRST_CHUNK = 8  # the first batch of a motion: its end and coarsest midpoints
-N_VIA = 16  # kernel seed: via points evenly spaced along the path, ends included
 
 
 @dataclass

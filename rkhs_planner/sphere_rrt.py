@@ -28,19 +28,12 @@ from numba import njit
 
 from . import chain, sdf
 from .problem import Problem
-
-WORKSPACE_STEP = 0.01  # m: most a sphere centre moves between checked states (< min radius)
-RELAX = 0.3  # rad (max-norm): how far from an end its spheres' penetration is tolerated
-RANGE_SHARE = 0.2  # extension range as a share of the joint box's diagonal (OMPL's default)
-MAX_SAMPLES = 20000  # random samples before the search gives up
-CHUNK = 32  # samples per compiled call between time-limit checks (about 5 ms)
-SHORTCUTS = 200  # random shortcut attempts on the found path
-# m off every radius for the relaxed model: half the bulge the sphere fit allows the arm's
-# spheres beyond the meshes (scripts/fit_spheres.py ARM_TARGET, 20 mm), so the spheres
-# hug the meshes about as much as they overshoot them; its paths may graze the meshes,
-# which the optimizer's refinement against them and the certificate settle
-RELAXED_SHRINK = 0.01
-MIN_RADIUS = 0.01  # m: no sphere of the relaxed model is smaller (half the smallest fitted)
+from .settings import RANGE_SHARE, RELAX, WORKSPACE_STEP
+from .settings import RELAXED_MIN_RADIUS as MIN_RADIUS
+from .settings import RELAXED_SHRINK as RELAXED_SHRINK  # the relaxed model's, named here
+from .settings import SPHERE_RRT_CHUNK as CHUNK
+from .settings import SPHERE_RRT_MAX_SAMPLES as MAX_SAMPLES
+from .settings import SPHERE_RRT_SHORTCUTS as SHORTCUTS
 
 
 @dataclass(frozen=True)

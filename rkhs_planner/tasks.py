@@ -25,12 +25,12 @@ from .problem import Problem
 from .result import PlanResult
 from .robot import Robot
 from .scene import Scene, SceneObject
+from .settings import GRASP_DEPTH
 from .timing import CertifiedTiming, certified_timing
 
 TCP = "panda_hand_tcp"  # the point between the finger pads
 HAND = "panda_hand"
 TOUCH_LINKS = ("panda_hand", "panda_leftfinger", "panda_rightfinger")
-GRASP_DEPTH = 0.03  # m: the finger pads close this far below the object's top
 # Hand orientations tried for a top grasp: z down, then turned about the vertical (rad)
 YAWS = (0.0, 0.5 * np.pi, -0.5 * np.pi, np.pi)
 

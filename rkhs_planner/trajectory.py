@@ -12,8 +12,7 @@ import numpy as np
 from .arrays import scatter_add
 from .errors import PlanningInputError
 from .kernels import MatrixKernel
-
-MERGE_TOL = 1e-12
+from .settings import SUPPORT_MERGE_TOL as MERGE_TOL
 
 
 @runtime_checkable

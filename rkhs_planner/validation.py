@@ -20,12 +20,11 @@ from .certificate import MAX_SPLITS, certify, segment_motion
 from .collision import EXACT_BELOW
 from .robot import Robot
 from .scene import Scene
+from .settings import CHECK_LIMIT_TOL as LIMIT_TOL
+from .settings import CHECK_MAX_STATES as MAX_STATES
+from .settings import CHECK_MAX_STEP as MAX_STEP
+from .settings import ENDPOINT_TOL
 from .trajectory import Trajectory
-
-MAX_STEP = 0.01
-MAX_STATES = 20000
-LIMIT_TOL = 1e-9
-ENDPOINT_TOL = 1e-6
 
 
 @dataclass(frozen=True)

@@ -7,8 +7,7 @@ from pathlib import Path
 import yaml
 
 from .errors import PlanningInputError
-
-MAX_BYTES = 64 * 2**20  # larger input files are refused (a scene of 3000 objects is ~1 MB)
+from .settings import MAX_FILE_BYTES as MAX_BYTES
 
 
 def read_yaml(path: str | Path, what: str):

@@ -9,9 +9,8 @@ import numpy as np
 from numba import njit
 from numpy.polynomial import hermite_e
 
+from ..settings import VECTOR_APPLY
 from .scalar import Stationary, as_grid, as_rows
-
-VECTOR_APPLY = 2048  # products (rows x support) from which the Gaussian applies via numpy
 
 
 @dataclass(frozen=True)

@@ -14,38 +14,21 @@ import numpy as np
 
 from ..errors import PlanningInputError
 from ..optimizer import Planner, chomp_options
+from ..settings import (
+    APPROACH_BUDGET,
+    APPROACH_DISTANCES,
+    APPROACH_SAMPLES,
+    CHOMP_ITERATIONS,
+    PATH_SAMPLES,
+    RELAXED_SHRINK,
+    ROOMIER_START,
+    RRT_TIME,
+    SPHERE_SAMPLES,
+)
 from ..trajectory import KernelTrajectory
 from ..validation import CollisionChecker
 from .options import MultiStartOptions
 from .schedule import plan_multistart
-
-# s: RRT-Connect's time limit as the last resort, the one it gets when it plans alone (the
-# benchmark's rrtconnect planner); less gives up sooner on the problems only it solves
-RRT_TIME = 10.0
-# iterations of the CHOMP run whose path seeds: about 2 ms each; on the MBM sample
-# (scripts/bench_mbm.py) a longer CHOMP run cost more than RRT-Connect's path after it
-CHOMP_ITERATIONS = 100
-# m: how far the hand backs off a tight goal along its axis for an approach path, nearest
-# first: farther leaves an easier pose to reach but a longer straight approach to certify
-# (introduced with the approach path, scripts/bench_mbm.py)
-APPROACH_DISTANCES = (0.06, 0.1, 0.15)
-# iterations of the multi-start that plans to a backed-off pose, a quarter of a full
-# search's (MultiStartOptions.iteration_budget): the pose in front of a slot is the easy
-# part; more delays the later last resorts (introduced with the iteration budget)
-APPROACH_BUDGET = 600
-# m: the approach path is tried first when the start's body spheres are at least this much
-# farther from the scene than the goal's, i.e. the goal is the tight end; larger tries it
-# on fewer problems (introduced with this order of the last resorts, scripts/bench_mbm.py)
-ROOMIER_START = 0.05
-# samples of the sphere sampler's attempts: on the covering spheres (RNG seed 1; 1500
-# samples, about 0.2 s at most), then on the relaxed ones (`RELAXED_SHRINK`, RNG seed 2),
-# which opened cage 6 and 53 (p95 over the MBM sample 2.2 -> 1.7 s, scripts/bench_mbm.py)
-SPHERE_SAMPLES = (1500, 3000)
-# states at which a found path is sampled before it is shortened and refitted as a seed,
-# and of the straight approach joined to it: more follows the path more closely, costs a
-# larger refit; not swept
-PATH_SAMPLES = 64
-APPROACH_SAMPLES = 16
 
 
 def waypoint_seeds(
@@ -128,7 +111,7 @@ def sphere_path_seeds(
     SPHERE_SAMPLES): a narrow way in that the covering spheres close. A generator:
     each attempt only if the path before did not solve."""
     from ..sampling import kernel_seed
-    from ..sphere_rrt import RELAXED_SHRINK, SphereModel, sphere_rrt_connect
+    from ..sphere_rrt import SphereModel, sphere_rrt_connect
 
     if attempts is None:
         covering, relaxed = SPHERE_SAMPLES

@@ -25,24 +25,39 @@ class MultiStartOptions:
     # random seeds through independent via-configurations: more find more homotopies,
     # each costs one scoring sample set and, if tried, a quantum of iterations
     n_seeds: int = 16
-    via_times: tuple[float, ...] = (0.25, 0.5, 0.75)  # normalized times of the via points
-    spread: float = 0.7  # rad: standard deviation of the via points about the line
-    # seeds bending the whole line one way, shortest first: the usual winners
+    # normalized times of the via points: more give seeds with more bends, each a point to
+    # draw
+    via_times: tuple[float, ...] = (0.25, 0.5, 0.75)
+    # rad: standard deviation of the via points about the line; larger reaches farther
+    # homotopies, more seeds start in collision
+    spread: float = 0.7
+    # seeds bending the whole line one way, shortest first: the usual winners; more cost
+    # scoring like n_seeds
     n_bends: int = 32
-    bend_spreads: tuple[float, ...] = (0.2, 0.35, 0.5, 0.7)  # rad: bend sizes, split evenly
+    # rad: bend sizes, split evenly among the bends; larger bends round bigger obstacles
+    # but lengthen the path
+    bend_spreads: tuple[float, ...] = (0.2, 0.35, 0.5, 0.7)
     # seed order: score (m of summed hinge cost) + this * relative excess length; 16 ranks
     # a seed 6% longer as one penetrating about 1 m-sample more (short paths stay short)
     length_weight: float = 16.0
     quantum: int = 15  # iterations a seed gets in the first round: a seed that clears at
     # all cleared within about 10 on the tuning classes; more wastes time on stuck ones
-    keep: int = 4  # runs carried into later rounds, lowest obstacle cost first
+    # runs carried into later rounds, lowest obstacle cost first: more hedge against a
+    # misleading cost, each gets fewer of the later iterations
+    keep: int = 4
     run_iterations: int = 120  # most iterations of one run: past ~100 none cleared
     # iterations of all runs together: the search's budget (deterministic, unlike a clock;
     # about 2 s of iterations at ~0.8 ms each, the old time budget)
     iteration_budget: int = 2400
-    explore_share: float = 0.5  # of the budget, for first rounds of new seeds
-    score_samples: int = 24  # times at which a seed's cost is scored (of [0, 1])
-    score_batch: int = 12  # seeds scored at a time, as the order needs them
+    # of the budget, for first rounds of new seeds: more tries more seeds, leaves fewer
+    # iterations to finish the best runs
+    explore_share: float = 0.5
+    # times at which a seed's cost is scored (of [0, 1]): more orders the seeds more
+    # truly, costs more per scored seed
+    score_samples: int = 24
+    # seeds scored at a time, as the order needs them: larger batches cost less per seed
+    # but score seeds that may never run
+    score_batch: int = 12
     # seeds tried before the last resorts: the own seeds' wins fall off after about 4
     last_resort_after: int = 4
     # ... or none if even the best seed's key is above this (m-samples of hinge cost: every
@@ -51,7 +66,9 @@ class MultiStartOptions:
     # lambdas of bold straight-line runs (the default is 8): which escapes from under a
     # table varies by problem, so four are tried, the one that escaped most often first
     bold_steps: tuple[float, ...] = (1.0, 0.6, 0.8, 1.25)
-    bold_quantum: int = 12  # iterations each bold run gets in the first round
+    # iterations each bold run gets in the first round: more lets a slow escape finish,
+    # delays the own seeds
+    bold_quantum: int = 12
     rng_seed: int = 0  # of the random seeds: not tuned, the search is deterministic given it
 
     def __post_init__(self):

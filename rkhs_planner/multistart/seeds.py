@@ -8,12 +8,9 @@ from collections.abc import Iterator, Sequence
 import numpy as np
 
 from ..optimizer import Planner, project_all
+from ..settings import VIA_INSIDE
 from ..trajectory import KernelTrajectory
 from .options import MultiStartOptions
-
-# rad: via points are clipped this far inside the joint limits, so a seed does not start
-# on a limit `constrain` must first push it off; not swept (the multi-start's first value)
-VIA_INSIDE = 0.02
 
 
 def via_point_seeds(

@@ -8,17 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..settings import LIMIT_CHECK_SAMPLES, LIMIT_RAMP, LIMIT_ROUNDS
+from ..settings import LIMIT_TARGET_TOL as LIMIT_TOL
 from ..trajectory import KernelTrajectory
-
-# samples of [0, 1] on which the joint limits are held: finer catches shorter excursions
-# past a limit, costs a larger evaluation per step; not swept (introduced with the limit
-# ramp, for table_under_pick whose starts lie on a limit: scripts/bench_mbm.py)
-LIMIT_CHECK_SAMPLES = 400
-LIMIT_TOL = 1e-10  # rad: least tolerance past a target, below the dense check's (1e-9)
-# normalized time over which a start or goal on its limit moves off it to the full
-# margin: shorter leaves the limit more steeply; introduced with LIMIT_CHECK_SAMPLES
-LIMIT_RAMP = 0.05
-LIMIT_ROUNDS = 8  # active-set rounds of `constrain`, at most (then the dense check judges)
 
 
 def project(

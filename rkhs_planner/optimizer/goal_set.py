@@ -6,13 +6,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..problem import Problem
+from ..settings import GOAL_STEP
 from ..trajectory import KernelTrajectory
-
-# rad: the most one goal-set step moves the end; larger slides off a colliding goal in
-# fewer iterations but may step past where damped least squares re-meets the pose. The pose
-# solver's own step cap (pose_goal.REPAIR_STEP), not swept; introduced with the goal sets
-# (`scripts/bench_mbm.py --goal-sets`, docs/mbm/goal_sets.md)
-GOAL_STEP = 0.05
 
 
 def slide_goal(

@@ -35,7 +35,9 @@ class PlannerOptions:
     # width of the Gaussian and Laplacian kernels (normalized time): narrower bends more
     # sharply round obstacles but needs more support points for the same path
     width: float = 0.1
-    n_basis: int = 12  # basis size of the B-spline kernel; not tuned (docs/paper/kernels.md)
+    # basis size of the B-spline kernel: more bends more freely, costs a larger basis per
+    # step; not tuned (docs/paper/kernels.md)
+    n_basis: int = 12
     # grid of the waypoint (CHOMP) kernel and of the integral cost: finer resolves tighter
     # passages, costs a larger Gram matrix per step
     n_waypoints: int = 100
@@ -46,33 +48,50 @@ class PlannerOptions:
 
     # --- step: f <- (1 - beta/lambda) f - (1/lambda) gradient
     step: float = 8.0  # lambda (dimensionless): larger is a smaller, steadier step
-    beta: float = 0.5  # weight of the RKHS norm: larger pulls harder towards the prior
+    # weight of the RKHS norm (dimensionless, below step): larger pulls harder towards the
+    # prior, the straight line
+    beta: float = 0.5
 
     # --- cost: what the gradient descends
     cost: str = "max"  # reduce: max (N_x sections), quadrature (Gauss-Legendre) or integral
-    n_sections: int = 8  # N_x: max-violation points per iteration, more: costlier steps
-    n_quadrature: int = 20  # Gauss-Legendre points of the quadrature cost
+    # N_x: max-violation points per iteration; more push more obstacles per step, each step
+    # costs more
+    n_sections: int = 8
+    # Gauss-Legendre points of the quadrature cost: more integrate more exactly, cost more
+    # per step
+    n_quadrature: int = 20
     body_points: str = "max"  # at each max time: the max body point ("max") or all in cost
     # epsilon of the hinge (m): wider keeps farther from obstacles, closes narrow passages
     margin: float = 0.04
     # the margin ramps to 0 over this much normalized time near start and goal, which may
-    # lie closer to an obstacle than the margin
+    # lie closer to an obstacle than the margin: longer holds a thinner margin over more of
+    # the motion
     endpoint_ramp: float = 0.15
 
     # --- sampling and limits: where costs and joint limits are evaluated
-    min_samples: int = 48  # time samples per iteration, at least
+    # time samples per iteration, at least: more resolve the cost more finely, cost more
+    # kinematics per iteration
+    min_samples: int = 48
     # and no joint moves more than this between samples (rad): finer misses fewer thin
     # obstacles between samples, costs more kinematics per iteration
     sample_step: float = 0.05
-    limit_margin: float = 1e-3  # joint limits are enforced this far inside (rad)
+    # joint limits are enforced this far inside (rad): larger keeps farther from the
+    # limits, narrows the joint box the path may use
+    limit_margin: float = 1e-3
 
     # --- stopping and the validation schedule
-    max_iterations: int = 200  # of one run (the multi-start caps its runs lower)
+    # of one run: more gives a hard problem longer before the run fails (the multi-start
+    # caps its runs lower: MultiStartOptions.run_iterations)
+    max_iterations: int = 200
     # also check the meshes when the spheres (which over-cover them) penetrate less than
     # this (m): larger calls the costly mesh check sooner on a still-colliding path
     validate_slack: float = 0.01
-    slack_after: int = 10  # ... from this iteration on (before, spheres must clear)
-    validate_every: int = 3  # and then every this many iterations
+    # ... from this iteration on (before, spheres must clear): earlier calls the mesh check
+    # sooner on a still-colliding path
+    slack_after: int = 10
+    # and then every this many iterations: more runs fewer mesh checks but finds a clear
+    # path later
+    validate_every: int = 3
     stop_when_clear: bool = True  # False: run max_iterations, validate once (experiments)
 
     def __post_init__(self):

@@ -19,6 +19,7 @@ from ..cost import (
 from ..errors import PlanningInputError
 from ..problem import Problem
 from ..result import PlanResult
+from ..settings import WITNESS_RUNS
 from ..trajectory import KernelTrajectory, waypoint_smoothness
 from ..validation import CollisionChecker, ValidationReport
 from .clock import deadline_after, is_past, seconds_left
@@ -27,7 +28,7 @@ from .goal_set import slide_goal
 from .kernel import make_kernel
 from .options import PlannerOptions
 from .run import Evaluation, Run
-from .witnesses import WITNESS_RUNS, with_witness_terms, witness_distance, witnesses_clear
+from .witnesses import with_witness_terms, witness_distance, witnesses_clear
 
 # callback(iteration, trajectory, {"costs": CostSamples}) after each update; True stops
 Callback = Callable[[int, KernelTrajectory, dict], bool | None]

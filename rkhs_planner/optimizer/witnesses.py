@@ -11,19 +11,9 @@ import numpy as np
 
 from ..cost import hinge
 from ..robot import Robot
+from ..settings import WITNESS_CLEAR, WITNESS_MARGIN
 from ..trajectory import KernelTrajectory
 from ..validation import CollisionChecker
-
-# m: hinge width of witness terms; wider pushes a witnessed pair farther apart than the
-# check needs, narrower lets it graze again (set on the counter-top problems,
-# scripts/bench_countertop.py, when witness terms came in)
-WITNESS_MARGIN = 0.005
-# m: a witness counts as clear past this hull distance, and the mesh check runs again only
-# when all are; set with WITNESS_MARGIN
-WITNESS_CLEAR = 0.001
-# colliding runs the mesh check reports per validation: more witnesses per check, each a
-# distance query per iteration from then on; set with WITNESS_MARGIN
-WITNESS_RUNS = 8
 
 Witness = tuple[float, float, np.ndarray]  # (time, hull distance (m), its joint gradient)
 

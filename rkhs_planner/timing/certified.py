@@ -8,14 +8,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..settings import TIMED_DEVIATIONS
 from .parameterize import time_parameterize
-from .spline_fit import DEFAULT_MAX_DEVIATION
 from .timed import TimedTrajectory
 
 if TYPE_CHECKING:
     from ..result import PlanResult
-
-TIMED_DEVIATIONS = (DEFAULT_MAX_DEVIATION, 2.5e-4, 6e-5)  # rad, tried in turn
 
 
 @dataclass(frozen=True)

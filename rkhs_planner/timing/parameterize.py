@@ -28,14 +28,15 @@ import toppra
 import toppra.algorithm
 import toppra.constraint
 
+from ..settings import JERK_WINDOWS as WINDOWS
+from ..settings import TIMING_CHECK_REFINE as CHECK_REFINE
+from ..settings import TIMING_LIMIT_TOL as LIMIT_TOL
+from ..settings import TINY_MOTION
+from ..settings import TOPPRA_MAX_GRIDPOINTS as MAX_GRIDPOINTS
 from .spline_fit import CALLABLE_SAMPLES, DEFAULT_MAX_DEVIATION, SplinePath, smooth_path
 from .timed import TimedTrajectory, peak_ratio
 
-LIMIT_TOL = 1e-4  # relative: how far a peak ratio may exceed 1 (between check points)
 DEFAULT_DT = 1e-3  # s: spacing of the returned grid, the Panda's 1 kHz control rate
-CHECK_REFINE = 4  # the check grid is at least this many times finer than the returned one
-MAX_GRIDPOINTS = 20000  # cap on TOPP-RA's path grid
-WINDOWS = (1.0, 1.25, 1.5, 2.0, 3.0)  # averaging widths tried, in units of 2 max(a/j)
 
 
 def path_gridpoints(
@@ -149,9 +150,6 @@ def _check_limit(limit, dof: int, what: str) -> np.ndarray:
     if limit.shape != (dof,) or not np.all(np.isfinite(limit)) or np.any(limit <= 0.0):
         raise ValueError(f"{what} limit must be {dof} positive finite values, got {limit}")
     return limit
-
-
-TINY_MOTION = 1e-4  # rad: start and goal this close are timed by `_minimum_jerk`
 
 
 def _minimum_jerk(path, q0, q1, vlim, alim, jlim, dt: float) -> TimedTrajectory:

@@ -16,12 +16,11 @@ import numpy as np
 import toppra
 from scipy.interpolate import BSpline
 
-DEFAULT_MAX_DEVIATION = 1e-3  # rad (joint-space norm) the timed path may leave the input path
-CALLABLE_SAMPLES = 2001  # positions sampled from a callable path for its fit
+from ..settings import CALLABLE_SAMPLES, DEFAULT_MAX_DEVIATION, FIT_FLOOR
+from ..settings import FIT_MIN_INTERVALS as MIN_INTERVALS
+from ..settings import FIT_SMOOTH_GAIN as SMOOTH_GAIN
+
 DEGREE = 5  # quintic splines: p''' is continuous, so jerk is smooth between its steps
-MIN_INTERVALS = 8  # knot intervals of the coarsest least-squares fit tried
-SMOOTH_GAIN = 16.0  # error reduction per knot doubling that marks a path as smooth
-FIT_FLOOR = 1e-8  # rad: a fit this close is exact enough
 
 
 class SplinePath(toppra.interpolator.AbstractGeometricPath):

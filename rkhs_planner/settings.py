@@ -1,0 +1,320 @@
+"""Every tuned module-level constant of the package, in one place, by stage.
+
+A setting is a number somebody chose that trades something: a resolution, a tolerance, a
+margin, a budget, a sample count. Each comes with its units, what a larger (or smaller)
+value trades, and where it was measured or why it has this value; "not measured" says that
+nothing records how it was chosen. The modules import them from here (some under a
+shorter local name, e.g. `validation.MAX_STEP` is CHECK_MAX_STEP), so the value documented
+here is the value in force.
+
+The per-call settings are the option dataclasses, which keep their own field comments:
+`optimizer.PlannerOptions` (kernel, step, cost, sampling, validation schedule),
+`multistart.MultiStartOptions` (seeds and the iteration budget) and `refine.RefineOptions`
+(the refinement's certificates and levers; its defaults `detour` and
+`shortcut_iterations` are DETOUR and SHORTCUT_ITERATIONS below).
+
+Not settings, and left where they are: definitions and facts (joint and frame names, paths,
+file formats, the Panda's datasheet limits and its 1 kHz control rate `timing.DEFAULT_DT`,
+the quintic splines and jerk order of the timing, the grasp yaws, option tuples such as
+`KERNELS`), the paper's planar test robots (`planar`), and presentation: colours, camera
+and trace drawing (`visualize`, `plots`), progress lines (`cli`, `progress`) and the
+benchmark's own classes and overrun target (`benchmark`).
+
+"The sample" is the MotionBenchMaker sample (`scenes/mbm_panda`, `scripts/bench_mbm.py`,
+results in `docs/mbm/`); "the tuning classes" are its bookshelf_small, bookshelf_tall, box,
+table_pick and table_under_pick.
+"""
+
+# --- problem: reading the inputs ----------------------------------------------------------
+
+# bytes: larger YAML input files are refused. Larger admits bigger files at the memory of
+# parsing them. Not measured: a scene of 3000 objects is about 1 MB, so this stops only
+# runaway inputs.
+MAX_FILE_BYTES = 64 * 2**20
+
+# --- cost: the witness terms from the mesh check (the rest is PlannerOptions) -------------
+
+# m: hinge width of witness terms. Larger pushes a witnessed pair farther apart than the
+# check needs, smaller lets it graze again. Set on the counter-top problems
+# (scripts/bench_countertop.py) when witness terms came in.
+WITNESS_MARGIN = 0.005
+# m: a witness counts as clear past this hull distance, and the mesh check runs again only
+# when all are. Larger checks again later, smaller may check while still grazing. Set with
+# WITNESS_MARGIN.
+WITNESS_CLEAR = 0.001
+# count: colliding runs the mesh check reports per validation. Larger gives more witnesses
+# per check, each a distance query per iteration from then on. Set with WITNESS_MARGIN.
+WITNESS_RUNS = 8
+# decimals of m (10 um): witness distances, points and normals are rounded to this. coal's
+# GJK/EPA answers vary by ~1e-11 with the queries made before in the process (CHOMP
+# amplified it); more decimals would let a plan depend on what was planned before it.
+WITNESS_DECIMALS = 5
+
+# --- optimizer: kernels, trajectories, constraints, goal sets -----------------------------
+
+# count: kernel products (rows x support) from which the Gaussian applies through numpy
+# instead of its compiled loop. Speed only (the two agree to rounding): a compiled call
+# costs about 1 us, numpy's vectorized exp is twice as fast on large products. How 2048
+# was found is not recorded.
+VECTOR_APPLY = 2048
+# normalized time: support times closer than this merge into one support point. Larger
+# merges nearly coincident terms. Not measured: a floating-point tolerance far below any
+# sample spacing.
+SUPPORT_MERGE_TOL = 1e-12
+# count: samples of [0, 1] on which the joint limits are held. Larger catches shorter
+# excursions past a limit, costs a larger evaluation per step. Not swept: raised from 200
+# with the limit ramp, for table_under_pick whose starts lie on a limit.
+LIMIT_CHECK_SAMPLES = 400
+# rad: least tolerance past a joint-limit target. Larger ends the corrections sooner,
+# nearer the limit. Chosen below the dense check's CHECK_LIMIT_TOL (1e-9).
+LIMIT_TARGET_TOL = 1e-10
+# normalized time over which a start or goal on its limit moves off it to the full limit
+# margin. Shorter leaves the limit more steeply. Not swept: introduced with
+# LIMIT_CHECK_SAMPLES.
+LIMIT_RAMP = 0.05
+# count: active-set rounds of `constrain`, at most (then the dense check judges). Larger
+# meets more limit targets, at one more projection per round. Not measured.
+LIMIT_ROUNDS = 8
+# rad: the most one goal-set step moves the end. Larger slides off a colliding goal in
+# fewer iterations but may step past where damped least squares re-meets the pose. The
+# pose solver's own step cap (REPAIR_STEP), not swept; introduced with the goal sets
+# (`scripts/bench_mbm.py --goal-sets`, docs/mbm/goal_sets.md).
+GOAL_STEP = 0.05
+
+# --- multi-start and last resorts ---------------------------------------------------------
+
+# rad: via points are clipped this far inside the joint limits, so a seed does not start on
+# a limit `constrain` must first push it off. Larger narrows the seeds' range. Not swept
+# (the multi-start's first value).
+VIA_INSIDE = 0.02
+# s: RRT-Connect's time limit as the last resort, the one it gets when it plans alone (the
+# benchmark's rrtconnect planner). Less gives up sooner on the problems only it solves.
+RRT_TIME = 10.0
+# iterations of the CHOMP run whose path seeds, about 2 ms each. More delays the later last
+# resorts: on the sample a longer CHOMP run cost more than RRT-Connect's path after it.
+CHOMP_ITERATIONS = 100
+# m: how far the hand backs off a tight goal along its axis for an approach path, nearest
+# first. Farther leaves an easier pose to reach but a longer straight approach to certify.
+# Introduced with the approach path (scripts/bench_mbm.py); not swept.
+APPROACH_DISTANCES = (0.06, 0.1, 0.15)
+# iterations of the multi-start that plans to a backed-off pose, a quarter of a full
+# search's (MultiStartOptions.iteration_budget): the pose in front of a slot is the easy
+# part. More delays the later last resorts. Introduced with the iteration budget.
+APPROACH_BUDGET = 600
+# m: the approach path is tried first when the start's body spheres are at least this much
+# farther from the scene than the goal's (the goal is the tight end). Larger tries it first
+# on fewer problems. Introduced with this order of the last resorts (scripts/bench_mbm.py).
+ROOMIER_START = 0.05
+# samples of the sphere sampler's two attempts: on the covering spheres (RNG seed 1, about
+# 0.2 s at most), then on the relaxed ones (RELAXED_SHRINK, RNG seed 2). More finds more
+# ways at more time per failure. The second opened cage 6 and 53 (p95 over the sample
+# 2.2 -> 1.7 s).
+SPHERE_SAMPLES = (1500, 3000)
+# states at which a found path is sampled before it is shortened and refitted as a seed,
+# and of the straight approach joined to it. More follows the path more closely, costs a
+# larger refit. Not swept.
+PATH_SAMPLES = 64
+APPROACH_SAMPLES = 16
+
+# --- result -------------------------------------------------------------------------------
+
+# count: uniform samples of the smoothness metric (`PlanResult.final_smoothness`, in the
+# benchmark's records) and of a failed plan's file (a success writes its certified
+# polyline). More gives a finer record, a larger file. Not measured: since the first version.
+OUTPUT_SAMPLES = 100
+
+# --- validation and certificate -----------------------------------------------------------
+
+# rad: largest joint step between neighbouring states of the dense check, whose polyline is
+# what is certified and written. Larger checks fewer states along a polyline farther from
+# the smooth trajectory. Not measured: since the first version.
+CHECK_MAX_STEP = 0.01
+# count: a trajectory that needs more dense states than this fails the check. Larger admits
+# faster-varying trajectories at a longer check. Not measured: a guard against runaways.
+CHECK_MAX_STATES = 20000
+# rad: how far past a joint limit a checked state may be. Not measured: a rounding allowance.
+CHECK_LIMIT_TOL = 1e-9
+# rad (max-norm): how far a trajectory's ends may miss start and goal. Not measured: a
+# rounding allowance.
+ENDPOINT_TOL = 1e-6
+# m: clearances below it are made exact, and it is the sphere bounds' default `near` (a link
+# whose ball is nearer has its spheres measured). Larger costs more exact distances per
+# check for a reported clearance that is exact over a wider range. Not measured.
+EXACT_BELOW = 0.02
+# count: collision models kept for reuse, those of the most recent (robot, scene) pairs.
+# More holds more memory, fewer rebuilds for a caller that alternates scenes. Not measured.
+SHARED_MODELS = 8
+# m: a certified clearance exceeds this. Larger refuses closer grazes (more bisection).
+# Ten times coal's GJK tolerance; not swept.
+CERTIFICATE_TOLERANCE = 1e-5
+# count: bisections of one polyline segment, 2^-24 of a CHECK_MAX_STEP step. More settles
+# closer grazes at more distance queries. Not measured.
+CERTIFICATE_MAX_DEPTH = 24
+# count: states added by bisection in one certificate, at most: a work bound, deterministic
+# unlike a deadline. More certifies harder motions, a failure costs more. Not measured.
+CERTIFICATE_MAX_SPLITS = 20000
+# count: (segment, pair) entries of lowest bound whose ends may be made exact for the
+# reported certified clearance (not the verdict). More tightens it at more mesh distances.
+# Not measured.
+CERTIFICATE_TIGHTEN = 64
+
+# --- refinement ---------------------------------------------------------------------------
+
+# count: bisections within which the certificate must settle a candidate, else it is
+# rejected: it grazes an obstacle, and settling it could cost more than the whole
+# refinement. More accepts closer candidates at a higher cost. A work bound, so the outcome
+# does not depend on the machine's speed; not swept.
+REFINE_MAX_SPLITS = 200
+# share of the expansion: the search on the shrink factor r tries 1 - SHRINK_FIRST_STEP
+# first, then doubles the step toward the line while the certificate holds (0.75, 0.5, 0),
+# and after the first failure bisects to an interval SHRINK_RESOLUTION wide. Plans are
+# mostly shrunk by little (on the tuning classes four in five keep r >= 0.75), and one that
+# cannot be shrunk costs one or two certificates; a finer resolution costs more of them.
+# Measured on every 12th problem of the sample: 18.6 ms median for 3.4% shorter motions.
+SHRINK_FIRST_STEP = 1.0 / 8.0
+SHRINK_RESOLUTION = 1.0 / 16.0
+# ratio: a plan whose full-speed duration exceeds the straight line's by this factor has its
+# path shortcut, refitted and optimized (at most SHORTCUT_ITERATIONS iterations) until
+# certified, kept where TOPP-RA finds it faster. Smaller spends the 20-60 ms on more plans.
+# Measured when introduced on every 12th problem (table_under_pick motions 1.69-3.60 s,
+# the shrink alone 1.70-3.60 s); nothing records a sweep of the two values.
+DETOUR = 1.3
+SHORTCUT_ITERATIONS = 30
+# count: TOPP-RA grid of `optimal_duration` (a comparison, not the timing). Finer is a
+# closer comparison at more cost. Not measured.
+PROXY_GRIDPOINTS = 100
+# count: states of `velocity_duration`, the refinement's proxy. Within 1e-5 of 4000 states
+# on five sample plans.
+PROXY_SAMPLES = 400
+
+# --- timing -------------------------------------------------------------------------------
+
+# rad (joint-space norm): how far the timed path may leave the input path. Larger cuts
+# corners more (a shorter motion), farther from the certified path. Not measured.
+DEFAULT_MAX_DEVIATION = 1e-3
+# rad: deviations tried in turn where the timed samples fail the certificate, each about a
+# quarter of the one before: closer fits follow the certified path. Not measured.
+TIMED_DEVIATIONS = (DEFAULT_MAX_DEVIATION, 2.5e-4, 6e-5)
+# count: positions sampled from a callable path for its spline fit. More resolves finer
+# detail (up to a quarter as many knot intervals) at a costlier fit. Not measured.
+CALLABLE_SAMPLES = 2001
+# count: knot intervals of the coarsest least-squares fit tried (then doubled). Not measured.
+FIT_MIN_INTERVALS = 8
+# ratio: error reduction per knot doubling that marks a path as smooth at that scale (in
+# theory a smooth path's quintic fit gains 2^6 = 64). Larger calls more paths kinked, which
+# are low-passed on the coarsest fit within the deviation. Not measured.
+FIT_SMOOTH_GAIN = 16.0
+# rad: a fit this close is exact enough. Not measured: smooth paths reach it.
+FIT_FLOOR = 1e-8
+# relative: how far a peak ratio |v|/v_max, |a|/a_max, |j|/j_max may exceed 1 (between
+# check points). Larger accepts a larger overshoot. Not measured.
+TIMING_LIMIT_TOL = 1e-4
+# count: the check grid is at least this many times finer than the returned one. More
+# catches more peaks between output samples at a denser evaluation. Not measured.
+TIMING_CHECK_REFINE = 4
+# count: cap on TOPP-RA's path grid. More resolves tighter corners at a longer solve. Not
+# measured.
+TOPPRA_MAX_GRIDPOINTS = 20000
+# averaging widths tried for the jerk bound, in units of 2 max(a_max/j_max); the fastest
+# result is kept. More widths give more chances of a shorter motion, each one a smoothing
+# and a check. Not measured.
+JERK_WINDOWS = (1.0, 1.25, 1.5, 2.0, 3.0)
+# rad: start and goal this close are timed by the minimum-jerk profile, where TOPP-RA is
+# not controllable. Larger times more motions that way (not time-optimal). Not measured.
+TINY_MOTION = 1e-4
+
+# --- manipulation: IK, straight hand motions, held objects --------------------------------
+
+# steps of damped least squares (`ik`): after IK_STALL_AFTER steps, an error that fell by
+# less than a factor IK_STALL_GAIN over IK_STALL_SPAN steps has stalled (held at a joint
+# limit) and ends the search. Earlier or stricter gives up sooner on slow solves. Not
+# measured.
+IK_STALL_AFTER = 30
+IK_STALL_SPAN = 10
+IK_STALL_GAIN = 0.99
+# m and rad: IK solutions meet the target this closely (a pose goal's test: 1 mm and
+# 0.01 rad). Tighter costs more steps. Not measured: a fifth of the test's tolerance.
+IK_POSITION_TOL = 2e-4
+IK_ROTATION_TOL = 2e-3
+# count: IK seeds tried (the start first, then uniform within the limits), and distinct
+# collision-free solutions kept (the nearest is planned to). More costs IK time, which
+# counts as planning time: lowered from 32 and 8 with the pose-goal benchmark
+# (`scripts/bench_mbm.py --pose-goals`).
+IK_SEEDS = 16
+IK_SOLUTIONS = 4
+# count: while none of IK_SEEDS gave a collision-free solution, more seeds up to this many.
+# On the sample's pose goals whose 16 seeds found none, 256 found one for 11 of the first
+# 12 (0.04-0.2 s each); a truly blocked pose costs about 0.3 s before it is refused.
+IK_MORE_SEEDS = 256
+# steps per IK seed, the damping of its least-squares step, and its largest joint change
+# (rad). More steps and larger steps reach far poses sooner, larger damping is steadier
+# near singularities. Not measured: introduced with the pose goals.
+IK_ITERATIONS = 200
+IK_DAMPING = 1e-4
+IK_STEP = 0.2
+# null-space steps that try to move a colliding IK solution clear, the margin (m) by which
+# the body spheres are pushed off the scene, and the largest joint change of one step
+# (rad). More steps repair more, at more time. Nothing records a sweep of the values; the
+# repair raised the pose-goal sweep from 359 to 384 of 417 plans.
+REPAIR_STEPS = 60
+REPAIR_MARGIN = 0.01
+REPAIR_STEP = 0.05
+# m between the poses of a straight hand motion solved exactly; the polyline between them
+# is certified. Smaller costs more solves. Not measured.
+CARTESIAN_STEP = 0.005
+# rad: a larger joint jump between two poses CARTESIAN_STEP apart means a singularity, and
+# the motion is refused. Not measured.
+CARTESIAN_MAX_JOINT_STEP = 0.1
+# norm of log6(error) (~10 um and ~1e-5 rad): how closely each pose is met. Not measured.
+CARTESIAN_POSE_TOL = 1e-5
+# damping of the straight motion's least-squares step and its largest joint change (rad):
+# damped and step-limited near wrist singularities. Not measured.
+REACH_DAMPING = 1e-3
+REACH_STEP = 0.1
+# m: edge of the cells whose circumscribed spheres cover a held primitive (its smallest
+# side, clipped to this range). Below 20 mm a small part would need dozens of spheres;
+# above 50 mm the spheres bulge past the faces by more than the arm's own
+# (scripts/fit_spheres.py allows the arm 20 mm).
+CELL_RANGE = (0.02, 0.05)
+# m: the finger pads close this far below a grasped object's top. Deeper holds more of the
+# object, nearer what it stands on. Not measured.
+GRASP_DEPTH = 0.03
+
+# --- sampling: OMPL's RRT-Connect and the sphere sampler ----------------------------------
+
+# rad between the checked states of an RRT-Connect motion. Larger checks fewer states and
+# may step over a thin obstacle. Not measured: the same as the dense check's step.
+MOTION_RESOLUTION = 0.01
+# states per batched sphere-bound call, and of a motion's first batch (its end and
+# coarsest midpoints, which catch most colliding motions). Larger batches cost less per
+# state but check past a collision. Not measured.
+MOTION_CHUNK = 128
+MOTION_FIRST_CHUNK = 8
+# count: via points evenly spaced along a sampled path (ends included) for its kernel
+# refit. More follows the path more closely at a larger refit. Not measured.
+N_VIA = 16
+# m: the most a sphere centre moves between the sphere sampler's checked states, below the
+# smallest radius. Larger checks fewer states and may step through a thin object. Not
+# measured.
+WORKSPACE_STEP = 0.01
+# rad (max-norm): within this of the start or goal a sphere may penetrate as deep as it does
+# there, fading to zero. Larger tolerates more overlap near a tight grasp. Not measured.
+RELAX = 0.3
+# share of the joint box's diagonal: the sphere sampler's extension range. OMPL's default.
+RANGE_SHARE = 0.2
+# count: random samples before the sphere sampler gives up, when not given
+# (SPHERE_SAMPLES are the last resorts'). Not measured.
+SPHERE_RRT_MAX_SAMPLES = 20000
+# count: samples per compiled call between time-limit checks (about 5 ms). Larger overruns
+# a deadline by more. Lowered from 256 when the last resorts came to stop at the deadline.
+SPHERE_RRT_CHUNK = 32
+# count: random shortcut attempts on a found path. More gives shorter paths at more time.
+# Not measured.
+SPHERE_RRT_SHORTCUTS = 200
+# m off every radius for the relaxed model: half the bulge the sphere fit allows the arm's
+# spheres beyond the meshes (scripts/fit_spheres.py ARM_TARGET, 20 mm), so the spheres hug
+# the meshes about as much as they overshoot them. Larger opens narrower ways whose paths
+# graze the meshes more, which the optimizer and the certificate settle.
+RELAXED_SHRINK = 0.01
+# m: no sphere of the relaxed model is smaller (half the smallest fitted).
+RELAXED_MIN_RADIUS = 0.01
