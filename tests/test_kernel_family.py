@@ -74,10 +74,12 @@ def test_the_gram_of_a_set_with_itself_and_its_diagonal(name):
 def test_apply_is_the_gram_times_the_coefficients(name, ds, dt):
     """Composites apply through their parts (a sum term by term, a scaled kernel through
     its own structure), with derivatives on either argument."""
-    if (ds and dt) and name in NO_MIXED:
-        pytest.skip("the Laplacian has no mixed derivative")
     k = KERNELS[name]
     s, t, A = RNG.uniform(0, 1, 6), RNG.uniform(0, 1, 5), RNG.normal(size=(5, 3))
+    if (ds and dt) and name in NO_MIXED:  # a Dirac term at s = t: refused, never dropped
+        with pytest.raises(ValueError, match="mixed derivative"):
+            k.apply(s, t, A, ds, dt)
+        return
     expected = k(s, t, ds, dt) @ A
     assert np.allclose(k.apply(s, t, A, ds, dt), expected, rtol=1e-10, atol=1e-10)
 
