@@ -1,35 +1,25 @@
-"""scripts/reproduce_paper.py: every experiment runs in a tiny form and writes its figure,
+"""rkhs_planner.experiments: every experiment runs in a tiny form and writes its figure,
 its table (our numbers beside the paper's) and its raw numbers."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
-from pathlib import Path
 
 import pytest
 
-SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "reproduce_paper.py"
+from rkhs_planner.experiments import EXPERIMENTS, RUNNERS, Scale, reproduce
+from rkhs_planner.experiments.kernels import kernel_options
+from rkhs_planner.experiments.measure import arm_problem, equal_progress, measure
+from rkhs_planner.experiments.tables import NOTES_BEGIN, NOTES_END
+
 HEADER = "| Quantity | Paper | Ours | Agrees | Explanation |"
-
-
-def _load():
-    spec = importlib.util.spec_from_file_location("reproduce_paper", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault("reproduce_paper", module)
-    spec.loader.exec_module(module)
-    return module
-
-
-reproduce = _load()
 
 
 @pytest.fixture(scope="module")
 def outputs(tmp_path_factory):
     out = tmp_path_factory.mktemp("paper")
-    scale = reproduce.Scale.tiny()
-    return out, {name: reproduce.RUNNERS[name](out, scale, 0) for name in reproduce.EXPERIMENTS}
+    scale = Scale.tiny()
+    return out, {name: RUNNERS[name](out, scale, 0) for name in EXPERIMENTS}
 
 
 def _rows(md: str) -> list[list[str]]:
@@ -53,30 +43,53 @@ def test_experiment_writes_figure_table_and_numbers(outputs, name):
     assert str(out) not in md[name]  # no absolute output paths in what gets committed
 
 
-def test_kernels_table_has_the_paper_tests(outputs):
+def test_kernels_table_has_the_paper_tests_at_equal_lambda_and_equal_progress(outputs):
     out, md = outputs
     rows = _rows(md["kernels"])
     assert rows[0][1].startswith("t(99) = −2.63") and rows[1][1].startswith("t(99) = −3.53")
     assert rows[0][2].startswith("t(2) = ")  # 3 tiny scenes: 2 degrees of freedom
+    assert rows[0][0].endswith("equal lambda")
+    assert any(r[0].endswith("equal progress") and r[1] == rows[0][1] for r in rows)
+    assert any("Laplacian RBF (width 1)" in r[0] for r in rows)
     data = json.loads((out / "kernels.json").read_text())
-    assert set(data["obstacle"]) == {"gaussian", "laplacian", "bspline", "waypoints"}
+    kernels = {"gaussian", "laplacian", "laplacian_wide", "bspline", "waypoints"}
+    assert set(data["obstacle"]) == set(data["equal_progress"]["obstacle"]) == kernels
     assert len(data["obstacle"]["gaussian"]) == 3
-    assert len(data["obstacle"]["gaussian"][0]) == reproduce.Scale.tiny().kernel_iterations + 1
+    assert len(data["obstacle"]["gaussian"][0]) == Scale.tiny().kernel_iterations + 1
+    assert data["equal_progress"]["max_reach_error"] < 1e-6
 
 
 def test_run_records_the_straight_line_then_every_iteration():
-    problem = reproduce.arm_problem(1)
-    options = reproduce.kernel_options("gaussian", reproduce.Scale.tiny())
-    r = reproduce.run(problem, options, keep=(0, 3))
+    problem = arm_problem(1)
+    options = kernel_options("gaussian", Scale.tiny())
+    r = measure(problem, options, keep=(0, 3))
     assert len(r.obstacle) == len(r.smoothness) == 4
     assert r.smoothness[0] < 1e-9 and r.obstacle[-1] < r.obstacle[0]
     assert set(r.snapshots) == {0, 3} and r.snapshots[3].shape == (100, 3)
+    assert r.first_move > 0
 
 
-def test_main_writes_the_index(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(reproduce.Scale, "quick", classmethod(lambda cls: cls.tiny()))
-    argv = ["--experiment", "kernels", "--quick", "--out", str(tmp_path), "--seed", "4"]
-    assert reproduce.main(argv) == 0
+def test_equal_progress_matches_the_first_step_to_the_gaussians():
+    """Scaling lambda and beta by the reach ratio makes the waypoint kernel's first step
+    move the trajectory exactly as far as the Gaussian's."""
+    problem = arm_problem(1)
+    scale = Scale.tiny()
+    gaussian = measure(problem, kernel_options("gaussian", scale), record=False)
+    waypoints = measure(problem, kernel_options("waypoints", scale), record=False)
+    ratio = waypoints.first_move / gaussian.first_move
+    assert 0.05 < ratio < 0.5  # the waypoint kernel's step is the shorter
+    scaled = equal_progress(kernel_options("waypoints", scale), ratio)
+    assert scaled.beta / scaled.step == pytest.approx(0.5 / 8.0)
+    again = measure(problem, scaled, record=False)
+    assert again.first_move == pytest.approx(gaussian.first_move, rel=1e-9)
+
+
+def test_reproduce_writes_the_index_and_keeps_the_notes(tmp_path, capsys):
+    notes = f"{NOTES_BEGIN}\nWhy the numbers moved.\n{NOTES_END}"
+    (tmp_path / "README.md").write_text(f"# old\n\n{notes}\n\nold tables\n")
+    command = "python scripts/reproduce_paper.py --experiment countertop --seed 4"
+    reproduce(["countertop"], tmp_path, Scale.tiny(), 4, command)
     index = (tmp_path / "README.md").read_text()
-    assert "--experiment kernels --quick --seed 4" in index and HEADER in index
-    assert "random_scene(4)" in capsys.readouterr().err
+    assert f"`{command}`" in index and HEADER in index
+    assert notes in index and "old tables" not in index
+    assert "countertop: " in capsys.readouterr().err
