@@ -26,7 +26,8 @@ LEFT_IN_PLACE = {
     "progress": {"NOT_A_TERMINAL_INTERVAL"},
     "plots": {"SAMPLES"},
 }
-NOT_SEARCHED = ("settings", "planar", "visualize")
+# the paper's experiments and robots are protocols of their own, the playback presentation
+NOT_SEARCHED = ("settings", "planar", "experiments", "visualize")
 
 
 def _is_number(value) -> bool:

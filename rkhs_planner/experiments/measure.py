@@ -251,7 +251,7 @@ def deepest_penetration(problem: Problem, traj, n: int = 400) -> float:
 
 def scalar_kernel(options: PlannerOptions) -> Kernel:
     """The scalar kernel k of the planner's k(t, t') B for these options."""
-    return make_kernel(arm_problem(0), options).terms[0][0]
+    return make_kernel(arm_problem(0), options).scalar
 
 
 def kernel_peak(options: PlannerOptions) -> float:
