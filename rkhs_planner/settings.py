@@ -16,8 +16,8 @@ The per-call settings are the option dataclasses, which keep their own field com
 Not settings, and left where they are: definitions and facts (joint and frame names, paths,
 file formats, the Panda's datasheet limits and its 1 kHz control rate `timing.DEFAULT_DT`,
 the quintic splines and jerk order of the timing, the grasp yaws, option tuples such as
-`KERNELS`), the paper's planar test robots (`planar`) and experiment protocols (`experiments`), and presentation: colours, camera
-and trace drawing (`visualize`, `plots`), progress lines (`cli`, `progress`) and the
+`KERNELS`), the paper's planar test robots (`planar`) and experiment protocols
+(`experiments`), and presentation: colours, camera and trace drawing (`visualize`, `plots`), progress lines (`cli`, `progress`) and the
 benchmark's own classes and overrun target (`benchmark`).
 
 "The sample" is the MotionBenchMaker sample (`scenes/mbm_panda`, `scripts/bench_mbm.py`,
