@@ -13,6 +13,20 @@ from .errors import PlanningInputError
 
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "robots"
 DEFAULT_SPHERES = ROBOTS_DIR / "panda_spheres.yaml"
+# the Panda links whose meshes the body spheres cover (every link with collision geometry)
+PANDA_SPHERE_LINKS = (
+    "panda_link0",
+    "panda_link1",
+    "panda_link2",
+    "panda_link3",
+    "panda_link4",
+    "panda_link5",
+    "panda_link6",
+    "panda_link7",
+    "panda_hand",
+    "panda_leftfinger",
+    "panda_rightfinger",
+)
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,7 @@ class Progress:
         self._bar = tqdm(total=max(total, 1), **_options(label))
 
     def step(self) -> None:
+        """Count one step done; the bar closes at its total."""
         self._bar.update(1)
         if self._bar.n >= self._bar.total:
             self._bar.close()

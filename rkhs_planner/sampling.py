@@ -55,6 +55,7 @@ class SamplingResult:
 
     @property
     def trajectory(self) -> PolylineTrajectory:
+        """The path as the polyline through its waypoints."""
         return PolylineTrajectory(self.waypoints)
 
     @property

@@ -42,6 +42,7 @@ class SceneObject:
 
     @property
     def transform(self) -> coal.Transform3s:
+        """The object's pose as coal's transform."""
         return coal.Transform3s(self.rotation, self.translation)
 
 
@@ -150,6 +151,7 @@ class Scene:
         return self._added(id, "cylinder", (height, radius), pose)
 
     def add_sphere(self, id: str, radius: float, pose=None) -> Scene:
+        """This scene with a sphere of `radius` m at `pose` (as for `add_box`)."""
         return self._added(id, "sphere", (radius,), pose)
 
     def move(self, id: str, pose) -> Scene:
@@ -160,6 +162,7 @@ class Scene:
         return Scene(tuple(moved if o.name == id else o for o in self.objects), self.name)
 
     def remove(self, id: str) -> Scene:
+        """This scene without object `id` (PlanningInputError if it has none)."""
         self.object(id)
         return Scene(tuple(o for o in self.objects if o.name != id), self.name)
 

@@ -17,8 +17,9 @@ Not settings, and left where they are: definitions and facts (joint and frame na
 file formats, the Panda's datasheet limits and its 1 kHz control rate `timing.DEFAULT_DT`,
 the quintic splines and jerk order of the timing, the grasp yaws, option tuples such as
 `KERNELS`), the paper's planar test robots (`planar`) and experiment protocols
-(`experiments`), and presentation: colours, camera and trace drawing (`visualize`, `plots`), progress lines (`cli`, `progress`) and the
-benchmark's own classes and overrun target (`benchmark`).
+(`experiments`), and presentation: colours, camera and trace drawing (`visualize`,
+`plots`), progress lines (`cli`, `progress`) and the benchmark's own classes and overrun
+target (`benchmark`).
 
 "The sample" is the MotionBenchMaker sample (`scenes/mbm_panda`, `scripts/bench_mbm.py`,
 results in `docs/mbm/`); "the tuning classes" are its bookshelf_small, bookshelf_tall, box,

@@ -99,6 +99,7 @@ class SphereModel:
         return np.concatenate([q, self.fixed])
 
     def args(self) -> tuple:
+        """The compiled checks' arguments: kinematics, spheres, scene and tolerances."""
         return (
             *self.kinematics,
             self.fixed,
@@ -116,9 +117,11 @@ class SphereModel:
         )
 
     def state_free(self, q: np.ndarray) -> bool:
+        """Whether the body spheres at q are clear of the scene and of each other."""
         return bool(_state_free(np.asarray(q, dtype=float), *self.args()))
 
     def edge_free(self, qa: np.ndarray, qb: np.ndarray) -> bool:
+        """Whether the straight motion qa -> qb is clear, checked at WORKSPACE_STEP."""
         return bool(_edge_free(np.asarray(qa, float), np.asarray(qb, float), *self.args()))
 
 

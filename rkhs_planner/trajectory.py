@@ -50,18 +50,22 @@ class KernelTrajectory:
 
     @classmethod
     def straight(cls, start, goal, kernel: MatrixKernel) -> KernelTrajectory:
+        """The straight line from start to goal: the seed alone, no kernel terms yet."""
         start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
         return cls(start, goal, kernel, np.empty(0), np.empty((0, start.size)))
 
     @property
     def dim(self) -> int:
+        """Degrees of freedom of the trajectory."""
         return self.start.size
 
     @property
     def support_size(self) -> int:
+        """Number of kernel centres (times) the expansion holds."""
         return self.times.size
 
     def seed(self, t, order: int = 0) -> np.ndarray:
+        """The straight line's `order`-th time derivative at times t, (len(t), dim)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         if order == 0:
             return self.start + np.multiply.outer(t, self.goal - self.start)
@@ -89,6 +93,7 @@ class KernelTrajectory:
         return float(a @ G @ a)
 
     def scaled(self, factor: float) -> KernelTrajectory:
+        """This trajectory with its kernel expansion scaled by `factor` (the line is kept)."""
         return KernelTrajectory(
             self.start, self.goal, self.kernel, self.times, factor * self.coeffs
         )

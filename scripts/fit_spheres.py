@@ -40,6 +40,8 @@ from scipy.cluster.vq import kmeans2
 from scipy.optimize import minimize
 from scipy.spatial import ConvexHull
 
+from rkhs_planner.body_spheres import PANDA_SPHERE_LINKS
+
 SEED = 20240531
 SPACING = 0.002  # m: longest triangle edge after refinement, and random sample spacing
 PADDING = 0.0015  # m: every sample lies at least this far inside some sphere (in the radii)
@@ -48,19 +50,7 @@ RESTARTS = 2  # k-means restarts tried for each K besides splitting the worst sp
 MAX_SPHERES = 40  # per link
 DECIMALS = 4
 
-LINKS = (
-    "panda_link0",
-    "panda_link1",
-    "panda_link2",
-    "panda_link3",
-    "panda_link4",
-    "panda_link5",
-    "panda_link6",
-    "panda_link7",
-    "panda_hand",
-    "panda_leftfinger",
-    "panda_rightfinger",
-)
+LINKS = PANDA_SPHERE_LINKS
 # Largest bulge (m) accepted per link; the fewest spheres that stay within it are kept.
 # The meshes have flat joint faces with sharp 90-degree rims: one sphere covering a whole rim
 # of radius R from the axis bulges at least R (sqrt(2) - 1) (23 mm for R = 55 mm), so going

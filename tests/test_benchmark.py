@@ -1,15 +1,11 @@
 """The benchmark sweep: records, summary, plot, and the same records wherever it runs."""
 
 import csv
-import sys
 from dataclasses import asdict
-from pathlib import Path
 
 from rkhs_planner.benchmark import OVERVIEW_COLUMNS, SUMMARY_COLUMNS, find_problems, run
 from rkhs_planner.problem import SCENES_DIR
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
-import bench_mbm  # noqa: E402
+from rkhs_planner.sweep import main as sweep
 
 COUNTER = SCENES_DIR / "countertop"
 TIMING_FIELDS = {"planning_time_s", "refine_time_s"}
@@ -17,7 +13,7 @@ TIMING_FIELDS = {"planning_time_s", "refine_time_s"}
 
 def test_benchmark_command_with_all_three_planners(tmp_path, capsys):
     out = tmp_path / "bench"
-    code = bench_mbm.main(
+    code = sweep(
         [str(COUNTER), "--limit", "2", "--finger", "0.04", "--out", str(out), "--rrt-time", "1"]
     )
     assert code == 0

@@ -13,21 +13,9 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from rkhs_planner.body_spheres import DEFAULT_SPHERES
+from rkhs_planner.body_spheres import DEFAULT_SPHERES, PANDA_SPHERE_LINKS
 
-LINKS = (
-    "panda_link0",
-    "panda_link1",
-    "panda_link2",
-    "panda_link3",
-    "panda_link4",
-    "panda_link5",
-    "panda_link6",
-    "panda_link7",
-    "panda_hand",
-    "panda_leftfinger",
-    "panda_rightfinger",
-)
+LINKS = PANDA_SPHERE_LINKS
 # Box corner k: bit 2 of k gives the sign of x, bit 1 of y, bit 0 of z (0 is -, 1 is +).
 BOX_SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
 BOX_TRIANGLES = np.array(
