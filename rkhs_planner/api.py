@@ -168,6 +168,9 @@ def plan(
       after each iteration (`optimizer.plan`).
     - "chomp": the CHOMP baseline through the same optimizer (`chomp_options`).
     - "rrtconnect": OMPL's RRT-Connect with path simplification, `rrt_time` s at most.
+      The multi-start's RRT-Connect last resort is budgeted in state checks instead
+      (`settings.RRT_STATES`), so that its plans do not depend on the machine's load;
+      `rrt_time=0` turns it off.
 
     `options` are the PlannerOptions of the RKHS methods. `time_limit` (s; and the
     request's allowed_planning_time, whichever is shorter) cuts any method short.
@@ -203,7 +206,7 @@ def _dispatch(
     problem, options, method, multistart, time_limit, seed, callback, rrt_time, warm_start
 ):
     from . import optimizer
-    from .multistart import RRT_TIME, last_resort_seeds, plan_multistart
+    from .multistart import RRT_STATES, RRT_TIME, last_resort_seeds, plan_multistart
 
     budget = RRT_TIME if rrt_time is None else rrt_time
     warm = getattr(warm_start, "trajectory", warm_start)
@@ -212,7 +215,7 @@ def _dispatch(
             problem,
             options,
             multistart,
-            extra_seeds=lambda planner: last_resort_seeds(planner, budget),
+            extra_seeds=lambda planner: last_resort_seeds(planner, RRT_STATES if budget else 0),
             time_limit=time_limit,
             warm_start=warm,
         )

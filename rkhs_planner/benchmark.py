@@ -9,6 +9,7 @@ depend on where they ran.
 from __future__ import annotations
 
 import csv
+import time
 import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, fields
@@ -52,6 +53,7 @@ class Record:
     time_limit_s: float = float("inf")  # the limit the plan ran under (inf: none)
     refine_time_s: float = 0.0  # of planning_time_s, spent by `refine.shorten`
     refine_factor: float = float("nan")  # the deformation's scale it kept (1: unchanged)
+    report_time_s: float = 0.0  # after planning: measuring the clearances (`Clearances`)
 
 
 TUNING_CLASSES = ("bookshelf_small", "bookshelf_tall", "box", "table_pick", "table_under_pick")
@@ -81,7 +83,7 @@ def find_problems(folders: Iterable[str | Path]) -> list[tuple[str, Path, Path]]
 
 def _solve(name: str, problem, settings: dict):
     """Run one planner through `api.plan`; returns (result, seeds tried, kind of the seed
-    that ended it, min clearance)."""
+    that ended it, seconds spent measuring the clearances after the plan)."""
     method = {"rkhs": "multistart", "chomp": "chomp", "rrtconnect": "rrtconnect"}.get(name)
     if method is None:
         raise PlanningInputError(f"unknown planner {name!r} (choose from {', '.join(PLANNERS)})")
@@ -93,8 +95,10 @@ def _solve(name: str, problem, settings: dict):
         refine=settings.get("refine"),
     )
     seeds, kind = (result.seeds_tried, result.seed_kind) if name == "rkhs" else (1, "")
-    clearance = result.validation.min_clearance if result.validation else float("nan")
-    return result, seeds, kind, clearance
+    start = time.perf_counter()
+    if result.validation is not None:
+        result.validation.clearances  # noqa: B018  (measured on first read)
+    return result, seeds, kind, time.perf_counter() - start
 
 
 def as_pose_goal(problem, frame: str = "panda_hand", goal_set: bool = False):
@@ -144,7 +148,7 @@ def run_task(task: tuple) -> Record:
         ik_time = 0.0
         if settings.get("pose_goals"):
             problem, ik_time = as_pose_goal(problem, goal_set=bool(settings.get("goal_sets")))
-        result, seeds, kind, clearance = _solve(name, problem, settings)
+        result, seeds, kind, report_time = _solve(name, problem, settings)
         result.planning_time += ik_time
     except PlanningInputError as exc:
         return Record(klass, problem_name, name, "rejected", str(exc))
@@ -163,9 +167,10 @@ def run_task(task: tuple) -> Record:
         iterations=result.nit,
         seeds=seeds,
         seed=kind if result.success else "",
-        min_clearance_m=clearance,
+        min_clearance_m=result.min_clearance,
         certified_clearance_m=result.certified_clearance,
         time_limit_s=min(limits) if limits else float("inf"),
+        report_time_s=report_time,
     )
     record["refine_time_s"] = result.timings.get("refine", 0.0)
     if result.success:

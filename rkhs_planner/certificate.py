@@ -15,6 +15,7 @@ on pinocchio and coal.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -34,20 +35,20 @@ if TYPE_CHECKING:
 class Certificate:
     """Outcome of certifying a polyline: `ok`, or the reason and where it failed.
 
-    `clearance` and `self_clearance` are certified lower bounds on the smallest
-    robot-scene and robot-robot distances over the whole continuous motion (m)."""
+    A certified polyline's `measure()` gives certified lower bounds on the smallest
+    robot-scene and robot-robot distances over its whole continuous motion (m), made less
+    pessimistic by exact distances where they are smallest (`_tightened`), and the lower
+    bounds (S, P) at its own states with the mask of those that are exact mesh distances.
+    It is a report, not part of the verdict, so it runs only when asked."""
 
     ok: bool
     reason: str = ""
-    clearance: float = np.nan
-    self_clearance: float = np.nan
     splits: int = 0  # states added by bisection
     exact_queries: int = 0  # hull and mesh distances computed
     collision_time: float | None = None
     collision_pair: int | None = None
     timed_out: bool = False  # the deadline came first: neither certified nor refuted
-    bounds: np.ndarray | None = None  # (S, P) lower bounds at the polyline's own states...
-    exact: np.ndarray | None = None  # ...and where they are coal's exact mesh distances
+    measure: Callable[[], tuple[float, float, np.ndarray, np.ndarray]] | None = None
 
 
 def motion_radii(model: pin.Model, geometry_model: pin.GeometryModel, q: np.ndarray, dof: int):
@@ -202,7 +203,7 @@ def certify(
     known to be collision-free, given sphere lower bounds `bound` (S, P) at them, measured
     on the spheres wherever below the largest segment motion in `move` (`segment_motion`).
     A `deadline` (time.perf_counter() value) passed during the bisection ends it
-    undecided; past it the certified clearance is not tightened. More than `max_splits`
+    undecided. More than `max_splits`
     bisections fail it (a work bound, deterministic unlike the deadline)."""
     W = checker.motion_weights
     store = _Bounds(checker, Q, bound)
@@ -265,25 +266,17 @@ def certify(
                 )
         stack.append((mid, b, tm, tb, pairs, depth + 1))
         stack.append((a, mid, ta, tm, pairs, depth + 1))
-    if deadline is not None and time.perf_counter() > deadline:
-        c = 0.5 * (store.grid_value[:-1] + store.grid_value[1:] - move)
-    else:
+
+    def measure() -> tuple[float, float, np.ndarray, np.ndarray]:
         c = _tightened(store, move)
-    out = []
-    for kind in (True, False):
-        cols = scene if kind else ~scene
-        direct = c[:, cols][c[:, cols] > TOLERANCE]  # the others were bisected
-        out.append(min(float(direct.min(initial=np.inf)), leaves[kind]))
-    return Certificate(
-        True,
-        "",
-        out[0],
-        out[1],
-        splits,
-        store.queries,
-        bounds=store.grid_value,
-        exact=store.grid_level == 2,
-    )
+        out = []
+        for kind in (True, False):
+            cols = scene if kind else ~scene
+            direct = c[:, cols][c[:, cols] > TOLERANCE]  # the others were bisected
+            out.append(min(float(direct.min(initial=np.inf)), leaves[kind]))
+        return out[0], out[1], store.grid_value, store.grid_level == 2
+
+    return Certificate(True, "", splits=splits, exact_queries=store.queries, measure=measure)
 
 
 def _tightened(store: _Bounds, move: np.ndarray) -> np.ndarray:

@@ -197,18 +197,26 @@ def rrt_connect(
     resolution: float = RESOLUTION,
     simplify_time: float = 0.0,
     checker: CollisionChecker | None = None,
+    max_states: int | None = None,
 ) -> SamplingResult:
     """Plan with OMPL's RRT-Connect in joint space, then simplify and run the dense check.
 
-    Deterministic for a given `seed` (> 0) when the search ends before `time_limit` and
-    `simplify_time` is 0 (simplify until OMPL's simplifier stops improving).
+    The search ends at `time_limit` s or, if given, after `max_states` state checks,
+    whichever comes first. Deterministic for a given `seed` (> 0) when it ends before
+    `time_limit` and `simplify_time` is 0 (simplify until OMPL's simplifier stops
+    improving): a budget of states, unlike one of time, holds whatever the machine's load.
     """
     if seed <= 0:
         raise PlanningInputError(f"OMPL seeds must be positive, got {seed}")
-    if not (time_limit > 0 and resolution > 0 and simplify_time >= 0):
+    if not (
+        time_limit > 0
+        and resolution > 0
+        and simplify_time >= 0
+        and (max_states is None or max_states > 0)
+    ):
         raise PlanningInputError(
             f"impossible settings: time_limit={time_limit}, resolution={resolution}, "
-            f"simplify_time={simplify_time}"
+            f"simplify_time={simplify_time}, max_states={max_states}"
         )
     t0 = time.perf_counter()
     robot = problem.robot
@@ -231,7 +239,11 @@ def rrt_connect(
     timings = {"setup": time.perf_counter() - t0}
 
     t1 = time.perf_counter()
-    status = setup.solve(float(time_limit))
+    stop = ob.timedPlannerTerminationCondition(float(time_limit))
+    if max_states is not None:
+        spent = ob.PlannerTerminationCondition(lambda: states.states >= max_states)
+        stop = ob.plannerOrTerminationCondition(stop, spent)
+    status = setup.solve(stop)
     timings["search"] = time.perf_counter() - t1
     solved = setup.haveExactSolutionPath()
     raw = waypoints = np.vstack([problem.start, problem.goal])
@@ -243,7 +255,7 @@ def rrt_connect(
             timings["simplify"] = time.perf_counter() - t2
             waypoints = _path_waypoints(setup.getSolutionPath(), dim)
     planning_time = time.perf_counter() - t0
-    del setup, validator, si, space  # OMPL objects before the Python state they call into
+    del setup, validator, si, space, stop  # OMPL objects before the Python state they call into
 
     report = None
     if solved:
@@ -258,7 +270,8 @@ def rrt_connect(
             result_status, message = "invalid_trajectory", report.reason
     else:
         result_status = "no_path"
-        message = f"RRT-Connect found no path in {time_limit:g} s ({status})"
+        budget = "" if max_states is None else f" or {max_states} state checks"
+        message = f"RRT-Connect found no path in {time_limit:g} s{budget} ({status})"
     return SamplingResult(
         success=bool(report is not None and report.ok),
         solved=bool(solved),

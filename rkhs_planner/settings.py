@@ -88,9 +88,13 @@ GOAL_STEP = 0.05
 # a limit `constrain` must first push it off. Larger narrows the seeds' range. Not swept
 # (the multi-start's first value).
 VIA_INSIDE = 0.02
-# s: RRT-Connect's time limit as the last resort, the one it gets when it plans alone (the
-# benchmark's rrtconnect planner). Less gives up sooner on the problems only it solves.
+# s: RRT-Connect's time limit when it plans alone (the benchmark's rrtconnect planner).
 RRT_TIME = 10.0
+# state checks: OMPL's RRT-Connect's budget as the last resort, counted, not timed, so a
+# seeded plan is the same under any load. About RRT_TIME on this machine (29-43 thousand
+# exact mesh state checks per second, four hard sample problems, a quiet machine). Less
+# gives up sooner on the problems only it solves.
+RRT_STATES = 300_000
 # iterations of the CHOMP run whose path seeds, about 2 ms each. More delays the later last
 # resorts: on the sample a longer CHOMP run cost more than RRT-Connect's path after it.
 CHOMP_ITERATIONS = 100

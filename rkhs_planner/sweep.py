@@ -51,7 +51,8 @@ def main(argv: list[str] | None = None) -> int:
         "--rrt-time",
         type=float,
         default=RRT_TIME,
-        help="RRT-Connect's time limit, as a planner and as rkhs's last-resort seed (s)",
+        help="RRT-Connect's time limit as a planner (s); 0 also turns off rkhs's RRT-Connect "
+        "last resort, which is budgeted in state checks (settings.RRT_STATES)",
     )
     p.add_argument(
         "--goal-sets",

@@ -10,8 +10,8 @@ meshes. The smallest clearance is exact when below `exact_below`.
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -28,28 +28,79 @@ from .trajectory import Trajectory
 
 
 @dataclass(frozen=True)
+class Clearances:
+    """How far the robot stays from the scene and from itself (m), on a checked path."""
+
+    min_clearance: float  # smallest robot-scene distance at the vertices: exact below
+    min_self_clearance: float  # EXACT_BELOW (else the smallest lower bound)
+    certified_clearance: float = np.nan  # lower bound over the continuous motion
+    certified_self_clearance: float = np.nan
+    exact_queries: int = 0  # mesh distances the measurement computed
+
+    @classmethod
+    def unknown(cls) -> Clearances:
+        return cls(np.nan, np.nan)
+
+
+@dataclass(frozen=True)
 class ValidationReport:
-    """Outcome of the dense check; `reason` says why when `ok` is false."""
+    """Outcome of the dense check; `reason` says why when `ok` is false.
+
+    The clearances of a certified path are a report, not part of the verdict: they are
+    measured (branch and bound on exact mesh distances, a few to a few tens of ms) on the
+    first read of `clearances` or of one of its fields, not while planning. A report
+    pickled or copied is measured first."""
 
     ok: bool
     reason: str
-    min_clearance: float  # smallest robot-scene distance (m): exact below EXACT_BELOW
-    min_self_clearance: float
     states: int  # grid states checked
-    exact_queries: int  # pair distances computed by coal on the meshes
+    exact_queries: int  # pair distances the verdict computed with coal on the meshes
     collision_time: float | None = None
     collision_pair: int | None = None  # index into CollisionChecker's pairs
     collisions: tuple[tuple[float, int], ...] = ()  # (time, pair) opening each colliding run
-    certified_clearance: float = np.nan  # lower bound over the continuous motion (m)
-    certified_self_clearance: float = np.nan
     splits: int = 0  # states the certificate added between grid states
     timed_out: bool = False  # the deadline ended the check undecided
     path_times: np.ndarray | None = None  # the certified polyline: its vertices' times...
     path_states: np.ndarray | None = None  # ...and configurations (linear in between)
+    measured: Clearances | Callable[[], Clearances] = field(
+        default_factory=Clearances.unknown, repr=False, compare=False
+    )
+
+    @property
+    def clearances(self) -> Clearances:
+        """The path's clearances, measured now if not yet."""
+        if callable(self.measured):
+            object.__setattr__(self, "measured", self.measured())
+        return self.measured
+
+    @property
+    def min_clearance(self) -> float:
+        """Smallest robot-scene distance at the checked states (m): exact below
+        EXACT_BELOW on a passing path (`Clearances`)."""
+        return self.clearances.min_clearance
+
+    @property
+    def min_self_clearance(self) -> float:
+        """Smallest robot-robot distance at the checked states (m)."""
+        return self.clearances.min_self_clearance
+
+    @property
+    def certified_clearance(self) -> float:
+        """Certified lower bound on the robot-scene distance over the motion (m)."""
+        return self.clearances.certified_clearance
+
+    @property
+    def certified_self_clearance(self) -> float:
+        """Certified lower bound on the robot-robot distance over the motion (m)."""
+        return self.clearances.certified_self_clearance
+
+    def __getstate__(self) -> dict:
+        self.clearances  # noqa: B018  (measured before it leaves this process)
+        return dict(self.__dict__)
 
 
 def _failure(reason: str, states: int = 0, at: float | None = None) -> ValidationReport:
-    return ValidationReport(False, reason, np.nan, np.nan, states, 0, at)
+    return ValidationReport(False, reason, states, 0, at)
 
 
 def _from_model(name: str, doc: str) -> property:
@@ -185,12 +236,12 @@ class CollisionChecker:
         measured on the meshes. On collision, the first state and pair of up to `collect`
         separate colliding runs of vertices are reported (the optimizer turns each into a
         correction term); a collision between vertices is found by the certificate's
-        bisection. On success the smallest clearances at the vertices are made exact where
-        below the checker's `exact_below`: pairs are measured from the lowest bound up until
-        the bound passes the smallest distance found (branch and bound; the bounds are
-        lower bounds), and the report holds the certified lower bound over the motion.
-        Past `deadline` (a time.perf_counter() value) the certificate stops undecided
-        (`timed_out`) and the vertex clearances are not made exact; `max_splits` bounds its
+        bisection. On success the report measures its clearances when first read: the
+        smallest at the vertices are made exact where below the checker's `exact_below`
+        (pairs measured from the lowest bound up until the bound passes the smallest
+        distance found: branch and bound, the bounds being lower bounds), beside the
+        certified lower bound over the motion. Past `deadline` (a time.perf_counter()
+        value) the certificate stops undecided (`timed_out`); `max_splits` bounds its
         bisections (`certificate.certify`)."""
         t, Q = np.asarray(t, dtype=float), np.asarray(Q, dtype=float)
         robot = self.robot
@@ -224,61 +275,62 @@ class CollisionChecker:
                 last_hit = k
                 if len(hits) >= collect:
                     break
-        scene, own = self.scene_pairs, self.own_pairs
         if hits:
             k, p = hits[0]
             what = "self-collision" if self.is_self[p] else "collision"
             return ValidationReport(
                 False,
                 f"{what} at t={t[k]:.3f} ({self.pair_name(p)}) under the dense mesh check",
-                float(bound[:k, scene].min(initial=np.inf)),
-                float(bound[:k, own].min(initial=np.inf)),
                 k,
                 queries,
                 float(t[k]),
                 p,
                 tuple((float(t[i]), j) for i, j in hits),
+                measured=self._bounded(bound[:k]),
             )
         cert = certify(self, t, Q, bound, move, deadline, max_splits)
         queries += cert.exact_queries
         if cert.timed_out:
-            return ValidationReport(
-                False, cert.reason, np.nan, np.nan, len(Q), queries, timed_out=True
-            )
+            return ValidationReport(False, cert.reason, len(Q), queries, timed_out=True)
         if not cert.ok:
             p = cert.collision_pair
             return ValidationReport(
                 False,
                 f"{cert.reason} under the continuous certificate",
-                float(bound[:, scene].min(initial=np.inf)),
-                float(bound[:, own].min(initial=np.inf)),
                 len(Q),
                 queries,
                 cert.collision_time,
                 p,
                 ((cert.collision_time, p),),
                 splits=cert.splits,
+                measured=self._bounded(bound),
             )
-        late = deadline is not None and time.perf_counter() > deadline
-        clear, n1 = self._smallest(Q, cert.bounds, scene, late, cert.exact)
-        clear_self, n2 = self._smallest(Q, cert.bounds, own, late, cert.exact)
+
+        def measure() -> Clearances:
+            certified, certified_self, bounds, exact = cert.measure()
+            clear, n1 = self._smallest(Q, bounds, self.scene_pairs, exact)
+            clear_self, n2 = self._smallest(Q, bounds, self.own_pairs, exact)
+            return Clearances(clear, clear_self, certified, certified_self, n1 + n2)
+
         return ValidationReport(
             True,
             "",
-            clear,
-            clear_self,
             len(Q),
-            queries + n1 + n2,
-            certified_clearance=cert.clearance,
-            certified_self_clearance=cert.self_clearance,
+            queries,
             splits=cert.splits,
             path_times=t,
             path_states=Q,
+            measured=measure,
         )
 
-    def _smallest(
-        self, Q, bound, columns: slice, bounds_only: bool = False, exact=None
-    ) -> tuple[float, int]:
+    def _bounded(self, bound: np.ndarray) -> Clearances:
+        """The smallest sphere lower bounds (S, P) of the scene and own pairs."""
+        return Clearances(
+            float(bound[:, self.scene_pairs].min(initial=np.inf)),
+            float(bound[:, self.own_pairs].min(initial=np.inf)),
+        )
+
+    def _smallest(self, Q, bound, columns: slice, exact=None) -> tuple[float, int]:
         """Smallest distance over the pairs `columns` on a collision-free grid: exact if
         below exact_below, else the smallest lower bound; and the number of mesh queries
         made. Branch and bound: pairs are taken from the lowest bound up until it passes
@@ -286,11 +338,11 @@ class CollisionChecker:
         microseconds; hulls hold the meshes, so their distance is a lower bound) and
         measured on the meshes (a hundred) only if that is below the smallest yet; where
         `exact` marks a bound as the mesh distance already (the certificate measured it),
-        it is taken as it is. A checker with exact_below 0 only decides, as does
-        `bounds_only`: the clearance is then the smallest bound."""
+        it is taken as it is. A checker with exact_below 0 only decides: the clearance is
+        then the smallest bound."""
         bound = bound[:, columns]
         exact = np.zeros(bound.shape, bool) if exact is None else exact[:, columns]
-        if self.exact_below <= 0.0 or bounds_only:
+        if self.exact_below <= 0.0:
             return float(bound.min(initial=np.inf)), 0
         pair_index = np.arange(len(self.pair_a))[columns]
         k, p = np.nonzero(bound < self.exact_below)

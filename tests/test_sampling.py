@@ -65,6 +65,20 @@ def test_rrt_connect_solves_mbm_samples(mbm_dir, cls, i):
     assert np.array_equal(a.waypoints, b.waypoints)
 
 
+def test_a_state_budget_ends_the_search_the_same_way_under_any_load(mbm_dir):
+    """The last resort's budget is counted in state checks: the search stops within one
+    motion past it, and a seeded search that runs out gives the same tree twice."""
+    problem = mbm_problem(mbm_dir, "bookshelf_tall", 2)  # RRT-Connect finds no path in 10 s
+    runs = [rrt_connect(problem, seed=3, max_states=20_000) for _ in range(2)]
+    for r in runs:
+        assert not r.solved and "20000 state checks" in r.message
+        assert 20_000 <= r.state_checks < 21_000
+    assert runs[0].state_checks == runs[1].state_checks
+    assert runs[0].motion_checks == runs[1].motion_checks
+    with pytest.raises(PlanningInputError):
+        rrt_connect(problem, max_states=0)
+
+
 def test_motion_check_resolution_finds_a_thin_collision():
     """A motion whose ends are free but whose middle collides is rejected."""
     problem = load_problem()

@@ -6,8 +6,8 @@ starts), `last_resorts` (seeds found otherwise: approach paths, sphere sampler, 
 RRT-Connect).
 """
 
+from ..settings import RRT_STATES, RRT_TIME
 from .last_resorts import (
-    RRT_TIME,
     approach_path_seeds,
     last_resort_seeds,
     sphere_path_seeds,
@@ -18,6 +18,7 @@ from .schedule import WARM_START, Schedule, is_previous_plan, plan_multistart
 from .seeds import random_seeds, seed_order, seed_scores, via_point_seeds
 
 __all__ = [
+    "RRT_STATES",
     "RRT_TIME",
     "WARM_START",
     "MultiStartOptions",

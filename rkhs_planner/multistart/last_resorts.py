@@ -22,13 +22,15 @@ from ..settings import (
     PATH_SAMPLES,
     RELAXED_SHRINK,
     ROOMIER_START,
-    RRT_TIME,
+    RRT_STATES,
     SPHERE_SAMPLES,
 )
 from ..trajectory import KernelTrajectory
 from ..validation import CollisionChecker
 from .options import MultiStartOptions
 from .schedule import plan_multistart
+
+NO_LIMIT = 1e9  # s: OMPL's time limit where only the state budget ends the search
 
 
 def waypoint_seeds(
@@ -132,14 +134,14 @@ def sphere_path_seeds(
 
 
 def last_resort_seeds(
-    planner: Planner, rrt_time: float = RRT_TIME, roomier: float = ROOMIER_START
+    planner: Planner, rrt_states: int = RRT_STATES, roomier: float = ROOMIER_START
 ) -> Iterator[tuple[str, KernelTrajectory]]:
     """(kind, trajectory) seeds for when the planner's own have failed: a path through a
     backed-off goal (`approach_path_seeds`) if the goal is the tight end (the start's body
     spheres are at least `roomier` m farther from the scene), the sphere sampler's paths
     (`sphere_path_seeds`), CHOMP's path, then RRT-Connect's (searched for up to
-    `rrt_time` s, none if 0; both stop at the planner's deadline). A generator, so each is
-    only computed if the one before did not solve. Pass as
+    `rrt_states` state checks, none if 0; both stop at the planner's deadline). A
+    generator, so each is only computed if the one before did not solve. Pass as
     `plan_multistart(..., extra_seeds=last_resort_seeds)`."""
     from ..sampling import kernel_seed, rrt_connect
 
@@ -150,8 +152,10 @@ def last_resort_seeds(
     yield from sphere_path_seeds(planner)
     yield from waypoint_seeds(planner)
     goal_free = not planner.problem.goal_set or planner.checker.state_is_free(goal_q)[0]
-    if rrt_time > 0 and not planner.late() and goal_free:  # (a goal set's may collide)
-        limit = min(rrt_time, planner.remaining() or rrt_time)
-        found = rrt_connect(planner.problem, time_limit=limit, checker=planner.checker)
+    if rrt_states > 0 and not planner.late() and goal_free:  # (a goal set's may collide)
+        limit = planner.remaining() or NO_LIMIT
+        found = rrt_connect(
+            planner.problem, time_limit=limit, checker=planner.checker, max_states=rrt_states
+        )
         if found.solved:
             yield "RRT-Connect path", kernel_seed(planner.problem, found.waypoints, planner.kernel)
