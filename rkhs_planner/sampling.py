@@ -191,7 +191,7 @@ def _path_waypoints(path, dim: int) -> np.ndarray:
 
 def rrt_connect(
     problem: Problem,
-    time_limit: float = 10.0,
+    time_limit: float | None = 10.0,
     seed: int = 1,
     simplify: bool = True,
     resolution: float = RESOLUTION,
@@ -201,15 +201,17 @@ def rrt_connect(
 ) -> SamplingResult:
     """Plan with OMPL's RRT-Connect in joint space, then simplify and run the dense check.
 
-    The search ends at `time_limit` s or, if given, after `max_states` state checks,
-    whichever comes first. Deterministic for a given `seed` (> 0) when it ends before
-    `time_limit` and `simplify_time` is 0 (simplify until OMPL's simplifier stops
-    improving): a budget of states, unlike one of time, holds whatever the machine's load.
+    The search ends at `time_limit` s (None: no limit) or, if given, after `max_states`
+    state checks, whichever comes first; at least one of them must be given.
+    Deterministic for a given `seed` (> 0) when it ends before `time_limit` and
+    `simplify_time` is 0 (simplify until OMPL's simplifier stops improving): a budget of
+    states, unlike one of time, holds whatever the machine's load.
     """
     if seed <= 0:
         raise PlanningInputError(f"OMPL seeds must be positive, got {seed}")
     if not (
-        time_limit > 0
+        (time_limit is None or time_limit > 0)
+        and (time_limit, max_states) != (None, None)
         and resolution > 0
         and simplify_time >= 0
         and (max_states is None or max_states > 0)
@@ -239,10 +241,13 @@ def rrt_connect(
     timings = {"setup": time.perf_counter() - t0}
 
     t1 = time.perf_counter()
-    stop = ob.timedPlannerTerminationCondition(float(time_limit))
-    if max_states is not None:
-        spent = ob.PlannerTerminationCondition(lambda: states.states >= max_states)
-        stop = ob.plannerOrTerminationCondition(stop, spent)
+    if max_states is None:
+        stop = ob.timedPlannerTerminationCondition(float(time_limit))
+    else:
+        stop = ob.PlannerTerminationCondition(lambda: states.states >= max_states)
+        if time_limit is not None:
+            timed = ob.timedPlannerTerminationCondition(float(time_limit))
+            stop = ob.plannerOrTerminationCondition(stop, timed)
     status = setup.solve(stop)
     timings["search"] = time.perf_counter() - t1
     solved = setup.haveExactSolutionPath()
@@ -270,8 +275,9 @@ def rrt_connect(
             result_status, message = "invalid_trajectory", report.reason
     else:
         result_status = "no_path"
-        budget = "" if max_states is None else f" or {max_states} state checks"
-        message = f"RRT-Connect found no path in {time_limit:g} s{budget} ({status})"
+        budget = [f"{time_limit:g} s"] if time_limit is not None else []
+        budget += [f"{max_states} state checks"] if max_states is not None else []
+        message = f"RRT-Connect found no path in {' or '.join(budget)} ({status})"
     return SamplingResult(
         success=bool(report is not None and report.ok),
         solved=bool(solved),

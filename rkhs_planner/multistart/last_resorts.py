@@ -30,8 +30,6 @@ from ..validation import CollisionChecker
 from .options import MultiStartOptions
 from .schedule import plan_multistart
 
-NO_LIMIT = 1e9  # s: OMPL's time limit where only the state budget ends the search
-
 
 def waypoint_seeds(
     planner: Planner, iterations: int = CHOMP_ITERATIONS
@@ -153,9 +151,11 @@ def last_resort_seeds(
     yield from waypoint_seeds(planner)
     goal_free = not planner.problem.goal_set or planner.checker.state_is_free(goal_q)[0]
     if rrt_states > 0 and not planner.late() and goal_free:  # (a goal set's may collide)
-        limit = planner.remaining() or NO_LIMIT
         found = rrt_connect(
-            planner.problem, time_limit=limit, checker=planner.checker, max_states=rrt_states
+            planner.problem,
+            time_limit=planner.remaining(),
+            checker=planner.checker,
+            max_states=rrt_states,
         )
         if found.solved:
             yield "RRT-Connect path", kernel_seed(planner.problem, found.waypoints, planner.kernel)
