@@ -9,12 +9,15 @@ result.success, result.planning_time, result.save_json("trajectory.json")
 from .api import METHODS, load_problem, plan, plan_to_pose
 from .errors import PlanningInputError
 from .kernels import GaussianRBF, MatrixKernel
+from .memory import keep_freed_memory
 from .optimizer import PlannerOptions
 from .problem import Problem
 from .result import PlanResult
 from .robot import Robot, load_panda
 from .scene import Scene, load_scene
 from .trajectory import KernelTrajectory, Trajectory
+
+keep_freed_memory()  # see `memory`: fewer page faults for the checks' arrays
 
 __all__ = [
     "METHODS",

@@ -26,6 +26,7 @@ from .settings import CERTIFICATE_MAX_DEPTH as MAX_DEPTH
 from .settings import CERTIFICATE_MAX_SPLITS as MAX_SPLITS
 from .settings import CERTIFICATE_TIGHTEN as TIGHTEN
 from .settings import CERTIFICATE_TOLERANCE as TOLERANCE
+from .trajectory import arc_times
 
 if TYPE_CHECKING:
     from .validation import CollisionChecker
@@ -49,6 +50,7 @@ class Certificate:
     collision_pair: int | None = None
     timed_out: bool = False  # the deadline came first: neither certified nor refuted
     measure: Callable[[], tuple[float, float, np.ndarray, np.ndarray]] | None = None
+    vertex_bounds: np.ndarray | None = None  # (S, P) lower bounds at the polyline's states
 
 
 def motion_radii(model: pin.Model, geometry_model: pin.GeometryModel, q: np.ndarray, dof: int):
@@ -88,6 +90,41 @@ def segment_motion(Q: np.ndarray, W: np.ndarray) -> np.ndarray:
     """(S-1, P) bounds on each pair's relative motion over each segment of the polyline Q
     (m), from the pair weights W (`pair_weights`)."""
     return np.abs(np.diff(Q, axis=0)) @ W.T
+
+
+def inherited_bounds(
+    reference: np.ndarray,
+    reference_bounds: np.ndarray,
+    Q: np.ndarray,
+    W: np.ndarray,
+    move: np.ndarray,
+) -> np.ndarray:
+    """Lower bounds (S, P) on pair distances at states Q (S, D), from a polyline `reference`
+    (R, D) with lower bounds (R, P) at its vertices: a distance falls at most by the pair's
+    motion bound (`pair_weights` W), so each state q, matched to the point x of the
+    reference at the same share of arc length, has B(q) >= B(x) - |q - x| @ W, and B(x) is
+    the better of x's segment ends less their motion to x. A path that stays near the
+    reference (a refined or timed one) inherits its exact distances instead of spheres'.
+
+    A pair whose smallest bound on the reference, less the largest such motions, still
+    certifies every segment of Q (motions `move`, `segment_motion`) gets that one number at
+    every state: most pairs are far, and only the near ones are bounded state by state."""
+    share, mine = arc_times(reference), arc_times(Q)
+    k = np.clip(np.searchsorted(share, mine, side="right") - 1, 0, len(reference) - 2)
+    span = np.maximum(share[k + 1] - share[k], 1e-300)
+    u = np.clip((mine - share[k]) / span, 0.0, 1.0)[:, None]
+    a, b = reference[k], reference[k + 1]
+    x = a + u * (b - a)
+    away = np.abs(Q - x).max(axis=0) + np.abs(np.diff(reference, axis=0)).max(axis=0)
+    floor = reference_bounds.min(axis=0) - away @ W.T
+    near = np.flatnonzero((floor <= 0.0) | (2.0 * floor - move.max(axis=0) <= 2.0 * TOLERANCE))
+    out = np.empty((len(Q), len(floor)))
+    out[:] = floor
+    if near.size:
+        Wn, Bn = W[near].T, reference_bounds[:, near]
+        at_x = np.maximum(Bn[k] - np.abs(x - a) @ Wn, Bn[k + 1] - np.abs(x - b) @ Wn)
+        out[:, near] = at_x - np.abs(Q - x) @ Wn
+    return out
 
 
 def pair_weights(radii: np.ndarray, pair_a: np.ndarray, pair_b: np.ndarray, n_robot: int):
@@ -149,11 +186,48 @@ class _Bounds:
         self.value, self.level = list(self.grid_value), list(self.grid_level)
         self.queries = 0
 
-    def add(self, q: np.ndarray, near: float) -> int:
-        self.Q.append(q)
-        self.value.append(self.checker.lower_bounds(q[None], near=near)[0])
-        self.level.append(np.zeros(self.value[-1].size, np.int8))
-        return len(self.Q) - 1
+    def tighten_grid(self, move: np.ndarray) -> np.ndarray:
+        """Tighten, a level at a time, both ends of every pair on a polyline segment that
+        its bounds do not certify (hulls, then meshes where still short); returns the
+        (S-1, P) mask of those still short, which need bisection. The same tightening
+        as `certify`'s loop does per segment, batched over the whole grid: each state is
+        placed once per level."""
+        value, level = self.grid_value, self.grid_level
+        short = value[:-1] + value[1:] - move <= 2.0 * TOLERANCE
+        for _ in range(2):
+            need = np.zeros(value.shape, bool)
+            need[:-1] |= short
+            need[1:] |= short
+            need &= level < 2
+            for state in np.flatnonzero(need.any(axis=1)).tolist():
+                self.tighten(state, np.flatnonzero(need[state]))
+            short = value[:-1] + value[1:] - move <= 2.0 * TOLERANCE
+        return short
+
+    def add(self, states: list[np.ndarray], near: float) -> list[int]:
+        """Append states (their sphere bounds measured in one call); their indices."""
+        bounds = self.checker.lower_bounds(np.array(states), near=near)
+        first = len(self.Q)
+        self.Q += states
+        self.value += list(bounds)
+        self.level += list(np.zeros(bounds.shape, np.int8))
+        return list(range(first, len(self.Q)))
+
+    def tighten_segments(self, segments: list, W: np.ndarray, rounds: int) -> list[np.ndarray]:
+        """For segments (a, b, ta, tb, pairs): `rounds` times (hulls, then meshes), both
+        ends of each pair the segment's bounds do not certify are tightened a level, each
+        state placed once per round; returns each segment's pair motions."""
+        motions = [np.abs(self.Q[b] - self.Q[a]) @ W[pairs].T for a, b, _, _, pairs in segments]
+        for _ in range(rounds):
+            need: dict[int, list[np.ndarray]] = {}
+            for (a, b, _, _, pairs), m in zip(segments, motions, strict=True):
+                short = pairs[self.value[a][pairs] + self.value[b][pairs] - m <= 2.0 * TOLERANCE]
+                if short.size:
+                    need.setdefault(a, []).append(short)
+                    need.setdefault(b, []).append(short)
+            for state in sorted(need):
+                self.tighten(state, np.unique(np.concatenate(need[state])))
+        return motions
 
     def tighten(self, state: int, pairs: np.ndarray) -> None:
         """One level tighter for each of `pairs` at `state` (hull, then mesh)."""
@@ -186,6 +260,11 @@ class _Bounds:
         self.queries += 1
 
     def collides(self, state: int, pair: int) -> bool:
+        """Whether a pair collides at a state: not if the convex hulls' distance (a bound
+        it keeps) is positive, else as the dense check decides it."""
+        self.tighten(state, np.array([pair]))
+        if self.value[state][pair] > 0.0:
+            return False
         self.checker.place(self.Q[state])
         return self.checker.pair_hits(pair)
 
@@ -220,52 +299,55 @@ def certify(
             collision_pair=pair,
         )
 
-    free = bound[:-1] + bound[1:] - move > 2.0 * TOLERANCE
-    stack = [
-        (i, i + 1, float(t[i]), float(t[i + 1]), np.flatnonzero(~free[i]), 0)
-        for i in np.flatnonzero(~free.all(axis=1))[::-1].tolist()
+    short = store.tighten_grid(move)
+    level = [
+        (i, i + 1, float(t[i]), float(t[i + 1]), np.flatnonzero(short[i]))
+        for i in np.flatnonzero(short.any(axis=1)).tolist()
     ]
-    splits = 0
-    while stack:
-        if deadline is not None and splits % 16 == 0 and time.perf_counter() > deadline:
+    splits, depth = 0, 0
+    while level:  # breadth first: one level of bisection at a time, in time order
+        if deadline is not None and time.perf_counter() > deadline:
             return Certificate(
                 False, "time limit reached during the certificate", splits=splits,
                 exact_queries=store.queries, timed_out=True,
             )  # fmt: skip
-        a, b, ta, tb, pairs, depth = stack.pop()
-        m = np.abs(store.Q[b] - store.Q[a]) @ W[pairs].T
-        for _ in range(2):  # hull, then mesh distances where still short
-            short = store.value[a][pairs] + store.value[b][pairs] - m <= 2.0 * TOLERANCE
-            for s in (a, b):
-                store.tighten(s, pairs[short])
-        c = 0.5 * (store.value[a][pairs] + store.value[b][pairs] - m)
-        if depth:
-            for kind in (True, False):
-                mine = (scene[pairs] == kind) & (c > TOLERANCE)
-                if mine.any():
-                    leaves[kind] = min(leaves[kind], float(c[mine].min()))
-        pairs, m = pairs[c <= TOLERANCE], m[c <= TOLERANCE]
-        if not pairs.size:
-            continue
-        if depth >= MAX_DEPTH or splits >= max_splits:
+        motions = store.tighten_segments(level, W, 0 if depth == 0 else 2)
+        split = []
+        for (a, b, ta, tb, pairs), m in zip(level, motions, strict=True):
+            c = 0.5 * (store.value[a][pairs] + store.value[b][pairs] - m)
+            if depth:
+                for kind in (True, False):
+                    mine = (scene[pairs] == kind) & (c > TOLERANCE)
+                    if mine.any():
+                        leaves[kind] = min(leaves[kind], float(c[mine].min()))
+            if (c <= TOLERANCE).any():
+                split.append((a, b, ta, tb, pairs[c <= TOLERANCE], m[c <= TOLERANCE]))
+        if not split:
+            break
+        if depth >= MAX_DEPTH or splits + len(split) > max_splits:
+            a, b, ta, tb, pairs, _ = split[0]
             return failure(
                 f"motion between t={ta:.4f} and t={tb:.4f} could not be certified "
                 f"({checker.pair_name(int(pairs[0]))}, {depth} bisections)",
                 ta,
                 int(pairs[0]),
             )
-        mid = store.add(0.5 * (store.Q[a] + store.Q[b]), near=float(m.max()))
-        tm = 0.5 * (ta + tb)
-        splits += 1
-        for p in pairs[store.value[mid][pairs] <= 0.0].tolist():
-            if store.collides(mid, p):
-                return failure(
-                    f"collision at t={tm:.4f} ({checker.pair_name(p)}) between two checked states",
-                    tm,
-                    p,
-                )
-        stack.append((mid, b, tm, tb, pairs, depth + 1))
-        stack.append((a, mid, ta, tm, pairs, depth + 1))
+        middles = store.add([0.5 * (store.Q[a] + store.Q[b]) for a, b, *_ in split],
+                            near=max(float(m.max()) for *_, m in split))  # fmt: skip
+        splits += len(split)
+        level = []
+        for (a, b, ta, tb, pairs, _), mid in zip(split, middles, strict=True):
+            tm = 0.5 * (ta + tb)
+            for p in pairs[store.value[mid][pairs] <= 0.0].tolist():
+                if store.collides(mid, p):
+                    return failure(
+                        f"collision at t={tm:.4f} ({checker.pair_name(p)}) between two "
+                        "checked states",
+                        tm,
+                        p,
+                    )
+            level += [(a, mid, ta, tm, pairs), (mid, b, tm, tb, pairs)]
+        depth += 1
 
     def measure() -> tuple[float, float, np.ndarray, np.ndarray]:
         c = _tightened(store, move)
@@ -276,7 +358,14 @@ def certify(
             out.append(min(float(direct.min(initial=np.inf)), leaves[kind]))
         return out[0], out[1], store.grid_value, store.grid_level == 2
 
-    return Certificate(True, "", splits=splits, exact_queries=store.queries, measure=measure)
+    return Certificate(
+        True,
+        "",
+        splits=splits,
+        exact_queries=store.queries,
+        measure=measure,
+        vertex_bounds=store.grid_value,
+    )
 
 
 def _tightened(store: _Bounds, move: np.ndarray) -> np.ndarray:

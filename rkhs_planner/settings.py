@@ -26,6 +26,17 @@ results in `docs/mbm/`); "the tuning classes" are its bookshelf_small, bookshelf
 table_pick and table_under_pick.
 """
 
+# --- the process --------------------------------------------------------------------------
+
+# bytes: blocks below this come from glibc's heap, not fresh pages (`memory`); glibc's own
+# ceiling for its sliding threshold on 64-bit systems. Plans measured 14% faster at the
+# median with this and MALLOC_TRIM_THRESHOLD (12 sample problems, both settings alternated
+# in one process).
+MALLOC_MMAP_THRESHOLD = 32 * 1024 * 1024
+# bytes: freed heap memory the process keeps before giving it back. More keeps more memory
+# for reuse; a plan's arrays peak at a few tens of megabytes.
+MALLOC_TRIM_THRESHOLD = 256 * 1024 * 1024
+
 # --- problem: reading the inputs ----------------------------------------------------------
 
 # bytes: larger YAML input files are refused. Larger admits bigger files at the memory of

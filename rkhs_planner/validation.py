@@ -16,14 +16,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import collision
-from .certificate import MAX_SPLITS, certify, segment_motion
+from .certificate import MAX_SPLITS, certify, inherited_bounds, segment_motion
 from .collision import EXACT_BELOW
 from .robot import Robot
 from .scene import Scene
+from .settings import CERTIFICATE_TOLERANCE, ENDPOINT_TOL
 from .settings import CHECK_LIMIT_TOL as LIMIT_TOL
 from .settings import CHECK_MAX_STATES as MAX_STATES
 from .settings import CHECK_MAX_STEP as MAX_STEP
-from .settings import ENDPOINT_TOL
 from .trajectory import Trajectory
 
 
@@ -62,6 +62,8 @@ class ValidationReport:
     timed_out: bool = False  # the deadline ended the check undecided
     path_times: np.ndarray | None = None  # the certified polyline: its vertices' times...
     path_states: np.ndarray | None = None  # ...and configurations (linear in between)
+    vertex_bounds: np.ndarray | None = field(default=None, repr=False, compare=False)
+    checked_by: object = field(default=None, repr=False, compare=False)  # CollisionModel
     measured: Clearances | Callable[[], Clearances] = field(
         default_factory=Clearances.unknown, repr=False, compare=False
     )
@@ -96,7 +98,16 @@ class ValidationReport:
 
     def __getstate__(self) -> dict:
         self.clearances  # noqa: B018  (measured before it leaves this process)
-        return dict(self.__dict__)
+        return {**self.__dict__, "checked_by": None}
+
+    def inheritable_by(self, model) -> bool:
+        """Whether a later check by `model` may start from this report's vertex bounds: it
+        judged a polyline with the same model (robot and scene) and kept them."""
+        return (
+            self.checked_by is model
+            and self.vertex_bounds is not None
+            and self.path_states is not None
+        )
 
 
 def _failure(reason: str, states: int = 0, at: float | None = None) -> ValidationReport:
@@ -205,6 +216,7 @@ class CollisionChecker:
         deadline: float | None = None,
         ends: tuple[np.ndarray, np.ndarray] | None = None,
         max_splits: int = MAX_SPLITS,
+        reference: ValidationReport | None = None,
     ) -> ValidationReport:
         """Validate a trajectory on [0, 1]: `check_path` of its dense grid, the polyline
         whose vertices are at most `max_step` rad apart (the path a user executes, written
@@ -216,7 +228,7 @@ class CollisionChecker:
         except OverflowError as exc:
             return _failure(str(exc))
         start, goal = ends if ends is not None else (trajectory.start, trajectory.goal)
-        return self.check_path(t, Q, start, goal, collect, deadline, max_splits)
+        return self.check_path(t, Q, start, goal, collect, deadline, max_splits, reference)
 
     def check_path(
         self,
@@ -227,6 +239,7 @@ class CollisionChecker:
         collect: int = 1,
         deadline: float | None = None,
         max_splits: int = MAX_SPLITS,
+        reference: ValidationReport | None = None,
     ) -> ValidationReport:
         """Validate the polyline through states Q (S, 7) at times t, linear in between: it
         meets start and goal, its vertices are within the limits (so is every state between
@@ -242,7 +255,12 @@ class CollisionChecker:
         distance found: branch and bound, the bounds being lower bounds), beside the
         certified lower bound over the motion. Past `deadline` (a time.perf_counter()
         value) the certificate stops undecided (`timed_out`); `max_splits` bounds its
-        bisections (`certificate.certify`)."""
+        bisections (`certificate.certify`).
+
+        A `reference`, the report of a polyline near this one judged by the same model
+        (the certified path a timing follows within a millimetre), lends its vertex
+        bounds (`certificate.inherited_bounds`): spheres are measured only at the states
+        where the inherited bounds neither clear every pair nor certify both segments."""
         t, Q = np.asarray(t, dtype=float), np.asarray(Q, dtype=float)
         robot = self.robot
         if not np.all(np.isfinite(Q)):
@@ -260,7 +278,7 @@ class CollisionChecker:
                 float(t[k]),
             )
         move = segment_motion(Q, self.motion_weights)
-        bound = self.lower_bounds(Q, near=max(self.exact_below, float(move.max(initial=0.0))))
+        bound = self._vertex_bounds(Q, move, reference)
         queries = 0
         hits: list[tuple[int, int]] = []  # (state, pair) opening each run of colliding states
         last_hit = -2
@@ -320,8 +338,30 @@ class CollisionChecker:
             splits=cert.splits,
             path_times=t,
             path_states=Q,
+            vertex_bounds=cert.vertex_bounds,
+            checked_by=self.model,
             measured=measure,
         )
+
+    def _vertex_bounds(
+        self, Q: np.ndarray, move: np.ndarray, reference: ValidationReport | None
+    ) -> np.ndarray:
+        """Lower bounds (S, P) at the vertices Q: the spheres' (`lower_bounds`), or those
+        inherited from `reference` where it lends them, and the spheres' at the states
+        where those do not do: a pair not clear, or a segment not certified."""
+        near = max(self.exact_below, float(move.max(initial=0.0)))
+        if reference is None or not reference.inheritable_by(self.model):
+            return self.lower_bounds(Q, near=near)
+        bound = inherited_bounds(
+            reference.path_states, reference.vertex_bounds, Q, self.motion_weights, move
+        )
+        short = bound[:-1] + bound[1:] - move <= 2.0 * CERTIFICATE_TOLERANCE
+        need = (bound <= 0.0).any(axis=1)
+        need[:-1] |= short.any(axis=1)
+        need[1:] |= short.any(axis=1)
+        if need.any():
+            bound[need] = np.maximum(bound[need], self.lower_bounds(Q[need], near=near))
+        return bound
 
     def _bounded(self, bound: np.ndarray) -> Clearances:
         """The smallest sphere lower bounds (S, P) of the scene and own pairs."""

@@ -6,7 +6,7 @@ import pinocchio as pin
 import pytest
 
 from rkhs_planner import load_problem
-from rkhs_planner.certificate import _outline
+from rkhs_planner.certificate import _outline, inherited_bounds, segment_motion
 from rkhs_planner.multistart import last_resort_seeds, plan_multistart
 from rkhs_planner.robot import load_panda
 from rkhs_planner.scene import parse_scene
@@ -95,7 +95,7 @@ def test_former_false_successes_are_certified_or_failed(mbm_dir, number):
     problem = load_problem(
         folder / f"scene{number:04d}.yaml", folder / f"request{number:04d}.yaml", finger=0.065
     )
-    result = plan_multistart(problem, extra_seeds=lambda p: last_resort_seeds(p, 10.0))
+    result = plan_multistart(problem, extra_seeds=last_resort_seeds)
     assert result.success or "certif" in result.message or "collision" in result.message
     if result.success:
         assert result.certified_clearance > 0
@@ -105,3 +105,43 @@ def test_former_false_successes_are_certified_or_failed(mbm_dir, number):
         written = result.to_dict()
         assert np.array_equal(np.asarray(written["q"]), result.path()[1])
         assert written["certified_clearance_m"] == result.certified_clearance
+
+
+@pytest.fixture(scope="module")
+def countertop_plan():
+    problem = load_problem()
+    return problem, plan_multistart(problem)
+
+
+def test_inherited_bounds_stay_below_the_mesh_distances(countertop_plan):
+    """A path near a certified one (resampled at other times and shifted by up to 2 mrad,
+    as a timed path is) inherits bounds that no exact mesh distance undercuts."""
+    problem, result = countertop_plan
+    checker = CollisionChecker(problem.robot, problem.scene)
+    report = result.validation
+    assert report.inheritable_by(checker.model)
+    rng = np.random.default_rng(4)
+    t = np.sort(np.r_[0.0, rng.uniform(0.0, 1.0, 300), 1.0])
+    Q = result.trajectory(t) + rng.uniform(-2e-3, 2e-3, (len(t), problem.robot.dof))
+    move = segment_motion(Q, checker.motion_weights)
+    bounds = inherited_bounds(
+        report.path_states, report.vertex_bounds, Q, checker.motion_weights, move
+    )
+    pairs = np.arange(len(checker.pair_a))
+    for k in rng.choice(len(Q), 12, replace=False):
+        exact = checker.pair_distances(Q[k], pairs)
+        assert np.all(bounds[k] <= exact + 1e-9)
+    assert np.median(bounds) > 0.05  # not vacuous: most pairs keep most of their distance
+
+
+def test_the_clearances_are_measured_when_read_and_survive_pickling(countertop_plan):
+    import pickle
+
+    _, result = countertop_plan
+    report = pickle.loads(pickle.dumps(result.validation))
+    assert report.clearances == result.validation.clearances
+    assert 0 < report.certified_clearance <= report.min_clearance
+    fresh = CollisionChecker(result.validation.checked_by.robot, result.validation.checked_by.scene)
+    again = fresh.check(result.trajectory)
+    assert callable(again.measured)  # not measured by the check itself
+    assert again.min_clearance == pytest.approx(result.min_clearance, abs=1e-9)

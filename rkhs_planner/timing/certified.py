@@ -72,6 +72,9 @@ def certified_timing(problem, result: PlanResult, checker=None) -> CertifiedTimi
 def _certified_timing(problem, result: PlanResult, checker, path=None) -> CertifiedTiming:
     from ..sampling import PolylineTrajectory
 
+    reference = result.validation
+    if path is not None and path is not result.trajectory:
+        reference = result.refinement.original_validation
     path = result.trajectory if path is None else path
     ends = problem.ends(path)
     if isinstance(path, PolylineTrajectory):  # a sampling planner's path: its vertices
@@ -84,7 +87,7 @@ def _certified_timing(problem, result: PlanResult, checker, path=None) -> Certif
         Q = timed.positions
         if len(Q) == 1:
             Q, t = np.vstack([Q, Q]), np.array([0.0, 1.0])
-        report = checker.check_path(t, Q, *ends)
+        report = checker.check_path(t, Q, *ends, reference=reference)
         if report.ok:
             return CertifiedTiming(timed, report, result)
         reason = report.reason
