@@ -175,13 +175,15 @@ def plan(
     `options` are the PlannerOptions of the RKHS methods. `time_limit` (s; and the
     request's allowed_planning_time, whichever is shorter) cuts any method short.
     `warm_start` (a previous PlanResult or its trajectory, same start and goal) replans
-    from it after the scene changed: the multi-start tries it first, and where it passes
-    unchanged (`multistart.is_previous_plan`) the result is that plan, not refined again.
+    from it after the scene changed: the multi-start tries it first (its own seeds are not
+    even made when it passes), and where it passes, unchanged (`multistart.is_previous_plan`)
+    or repaired by a few steps near it, the result is not refined again: the previous plan
+    was refined when made, and a replan is for speed.
 
     `refine` (RefineOptions, True or False) shortens a certified plan's motion time
     (`refine.shorten`) within the same time limit: on by default for "multistart", off for
     the paper's single run and the baselines unless asked for."""
-    from .multistart import is_previous_plan
+    from .multistart import WARM_START
     from .optimizer import deadline_after
     from .refine import RefineOptions, shorten
 
@@ -194,8 +196,8 @@ def plan(
         raise PlanningInputError(f"refine must be RefineOptions, True or False, got {refine!r}")
     if refine is False or not result.success:
         return result
-    if is_previous_plan(result):  # the warm start itself, refined (or not) when first made
-        return result
+    if result.seed_kind == WARM_START:  # the previous plan, refined when first made, or
+        return result  # repaired near it: replanning is for speed
     refine = RefineOptions() if refine is True else refine
     return shorten(
         problem, result, refine, deadline=deadline_after(t0, time_limit, problem.time_limit)

@@ -245,8 +245,9 @@ class CollisionChecker:
         meets start and goal, its vertices are within the limits (so is every state between
         them), and its continuous motion is certified collision-free (`certificate`).
 
-        Pairs whose sphere bound is positive at a vertex are clear there; the others are
-        measured on the meshes. On collision, the first state and pair of up to `collect`
+        Pairs whose sphere bound is positive at a vertex are clear there; so are those whose
+        convex hulls are apart (that distance is then their bound); the others are tested
+        on the meshes. On collision, the first state and pair of up to `collect`
         separate colliding runs of vertices are reported (the optimizer turns each into a
         correction term); a collision between vertices is found by the certificate's
         bisection. On success the report measures its clearances when first read: the
@@ -281,16 +282,25 @@ class CollisionChecker:
         bound = self._vertex_bounds(Q, move, reference)
         queries = 0
         hits: list[tuple[int, int]] = []  # (state, pair) opening each run of colliding states
-        last_hit = -2
+        last_hit, going = -2, -1  # the last colliding state, and its pair
         for k in np.flatnonzero((bound <= 0.0).any(axis=1)):
-            pairs = np.flatnonzero(bound[k] <= 0.0)
             self.place(Q[k])
-            queries += pairs.size
-            hit = next((p for p in pairs if self.pair_hits(p)), None)
+            if k == last_hit + 1 and bound[k, going] <= 0.0 and self.pair_collides(going):
+                last_hit = k  # the run goes on (only its first state needs confirming)
+                continue
+            hit = None
+            for p in np.flatnonzero(bound[k] <= 0.0).tolist():
+                queries += 1
+                hull = self.hull_distance(p)  # hulls hold the meshes: apart if positive
+                if hull > 0.0:
+                    bound[k, p] = hull
+                elif self.pair_hits(p):
+                    hit = p
+                    break
             if hit is not None:
                 if k > last_hit + 1:
                     hits.append((int(k), int(hit)))
-                last_hit = k
+                last_hit, going = k, hit
                 if len(hits) >= collect:
                     break
         if hits:
@@ -348,7 +358,11 @@ class CollisionChecker:
     ) -> np.ndarray:
         """Lower bounds (S, P) at the vertices Q: the spheres' (`lower_bounds`), or those
         inherited from `reference` where it lends them, and the spheres' at the states
-        where those do not do: a pair not clear, or a segment not certified."""
+        where those do not do: a pair not clear, or a segment not certified. (Inherited
+        bounds pay where they spare exact queries: on a timed path, within a millimetre of
+        its plan, a check took 0.8 of the time at the median of six sample problems; on a
+        path a refinement or an optimizer step moved, nearly every state needed the
+        spheres again, and inheriting cost more than it spared.)"""
         near = max(self.exact_below, float(move.max(initial=0.0)))
         if reference is None or not reference.inheritable_by(self.model):
             return self.lower_bounds(Q, near=near)

@@ -235,5 +235,7 @@ def test_a_warm_started_replan_is_certified_and_changes_nothing_when_nothing_mov
     moved = problem.scene.move(obj.name, (obj.translation + [0.0, 0.0, 0.05], (0, 0, 0, 1)))
     again = plan(replace(problem, scene=moved), warm_start=first)
     assert again.success and again.certified_clearance > 0
+    if again.seed_kind == "warm start":  # repaired near the refined plan: not refined again
+        assert again.refinement is None
     with pytest.raises(PlanningInputError, match="warm_start applies to the multi-start"):
         plan(problem, method="single", warm_start=first)

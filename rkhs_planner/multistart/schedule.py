@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable, Iterator
+from functools import cached_property
 
 from ..optimizer import Planner, PlannerOptions, Run, deadline_after
 from ..problem import Problem
@@ -47,16 +48,30 @@ class Schedule:
         self.planner, self.options = planner, options
         self.tried: list[tuple[str, Run]] = []  # (label, run) in the order first tried
         self.used = 0  # iterations of all runs
-        self.line = line = planner.straight()
-        self.own = [line, *random_seeds(planner, options)]  # ordered by seed_order
-        # (label, seed, step): the own seeds, then the bold runs of the line
-        self.seeds: list[tuple[str, KernelTrajectory, float | None]] = [("straight", line, None)]
-        self.seeds += [(f"via-points #{k}", seed, None) for k, seed in enumerate(self.own[1:])]
-        self.seeds += [(f"straight (step {step:g})", line, step) for step in options.bold_steps]
-        self.bolds = range(len(self.own), len(self.seeds))
+        self.line = planner.straight()
         self.runs: dict[int, Run] = {}  # by index into `seeds`, once started
         self._extra_seeds = extra_seeds
         self._last_resorts: Iterator[tuple[str, KernelTrajectory]] | None = None
+
+    @cached_property
+    def own(self) -> list[KernelTrajectory]:
+        """The line and the random via-point seeds (`random_seeds`), made on first use: a
+        warm start that passes needs none of them."""
+        return [self.line, *random_seeds(self.planner, self.options)]
+
+    @cached_property
+    def seeds(self) -> list[tuple[str, KernelTrajectory, float | None]]:
+        """(label, seed, step): the own seeds, then the bold runs of the line."""
+        line = self.line
+        out: list[tuple[str, KernelTrajectory, float | None]] = [("straight", line, None)]
+        out += [(f"via-points #{k}", seed, None) for k, seed in enumerate(self.own[1:])]
+        out += [(f"straight (step {step:g})", line, step) for step in self.options.bold_steps]
+        return out
+
+    @property
+    def bolds(self) -> range:
+        """The bold runs' indices into `seeds`."""
+        return range(len(self.own), len(self.seeds))
 
     def attempt(self, label: str, run: Run, iterations: int) -> bool:
         """Advance `run` by up to `iterations` (within its `run_iterations`); True if it
@@ -179,7 +194,7 @@ def plan_multistart(
     `warm_start`, a previous plan's trajectory (the same start and goal, the scene changed
     since), is tried first, anchored: its kernel expansion is the seed, and the norm term
     pulls towards it, not back to the line. Where nothing moved it passes as it is
-    (`is_previous_plan`).
+    (`is_previous_plan`); the own seeds are made only if it fails.
 
     First round: the straight line and the random via-point seeds in `seed_order` (least
     penetrating first, length-weighted), `quantum` iterations each while `explore_share`
