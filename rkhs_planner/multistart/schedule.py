@@ -21,7 +21,7 @@ from ..problem import Problem
 from ..result import PlanResult
 from ..trajectory import KernelTrajectory
 from .options import MultiStartOptions
-from .seeds import random_seeds, seed_order
+from .seeds import SeedFamily, random_seeds, seed_order
 
 WARM_START = "warm start"  # the seed kind of a previous plan tried first
 
@@ -54,10 +54,10 @@ class Schedule:
         self._last_resorts: Iterator[tuple[str, KernelTrajectory]] | None = None
 
     @cached_property
-    def own(self) -> list[KernelTrajectory]:
+    def own(self) -> SeedFamily:
         """The line and the random via-point seeds (`random_seeds`), made on first use: a
         warm start that passes needs none of them."""
-        return [self.line, *random_seeds(self.planner, self.options)]
+        return random_seeds(self.planner, self.options).led(self.line)
 
     @cached_property
     def seeds(self) -> list[tuple[str, KernelTrajectory, float | None]]:
