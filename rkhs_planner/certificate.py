@@ -173,6 +173,23 @@ def _outline(shape) -> np.ndarray:
     return lo + corners * (hi - lo)
 
 
+class _Rows:
+    """The rows of an array, then rows appended: indexable like a list of rows without
+    making one (a grid row is a view, so writing into it writes into the array)."""
+
+    def __init__(self, grid: np.ndarray):
+        self.grid, self.more = grid, []
+
+    def __len__(self) -> int:
+        return len(self.grid) + len(self.more)
+
+    def __getitem__(self, k: int) -> np.ndarray:
+        return self.grid[k] if k < len(self.grid) else self.more[k - len(self.grid)]
+
+    def extend(self, rows) -> None:
+        self.more.extend(rows)
+
+
 class _Bounds:
     """Lower bounds on pair distances at states of the polyline, tightened on demand: the
     spheres' bound, then the convex hulls' (a few microseconds), then the meshes' exact
@@ -180,37 +197,43 @@ class _Bounds:
 
     def __init__(self, checker: CollisionChecker, Q: np.ndarray, bound: np.ndarray):
         self.checker = checker
-        self.Q = list(Q)
+        self.Q = _Rows(Q)
         self.grid_value = bound.copy()  # the polyline's own states; rows shared with `value`
         self.grid_level = np.zeros(bound.shape, np.int8)  # 0 spheres, 1 hull, 2 mesh
-        self.value, self.level = list(self.grid_value), list(self.grid_level)
+        self.value, self.level = _Rows(self.grid_value), _Rows(self.grid_level)
         self.queries = 0
 
-    def tighten_grid(self, move: np.ndarray) -> np.ndarray:
+    def tighten_grid(self, move: np.ndarray) -> list[tuple[int, np.ndarray]]:
         """Tighten, a level at a time, both ends of every pair on a polyline segment that
         its bounds do not certify (hulls, then meshes where still short); returns the
-        (S-1, P) mask of those still short, which need bisection. The same tightening
-        as `certify`'s loop does per segment, batched over the whole grid: each state is
-        placed once per level."""
+        segments still short, each with its pairs, which need bisection. The same
+        tightening as `certify`'s loop does per segment, batched over the whole grid:
+        each state is placed once per level. Only the pairs whose smallest bound is within
+        half the largest motion can be short, and only those columns are looked at."""
         value, level = self.grid_value, self.grid_level
-        short = value[:-1] + value[1:] - move <= 2.0 * TOLERANCE
+        cols = np.flatnonzero(2.0 * value.min(axis=0) - move.max(axis=0) <= 2.0 * TOLERANCE)
+        if not cols.size:
+            return []
+        v, m = value[:, cols], move[:, cols]
+        short = v[:-1] + v[1:] - m <= 2.0 * TOLERANCE
         for _ in range(2):
-            need = np.zeros(value.shape, bool)
+            need = np.zeros(v.shape, bool)
             need[:-1] |= short
             need[1:] |= short
-            need &= level < 2
+            need &= level[:, cols] < 2
             for state in np.flatnonzero(need.any(axis=1)).tolist():
-                self.tighten(state, np.flatnonzero(need[state]))
-            short = value[:-1] + value[1:] - move <= 2.0 * TOLERANCE
-        return short
+                self.tighten(state, cols[need[state]])
+            v = value[:, cols]
+            short = v[:-1] + v[1:] - m <= 2.0 * TOLERANCE
+        return [(int(i), cols[short[i]]) for i in np.flatnonzero(short.any(axis=1))]
 
     def add(self, states: list[np.ndarray], near: float) -> list[int]:
         """Append states (their sphere bounds measured in one call); their indices."""
         bounds = self.checker.lower_bounds(np.array(states), near=near)
         first = len(self.Q)
-        self.Q += states
-        self.value += list(bounds)
-        self.level += list(np.zeros(bounds.shape, np.int8))
+        self.Q.extend(states)
+        self.value.extend(bounds)
+        self.level.extend(np.zeros(bounds.shape, np.int8))
         return list(range(first, len(self.Q)))
 
     def tighten_segments(self, segments: list, W: np.ndarray, rounds: int) -> list[np.ndarray]:
@@ -299,11 +322,7 @@ def certify(
             collision_pair=pair,
         )
 
-    short = store.tighten_grid(move)
-    level = [
-        (i, i + 1, float(t[i]), float(t[i + 1]), np.flatnonzero(short[i]))
-        for i in np.flatnonzero(short.any(axis=1)).tolist()
-    ]
+    level = [(i, i + 1, float(t[i]), float(t[i + 1]), p) for i, p in store.tighten_grid(move)]
     splits, depth = 0, 0
     while level:  # breadth first: one level of bisection at a time, in time order
         if deadline is not None and time.perf_counter() > deadline:

@@ -159,6 +159,7 @@ class CollisionData:
         robot_data = model.robot.create_data()
         self.data: pin.Data = robot_data.data
         self.geometry_data: pin.GeometryData = robot_data.geometry_data
+        self.transforms: dict[int, coal.Transform3s] = {}  # robot geometries' since `place`
         self.hull_request = coal.DistanceRequest()
         self.hull_request.enable_signed_distance = True
         self.hull_result = coal.DistanceResult()
@@ -193,14 +194,18 @@ def place(model: CollisionModel, data: CollisionData, q: np.ndarray) -> None:
     pin.updateGeometryPlacements(
         robot.model, data.data, model.geometry_model, data.geometry_data, configuration
     )
+    data.transforms.clear()
 
 
 def _transform(model: CollisionModel, data: CollisionData, g: int) -> coal.Transform3s:
     """Where geometry g is: a robot geometry where the last `place` put it."""
     if g >= model.n_robot:
         return model.scene_transforms[g - model.n_robot]
-    M = data.geometry_data.oMg[g]
-    return coal.Transform3s(M.rotation, M.translation)
+    placed = data.transforms.get(g)
+    if placed is None:
+        M = data.geometry_data.oMg[g]
+        placed = data.transforms[g] = coal.Transform3s(M.rotation, M.translation)
+    return placed
 
 
 def _placed(model: CollisionModel, data: CollisionData, pair: int, hulls: bool = False):
