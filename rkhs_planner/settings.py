@@ -102,9 +102,11 @@ VIA_INSIDE = 0.02
 # s: RRT-Connect's time limit when it plans alone (the benchmark's rrtconnect planner).
 RRT_TIME = 10.0
 # state checks: OMPL's RRT-Connect's budget as the last resort, counted, not timed, so a
-# seeded plan is the same under any load. About RRT_TIME on this machine (29-43 thousand
-# exact mesh state checks per second, four hard sample problems, a quiet machine). Less
-# gives up sooner on the problems only it solves.
+# seeded plan is the same under any load. About RRT_TIME on this machine on a slow day
+# (29-43 thousand exact mesh state checks per second on four hard sample problems; on a
+# fast day five times as many). Less gives up sooner on the problems only it solves, more
+# lengthens every plan that fails anyway: the sample's bookshelf_tall 2 and cage 20, which
+# the 10 s of a fast day solved, are not solved within it.
 RRT_STATES = 300_000
 # iterations of the CHOMP run whose path seeds, about 2 ms each. More delays the later last
 # resorts: on the sample a longer CHOMP run cost more than RRT-Connect's path after it.
