@@ -304,9 +304,10 @@ def certify(
     """Certify the polyline through states Q (S, D) at times t, whose states are already
     known to be collision-free, given sphere lower bounds `bound` (S, P) at them, measured
     on the spheres wherever below the largest segment motion in `move` (`segment_motion`).
-    A `deadline` (time.perf_counter() value) passed during the bisection ends it
-    undecided. More than `max_splits`
-    bisections fail it (a work bound, deterministic unlike the deadline)."""
+    The bisection runs breadth first, one level of midpoints at a time (their sphere
+    bounds in one call). A `deadline` (time.perf_counter() value) passed during it ends
+    it undecided; more than `max_splits` bisections fail it (a work bound, deterministic
+    unlike the deadline)."""
     W = checker.motion_weights
     store = _Bounds(checker, Q, bound)
     scene = np.arange(W.shape[0]) < checker.scene_pairs.stop
