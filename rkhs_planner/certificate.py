@@ -86,6 +86,13 @@ def motion_radii(model: pin.Model, geometry_model: pin.GeometryModel, q: np.ndar
     return out
 
 
+def uncertified(a: np.ndarray, b: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """Where a segment whose ends are at least a and b from an obstacle, and whose points
+    move at most m, is not certified by those bounds: a + b - m within twice the rounding
+    tolerance."""
+    return a + b - m <= 2.0 * TOLERANCE
+
+
 def segment_motion(Q: np.ndarray, W: np.ndarray) -> np.ndarray:
     """(S-1, P) bounds on each pair's relative motion over each segment of the polyline Q
     (m), from the pair weights W (`pair_weights`)."""
@@ -104,7 +111,8 @@ def inherited_bounds(
     motion bound (`pair_weights` W), so each state q, matched to the point x of the
     reference at the same share of arc length, has B(q) >= B(x) - |q - x| @ W, and B(x) is
     the better of x's segment ends less their motion to x. A path that stays near the
-    reference (a refined or timed one) inherits its exact distances instead of spheres'.
+    reference (a timed one, within a millimetre) inherits its exact distances instead of
+    the spheres'.
 
     A pair whose smallest bound on the reference, less the largest such motions, still
     certifies every segment of Q (motions `move`, `segment_motion`) gets that one number at
@@ -117,7 +125,7 @@ def inherited_bounds(
     x = a + u * (b - a)
     away = np.abs(Q - x).max(axis=0) + np.abs(np.diff(reference, axis=0)).max(axis=0)
     floor = reference_bounds.min(axis=0) - away @ W.T
-    near = np.flatnonzero((floor <= 0.0) | (2.0 * floor - move.max(axis=0) <= 2.0 * TOLERANCE))
+    near = np.flatnonzero((floor <= 0.0) | uncertified(floor, floor, move.max(axis=0)))
     out = np.empty((len(Q), len(floor)))
     out[:] = floor
     if near.size:
@@ -195,8 +203,16 @@ class _Bounds:
     spheres' bound, then the convex hulls' (a few microseconds), then the meshes' exact
     distance (about a hundred)."""
 
-    def __init__(self, checker: CollisionChecker, Q: np.ndarray, bound: np.ndarray):
+    def __init__(
+        self,
+        checker: CollisionChecker,
+        Q: np.ndarray,
+        bound: np.ndarray,
+        deadline: float | None = None,
+    ):
         self.checker = checker
+        self.deadline = deadline  # time.perf_counter() value; past it, nothing is tightened
+        self.timed_out = False
         self.Q = _Rows(Q)
         self.grid_value = bound.copy()  # the polyline's own states; rows shared with `value`
         self.grid_level = np.zeros(bound.shape, np.int8)  # 0 spheres, 1 hull, 2 mesh
@@ -211,11 +227,12 @@ class _Bounds:
         each state is placed once per level. Only the pairs whose smallest bound is within
         half the largest motion can be short, and only those columns are looked at."""
         value, level = self.grid_value, self.grid_level
-        cols = np.flatnonzero(2.0 * value.min(axis=0) - move.max(axis=0) <= 2.0 * TOLERANCE)
+        low = value.min(axis=0)
+        cols = np.flatnonzero(uncertified(low, low, move.max(axis=0)))
         if not cols.size:
             return []
         v, m = value[:, cols], move[:, cols]
-        short = v[:-1] + v[1:] - m <= 2.0 * TOLERANCE
+        short = uncertified(v[:-1], v[1:], m)
         for _ in range(2):
             need = np.zeros(v.shape, bool)
             need[:-1] |= short
@@ -224,7 +241,7 @@ class _Bounds:
             for state in np.flatnonzero(need.any(axis=1)).tolist():
                 self.tighten(state, cols[need[state]])
             v = value[:, cols]
-            short = v[:-1] + v[1:] - m <= 2.0 * TOLERANCE
+            short = uncertified(v[:-1], v[1:], m)
         return [(int(i), cols[short[i]]) for i in np.flatnonzero(short.any(axis=1))]
 
     def add(self, states: list[np.ndarray], near: float) -> list[int]:
@@ -244,7 +261,7 @@ class _Bounds:
         for _ in range(rounds):
             need: dict[int, list[np.ndarray]] = {}
             for (a, b, _, _, pairs), m in zip(segments, motions, strict=True):
-                short = pairs[self.value[a][pairs] + self.value[b][pairs] - m <= 2.0 * TOLERANCE]
+                short = pairs[uncertified(self.value[a][pairs], self.value[b][pairs], m)]
                 if short.size:
                     need.setdefault(a, []).append(short)
                     need.setdefault(b, []).append(short)
@@ -253,9 +270,10 @@ class _Bounds:
         return motions
 
     def tighten(self, state: int, pairs: np.ndarray) -> None:
-        """One level tighter for each of `pairs` at `state` (hull, then mesh)."""
+        """One level tighter for each of `pairs` at `state` (hull, then mesh); nothing once
+        the deadline has passed (`timed_out`, checked state by state)."""
         pairs = pairs[self.level[state][pairs] < 2]
-        if not pairs.size:
+        if not pairs.size or self._late():
             return
         checker = self.checker
         checker.place(self.Q[state])
@@ -267,6 +285,11 @@ class _Bounds:
                 self.queries += 1
             else:
                 self._measure(state, p)
+
+    def _late(self) -> bool:
+        if not self.timed_out and self.deadline is not None:
+            self.timed_out = time.perf_counter() > self.deadline
+        return self.timed_out
 
     def exact(self, state: int, pair: int) -> None:
         """The mesh distance of one pair at `state`, skipping the hull's bound."""
@@ -286,8 +309,8 @@ class _Bounds:
         """Whether a pair collides at a state: not if the convex hulls' distance (a bound
         it keeps) is positive, else as the dense check decides it."""
         self.tighten(state, np.array([pair]))
-        if self.value[state][pair] > 0.0:
-            return False
+        if self.value[state][pair] > 0.0 or self.timed_out:
+            return False  # (timed out: undecided, and `certify` says so)
         self.checker.place(self.Q[state])
         return self.checker.pair_hits(pair)
 
@@ -309,7 +332,7 @@ def certify(
     it undecided; more than `max_splits` bisections fail it (a work bound, deterministic
     unlike the deadline)."""
     W = checker.motion_weights
-    store = _Bounds(checker, Q, bound)
+    store = _Bounds(checker, Q, bound, deadline)
     scene = np.arange(W.shape[0]) < checker.scene_pairs.stop
     leaves = {True: np.inf, False: np.inf}  # smallest clearance of bisected parts
 
@@ -323,15 +346,20 @@ def certify(
             collision_pair=pair,
         )
 
-    level = [(i, i + 1, float(t[i]), float(t[i + 1]), p) for i, p in store.tighten_grid(move)]
+    def undecided() -> Certificate:
+        return Certificate(
+            False, "time limit reached during the certificate", splits=splits,
+            exact_queries=store.queries, timed_out=True,
+        )  # fmt: skip
+
     splits, depth = 0, 0
+    level = [(i, i + 1, float(t[i]), float(t[i + 1]), p) for i, p in store.tighten_grid(move)]
     while level:  # breadth first: one level of bisection at a time, in time order
-        if deadline is not None and time.perf_counter() > deadline:
-            return Certificate(
-                False, "time limit reached during the certificate", splits=splits,
-                exact_queries=store.queries, timed_out=True,
-            )  # fmt: skip
+        if store._late():
+            return undecided()
         motions = store.tighten_segments(level, W, 0 if depth == 0 else 2)
+        if store.timed_out:  # a bound it needed was not tightened
+            return undecided()
         split = []
         for (a, b, ta, tb, pairs), m in zip(level, motions, strict=True):
             c = 0.5 * (store.value[a][pairs] + store.value[b][pairs] - m)
@@ -368,6 +396,8 @@ def certify(
                     )
             level += [(a, mid, ta, tm, pairs), (mid, b, tm, tb, pairs)]
         depth += 1
+    if store.timed_out:
+        return undecided()
 
     def measure() -> tuple[float, float, np.ndarray, np.ndarray]:
         c = _tightened(store, move)

@@ -148,10 +148,7 @@ def _shrunk(problem, traj: KernelTrajectory, report, options: RefineOptions, che
             break
         candidate = traj.scaled(factor)
         verdict = checker.check(
-            candidate,
-            deadline=deadline,
-            ends=problem.ends(traj),
-            max_splits=REFINE_MAX_SPLITS,
+            candidate, deadline=deadline, ends=problem.ends(traj), max_splits=REFINE_MAX_SPLITS
         )
         if verdict.timed_out:
             cut = True

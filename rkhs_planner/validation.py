@@ -16,14 +16,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import collision
-from .certificate import MAX_SPLITS, certify, inherited_bounds, segment_motion
+from .certificate import MAX_SPLITS, certify, inherited_bounds, segment_motion, uncertified
 from .collision import EXACT_BELOW
 from .robot import Robot
 from .scene import Scene
-from .settings import CERTIFICATE_TOLERANCE, ENDPOINT_TOL
 from .settings import CHECK_LIMIT_TOL as LIMIT_TOL
 from .settings import CHECK_MAX_STATES as MAX_STATES
 from .settings import CHECK_MAX_STEP as MAX_STEP
+from .settings import ENDPOINT_TOL
 from .trajectory import Trajectory
 
 
@@ -369,7 +369,7 @@ class CollisionChecker:
         bound = inherited_bounds(
             reference.path_states, reference.vertex_bounds, Q, self.motion_weights, move
         )
-        short = bound[:-1] + bound[1:] - move <= 2.0 * CERTIFICATE_TOLERANCE
+        short = uncertified(bound[:-1], bound[1:], move)
         need = (bound <= 0.0).any(axis=1)
         need[:-1] |= short.any(axis=1)
         need[1:] |= short.any(axis=1)

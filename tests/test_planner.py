@@ -223,6 +223,13 @@ def test_the_check_holds_a_trajectory_to_the_problems_ends():
     assert "misses start or goal" in planner._check(elsewhere).reason
 
 
+def test_a_multistart_without_random_seeds_still_plans_from_the_line():
+    from rkhs_planner.multistart import MultiStartOptions, plan_multistart
+
+    result = plan_multistart(load_problem(), multistart=MultiStartOptions(n_seeds=0, n_bends=0))
+    assert result.success and result.seed_kind.startswith("straight")
+
+
 def test_a_warm_started_replan_is_certified_and_changes_nothing_when_nothing_moved():
     from dataclasses import replace
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..optimizer import Planner
+from ..optimizer import Planner, correction_weights
 from ..settings import VIA_INSIDE
 from ..trajectory import KernelTrajectory
 from .options import MultiStartOptions
@@ -61,16 +61,15 @@ class SeedFamily(Sequence[KernelTrajectory]):
 def via_point_seeds(planner: Planner, times: np.ndarray, configurations: np.ndarray) -> SeedFamily:
     """For each row of `configurations` (n, k, D), the minimum-norm kernel trajectory through
     those k configurations at `times` (k,) that starts and ends where the problem does
-    (`project_all`'s solve, shared by all)."""
+    (`project_all`'s weights, one solve for all, kept as one `SeedFamily`)."""
     configurations = np.asarray(configurations, dtype=float)
     n, k, D = configurations.shape
     line = planner.straight()
     t = np.concatenate([np.repeat([0.0, 1.0], D), np.repeat(times, D)])
     j = np.tile(np.arange(D), 2 + k)
     ends = np.broadcast_to(np.concatenate([line.start, line.goal]), (n, 2 * D))
-    targets = np.concatenate([ends, configurations.reshape(n, -1)], axis=1)
-    mu = np.linalg.lstsq(line.kernel.entries(t, j), (targets - line(t)[np.arange(t.size), j]).T,
-                         rcond=None)[0]  # fmt: skip
+    targets = np.concatenate([ends, configurations.reshape(n, k * D)], axis=1)
+    mu = correction_weights(line, t, j, targets)
     support, row = np.unique(t, return_inverse=True)
     coeffs = np.zeros((n, support.size, D))
     coeffs[:, row, j] = mu.T  # each (time, joint) constrained once

@@ -18,7 +18,14 @@ runs' iterations, `plan`), `run` (the run and evaluation records), `witnesses` a
 
 from .chomp import chomp_options
 from .clock import PhaseClock, deadline_after
-from .constraints import LimitTargets, constrain, limit_targets, project, project_all
+from .constraints import (
+    LimitTargets,
+    constrain,
+    correction_weights,
+    limit_targets,
+    project,
+    project_all,
+)
 from .kernel import make_kernel
 from .options import KERNELS, PlannerOptions
 from .planner import Planner, plan
@@ -38,6 +45,7 @@ __all__ = [
     "limit_targets",
     "make_kernel",
     "plan",
+    "correction_weights",
     "project",
     "project_all",
 ]

@@ -26,15 +26,22 @@ def project_all(
     """`project` for each row of targets (n, c) at once: the constraints share one Gram
     matrix, so n corrections cost one factorization."""
     c = np.arange(times.size)
-    residual = targets - traj(times)[c, joints]
-    G = traj.kernel.entries(times, joints)
-    mu = np.linalg.lstsq(G, residual.T, rcond=None)[0]
     out = []
-    for m in mu.T:
+    for m in correction_weights(traj, times, joints, targets).T:
         coeffs = np.zeros((times.size, traj.dim))
         coeffs[c, joints] = m
         out.append(traj.added(times, coeffs))
     return out
+
+
+def correction_weights(
+    traj: KernelTrajectory, times: np.ndarray, joints: np.ndarray, targets: np.ndarray
+) -> np.ndarray:
+    """The weights mu (c, n) of `project_all`'s minimum-norm corrections, one column per
+    row of targets (n, c), from one least-squares solve on the constraints' Gram matrix."""
+    residual = targets - traj(times)[np.arange(times.size), joints]
+    G = traj.kernel.entries(times, joints)
+    return np.linalg.lstsq(G, residual.T, rcond=None)[0]
 
 
 @dataclass(frozen=True)
