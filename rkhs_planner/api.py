@@ -174,11 +174,13 @@ def plan(
 
     `options` are the PlannerOptions of the RKHS methods. `time_limit` (s; and the
     request's allowed_planning_time, whichever is shorter) cuts any method short.
-    `warm_start` (a previous PlanResult or its trajectory, same start and goal) replans
-    from it after the scene changed: the multi-start tries it first (its own seeds are not
-    even made when it passes), and where it passes, unchanged (`multistart.is_previous_plan`)
-    or repaired by a few steps near it, the result is not refined again: the previous plan
-    was refined when made, and a replan is for speed.
+    `warm_start` (a previous PlanResult, or its trajectory alone, same start and goal)
+    replans from it after the scene changed: the multi-start tries it first (its own seeds
+    are not even made when it passes), and where it passes, unchanged
+    (`multistart.is_previous_plan`) or repaired by a few steps near it, the result is not
+    refined again: the previous plan was refined when made, and a replan is for speed. A
+    PlanResult is the better warm start: it knows the scene it was certified in, and a
+    mesh check that the moved objects would fail is spared (`Schedule.warm_start`).
 
     `refine` (RefineOptions, True or False) shortens a certified plan's motion time
     (`refine.shorten`) within the same time limit: on by default for "multistart", off for
@@ -211,7 +213,6 @@ def _dispatch(
     from .multistart import RRT_STATES, RRT_TIME, last_resort_seeds, plan_multistart
 
     budget = RRT_TIME if rrt_time is None else rrt_time
-    warm = getattr(warm_start, "trajectory", warm_start)
     if method == "multistart":
         return plan_multistart(
             problem,
@@ -219,9 +220,9 @@ def _dispatch(
             multistart,
             extra_seeds=lambda planner: last_resort_seeds(planner, RRT_STATES if budget else 0),
             time_limit=time_limit,
-            warm_start=warm,
+            warm_start=warm_start,
         )
-    if warm is not None:
+    if warm_start is not None:
         raise PlanningInputError("warm_start applies to the multi-start")
     if method == "single":
         return optimizer.plan(problem, options, callback, seed, time_limit)

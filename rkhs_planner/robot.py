@@ -322,8 +322,8 @@ class Robot:
     def inertia(self, q: np.ndarray, data: RobotData | None = None) -> np.ndarray:
         """Joint-space inertia matrix (7, 7) of the arm at q (fingers fixed); pinocchio's
         Python crba returns it whole (its C++ fills only the upper triangle)."""
-        data = data or self.create_data()
-        M = pin.crba(self.model, data.data, self.full_configuration(q))
+        pin_data = data.data if data is not None else self.model.createData()
+        M = pin.crba(self.model, pin_data, self.full_configuration(q))
         return M[: self.dof, : self.dof].copy()
 
     def check_configuration(self, q: np.ndarray, what: str) -> np.ndarray:

@@ -2,12 +2,14 @@
 
     python scripts/bench_replan.py [--runs 5] [--move 0.05]
 
-For each problem (the counter-top requests and a few MotionBenchMaker problems): plan,
+For each problem (the counter-top requests and the first MotionBenchMaker problem of each
+class): plan,
 find the scene object that comes closest to the planned motion, move it `--move` m towards
 the motion's closest point, then plan the changed problem from scratch and from the
-previous trajectory (`plan(..., warm_start=previous)`), side by side in this process
-(warm: every plan runs once before it is timed). Prints the median times, their ratio and
-whether both replans are certified.
+previous result (`plan(..., warm_start=previous)`), side by side in this process (warm:
+every plan runs once before it is timed). Prints the median times, their ratio and whether
+both replans are certified; the median ratio is over the problems where both are (and,
+beside it, over all).
 """
 
 from __future__ import annotations
@@ -23,7 +25,8 @@ from rkhs_planner import PlanningInputError, load_problem, plan
 from rkhs_planner.problem import MBM_DIR, SCENES_DIR
 from rkhs_planner.validation import CollisionChecker
 
-MBM = [("box", 1), ("table_pick", 1), ("bookshelf_thin", 1), ("bookshelf_small", 3)]
+CLASSES = "bookshelf_small bookshelf_tall bookshelf_thin box cage table_pick table_under_pick"
+MBM = [(cls, 1) for cls in CLASSES.split()]  # each class's first problem
 
 
 def problems():
@@ -82,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     print("| problem | moved | scratch (ms) | warm start (ms) | ratio | both certified |")
     print("|---|---|---|---|---|---|")
-    ratios = []
+    ratios, certified = [], []
     for name, problem in problems():
         first = plan(problem)
         if not first.success:
@@ -95,13 +98,17 @@ def main(argv: list[str] | None = None) -> int:
             print(f"| {name} | {moved} | - | - | - | {exc} |")
             continue
         warm_t, warm = median_time(lambda c=changed, f=first: plan(c, warm_start=f), args.runs)
-        ratios.append(warm_t / scratch_t)
         both = scratch.success and warm.success
+        ratios.append(warm_t / scratch_t)
+        certified += [warm_t / scratch_t] if both else []
         print(
             f"| {name} | {moved} | {scratch_t * 1e3:.1f} | {warm_t * 1e3:.1f} | "
             f"{warm_t / scratch_t:.2f} | {'yes' if both else 'no'} |"
         )
-    print(f"\nmedian ratio warm / scratch: {np.median(ratios):.2f} (warm process)")
+    print(
+        f"\nmedian ratio warm / scratch, both certified: {np.median(certified):.2f} "
+        f"({len(certified)} problems; all {len(ratios)}: {np.median(ratios):.2f}; warm process)"
+    )
     return 0
 
 

@@ -246,3 +246,20 @@ def test_a_warm_started_replan_is_certified_and_changes_nothing_when_nothing_mov
         assert again.refinement is None
     with pytest.raises(PlanningInputError, match="warm_start applies to the multi-start"):
         plan(problem, method="single", warm_start=first)
+
+
+def test_a_warm_start_knows_when_the_scene_came_nearer_and_still_plans_round_it():
+    from dataclasses import replace
+
+    from rkhs_planner.optimizer import Planner
+
+    problem = load_problem()
+    first = plan(problem)
+    certified_in = first.validation.checked_by
+    assert not Planner(problem).scene_came_closer(first.trajectory, certified_in)
+    forearm = problem.robot.frame_pose(first.trajectory(np.array([0.5]))[0], "panda_link5")
+    pose = (forearm.translation + [0.0, 0.0, 0.2], (0, 0, 0, 1))  # just above the arm's path
+    blocked = replace(problem, scene=problem.scene.add_sphere("ball", 0.05, pose))
+    assert Planner(blocked).scene_came_closer(first.trajectory, certified_in)
+    again = plan(blocked, warm_start=first)
+    assert again.success and again.certified_clearance > 0

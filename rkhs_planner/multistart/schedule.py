@@ -16,6 +16,9 @@ import time
 from collections.abc import Callable, Iterable, Iterator
 from functools import cached_property
 
+import numpy as np
+
+from ..collision import CollisionModel
 from ..optimizer import Planner, PlannerOptions, Run, deadline_after
 from ..problem import Problem
 from ..result import PlanResult
@@ -114,10 +117,16 @@ class Schedule:
             if k == 0:
                 yield from ((b, key) for b in self.bolds)
 
-    def warm_start(self, traj: KernelTrajectory) -> bool:
-        """A previous plan, anchored, judged by the meshes before its first step."""
-        run = self.planner.start(traj, anchored=True)
-        run.check_seed = True  # a certified plan whose spheres may still graze: judge it at once
+    def warm_start(self, traj: KernelTrajectory, certified_in: CollisionModel | None) -> bool:
+        """A previous plan, anchored. The meshes judge it before its first step (a certified
+        plan whose spheres may graze), unless the scene came nearer to it than in
+        `certified_in` (the model it was certified in; None: unknown) and its spheres now
+        penetrate deeper than the options' `validate_slack`: that check would fail, and
+        its witnesses would only slow the repair."""
+        planner = self.planner
+        run = planner.start(traj, anchored=True)
+        closer = certified_in is None or planner.scene_came_closer(run.traj, certified_in)
+        run.judge_seed_above = -planner.options.validate_slack if closer else -np.inf
         return self.attempt(WARM_START, run, 2 * self.options.quantum)
 
     def first_round(self) -> bool:
@@ -186,15 +195,18 @@ def plan_multistart(
     multistart: MultiStartOptions | None = None,
     extra_seeds: ExtraSeeds | None = None,
     time_limit: float | None = None,
-    warm_start: KernelTrajectory | None = None,
+    warm_start: PlanResult | KernelTrajectory | None = None,
 ) -> PlanResult:
     """Share iterations among many seeds, first come first served, until one passes the
     dense check and its certificate.
 
-    `warm_start`, a previous plan's trajectory (the same start and goal, the scene changed
-    since), is tried first, anchored: its kernel expansion is the seed, and the norm term
-    pulls towards it, not back to the line. Where nothing moved it passes as it is
-    (`is_previous_plan`); the own seeds are made only if it fails.
+    `warm_start`, a previous plan (the same start and goal, the scene changed since: its
+    PlanResult, or its trajectory alone), is tried first, anchored: its kernel expansion
+    is the seed, and the norm term pulls towards it, not back to the line. Where nothing
+    came nearer it passes as it is (`is_previous_plan`); the own seeds are made only if it
+    fails. A PlanResult tells which scene it was certified in, so a check that the moved
+    objects would fail is skipped (`Schedule.warm_start`); a bare trajectory is checked
+    first.
 
     First round: the straight line and the random via-point seeds in `seed_order` (least
     penetrating first, length-weighted), `quantum` iterations each while `explore_share`
@@ -226,7 +238,7 @@ def plan_multistart(
     planner = Planner(problem, options)
     planner.deadline = deadline
     schedule = Schedule(planner, ms, extra_seeds)
-    done = warm_start is not None and schedule.warm_start(warm_start)
+    done = warm_start is not None and schedule.warm_start(*_previous(warm_start))
     done = done or schedule.first_round()
     done = done or (not planner.late() and schedule.last_resort())
     done = done or schedule.later_rounds()
@@ -249,3 +261,11 @@ def plan_multistart(
     result.timings["setup"] = planner.setup_time
     result.planning_time = time.perf_counter() - t0
     return result
+
+
+def _previous(
+    warm: PlanResult | KernelTrajectory,
+) -> tuple[KernelTrajectory, CollisionModel | None]:
+    """A warm start's trajectory, and the model it was certified in where known."""
+    report = getattr(warm, "validation", None)
+    return getattr(warm, "trajectory", warm), getattr(report, "checked_by", None)

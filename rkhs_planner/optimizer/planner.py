@@ -30,6 +30,8 @@ from .options import PlannerOptions
 from .run import Evaluation, Run
 from .witnesses import with_witness_terms, witness_distance, witnesses_clear
 
+_DEFAULTS = PlannerOptions()  # frozen: one instance serves every planner given none
+
 # callback(iteration, trajectory, {"costs": CostSamples}) after each update; True stops
 Callback = Callable[[int, KernelTrajectory, dict], bool | None]
 
@@ -46,7 +48,7 @@ class Planner:
     ):
         t0 = time.perf_counter()
         self.problem = problem
-        self.options = options = options or PlannerOptions()
+        self.options = options = options or _DEFAULTS
         robot, scene = problem.robot, problem.scene
         self.data = robot.create_data()
         self.checker = checker or CollisionChecker(robot, scene)
@@ -87,6 +89,18 @@ class Planner:
     def straight(self) -> KernelTrajectory:
         """Algorithm 1's seed: the straight line from start to goal."""
         return KernelTrajectory.straight(self.problem.start, self.problem.goal, self.kernel)
+
+    def scene_came_closer(self, traj: KernelTrajectory, before) -> bool:
+        """Whether this problem's scene comes nearer to the robot along `traj` (at the
+        optimizer's samples) than the scene of `before` (the CollisionModel a previous plan
+        was certified in) did: at some state the smallest robot-scene sphere bound is
+        lower. Unchanged objects give the same bounds to the bit."""
+        Q = traj(self.samples)
+        now, then = (
+            m.lower_bounds(Q)[:, m.scene_pairs].min(axis=1, initial=np.inf)
+            for m in (self.checker.model, before)
+        )
+        return bool(np.any(now < then))
 
     def start(
         self,
@@ -235,7 +249,7 @@ class Planner:
         it = run.nit
         slack_ok = it >= options.slack_after and worst >= -options.validate_slack
         due = worst >= 0.0 or (slack_ok and it % options.validate_every == 0)
-        due = due or (it == 0 and run.check_seed)
+        due = due or (it == 0 and worst >= run.judge_seed_above)
         if not (witnesses_clear(evaluation.witnesses) and due):
             return True
         run.report = report = self._check(run.traj, WITNESS_RUNS)

@@ -21,7 +21,9 @@ class Run:
     traj: KernelTrajectory
     prior: KernelTrajectory | None = None  # what the norm term pulls towards (None: the line)
     step: float | None = None  # lambda of this run (None: the options'); beta scales with it
-    check_seed: bool = False  # the meshes judge the seed itself (a previous certified plan)
+    # Before the first step the meshes judge the seed (a previous certified plan) when its
+    # spheres' least signed distance is at least this (m): inf never, -inf always.
+    judge_seed_above: float = np.inf
     nit: int = 0  # updates made
     status: str = "running"  # then success, collision or invalid
     message: str = ""
