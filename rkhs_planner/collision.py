@@ -93,9 +93,10 @@ class CollisionModel:
         """The robot's pinocchio collision model (scene objects are queried through coal)."""
         return self.robot.collision_model
 
-    @property
+    @cached_property
     def n_robot(self) -> int:
-        """Number of robot geometries: indices below it are the robot's."""
+        """Number of robot geometries: indices below it are the robot's (pinocchio's
+        attribute costs microseconds a read; every query reads it)."""
         return self.robot.collision_model.ngeoms
 
     @property

@@ -230,13 +230,21 @@ TIMING_LIMIT_TOL = 1e-4
 # count: the check grid is at least this many times finer than the returned one. More
 # catches more peaks between output samples at a denser evaluation. Not measured.
 TIMING_CHECK_REFINE = 4
+# rad: TOPP-RA's grid is fine enough that 0.5 |p''| ds^2 stays under this (`path_gridpoints`).
+# On 20 sample plans (three per class), 1e-5 instead of 1e-6 took 0.66 of the timing's time
+# (a third of the grid points) for motions 0.04% longer at the median, 0.21% at most; 1e-4
+# took 0.55 for 0.09% (0.60% at most). The final stretch keeps every limit either way.
+TOPPRA_MAX_ERROR = 1e-5
 # count: cap on TOPP-RA's path grid. More resolves tighter corners at a longer solve. Not
 # measured.
 TOPPRA_MAX_GRIDPOINTS = 20000
 # averaging widths tried for the jerk bound, in units of 2 max(a_max/j_max); the fastest
-# result is kept. More widths give more chances of a shorter motion, each one a smoothing
-# and a check. Not measured.
-JERK_WINDOWS = (1.0, 1.25, 1.5, 2.0, 3.0)
+# result is kept, each width costing a smoothing and a check. A narrower window delays less
+# but needs a larger stretch for the jerk. Of (1.0, 1.25, 1.5, 2.0, 3.0), 1.0 won on every
+# one of 20 sample plans (problems 3, 6, 9 of each class); 0.75 beside it gave motions
+# 0.07% shorter at the median, never longer, there and on problems 4, 7, 10 of each class
+# (alone, 0.75 was up to 9% longer, 0.5 up to 24%), at 0.88 of the five widths' time.
+JERK_WINDOWS = (0.75, 1.0)
 # rad: start and goal this close are timed by the minimum-jerk profile, where TOPP-RA is
 # not controllable. Larger times more motions that way (not time-optimal). Not measured.
 TINY_MOTION = 1e-4

@@ -32,6 +32,7 @@ from ..settings import JERK_WINDOWS as WINDOWS
 from ..settings import TIMING_CHECK_REFINE as CHECK_REFINE
 from ..settings import TIMING_LIMIT_TOL as LIMIT_TOL
 from ..settings import TINY_MOTION
+from ..settings import TOPPRA_MAX_ERROR as MAX_ERROR
 from ..settings import TOPPRA_MAX_GRIDPOINTS as MAX_GRIDPOINTS
 from .spline_fit import CALLABLE_SAMPLES, DEFAULT_MAX_DEVIATION, SplinePath, smooth_path
 from .timed import TimedTrajectory, peak_ratio
@@ -40,7 +41,7 @@ DEFAULT_DT = 1e-3  # s: spacing of the returned grid, the Panda's 1 kHz control 
 
 
 def path_gridpoints(
-    path: SplinePath, max_error: float = 1e-6, max_step: float = 2e-3
+    path: SplinePath, max_error: float = MAX_ERROR, max_step: float = 2e-3
 ) -> np.ndarray:
     """TOPP-RA's grid on [0, 1]: steps at most max_step and small enough that 0.5 |p''| ds^2
     stays under max_error (toppra's own gridpoint criterion, met in one pass by
