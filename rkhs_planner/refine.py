@@ -28,9 +28,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import toppra
-import toppra.algorithm
-import toppra.constraint
 
 from .errors import PlanningInputError
 from .result import PlanResult
@@ -43,6 +40,7 @@ from .settings import (
 )
 from .settings import SHRINK_FIRST_STEP as FIRST_STEP
 from .settings import SHRINK_RESOLUTION as RESOLUTION
+from .timing.reachability import path_velocities, rest_to_rest_duration
 from .trajectory import KernelTrajectory
 
 
@@ -107,26 +105,6 @@ class Refinement:
             for f in dataclasses.fields(self)
             if not f.name.startswith("original")
         }
-
-
-class _KernelPath(toppra.interpolator.AbstractGeometricPath):
-    """A KernelTrajectory as toppra's geometric path (exact derivatives from the kernel)."""
-
-    def __init__(self, trajectory: KernelTrajectory):
-        self.trajectory = trajectory
-
-    def __call__(self, path_positions, order: int = 0) -> np.ndarray:
-        s = np.clip(np.atleast_1d(np.asarray(path_positions, dtype=float)), 0.0, 1.0)
-        out = self.trajectory(s, order)
-        return out[0] if np.ndim(path_positions) == 0 else out
-
-    @property
-    def dof(self) -> int:
-        return self.trajectory.dim
-
-    @property
-    def path_interval(self) -> np.ndarray:
-        return np.array([0.0, 1.0])
 
 
 def _shrunk(problem, traj: KernelTrajectory, report, options: RefineOptions, checker, deadline):
@@ -223,27 +201,15 @@ def optimal_duration(
     trajectory: KernelTrajectory, velocity_limit, acceleration_limit=None
 ) -> float:
     """TOPP-RA's time-optimal rest-to-rest duration (s) under velocity (and, if given,
-    acceleration) limits on a PROXY_GRIDPOINTS grid; inf if TOPP-RA finds no profile."""
+    acceleration) limits on a PROXY_GRIDPOINTS grid (`timing.reachability`, with the
+    kernel's exact derivatives); inf if there is no profile."""
     if np.abs(trajectory.goal - trajectory.start).max() < 1e-9 and not trajectory.support_size:
         return 0.0
-    constraints = [toppra.constraint.JointVelocityConstraint(np.asarray(velocity_limit, float))]
-    if acceleration_limit is not None:
-        constraints.append(
-            toppra.constraint.JointAccelerationConstraint(np.asarray(acceleration_limit, float))
-        )
-    instance = toppra.algorithm.TOPPRA(
-        constraints,
-        _KernelPath(trajectory),
-        gridpoints=np.linspace(0.0, 1.0, PROXY_GRIDPOINTS + 1),
-        solver_wrapper="seidel",
+    grid = np.linspace(0.0, 1.0, PROXY_GRIDPOINTS + 1)
+    sd = path_velocities(
+        trajectory(grid, 1), trajectory(grid, 2), grid, velocity_limit, acceleration_limit
     )
-    _, sd, _ = instance.compute_parameterization(0.0, 0.0)
-    if sd is None or not np.all(np.isfinite(sd)):
-        return float("inf")
-    vsum = sd[1:] + sd[:-1]
-    if np.any(vsum <= 0.0):
-        return float("inf")
-    return float(np.sum(2.0 * np.diff(instance.gridpoints) / vsum))
+    return float("inf") if sd is None else rest_to_rest_duration(grid, sd)
 
 
 def shorten(

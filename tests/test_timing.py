@@ -242,3 +242,33 @@ def test_the_timed_output_of_a_tight_problem_is_certified_as_written(tmp_path):
     )
     assert again.ok
     assert max(done.timed.peak_ratios()) <= 1.0 + 1e-4
+
+
+def test_the_compiled_reachability_pass_finds_toppras_profile(planned, limits):
+    import toppra
+    import toppra.algorithm
+    import toppra.constraint
+
+    from rkhs_planner.timing.parameterize import path_gridpoints
+    from rkhs_planner.timing.reachability import path_velocities, rest_to_rest_duration
+    from rkhs_planner.timing.spline_fit import smooth_path
+
+    vlim, alim, _ = limits
+    spline = smooth_path(planned[1].trajectory, DEFAULT_MAX_DEVIATION, 1000)[0]
+    grid = path_gridpoints(spline)
+    for constraints, a in (
+        ([toppra.constraint.JointVelocityConstraint(vlim)], None),
+        (
+            [
+                toppra.constraint.JointVelocityConstraint(vlim),
+                toppra.constraint.JointAccelerationConstraint(alim),
+            ],
+            alim,
+        ),
+    ):
+        instance = toppra.algorithm.TOPPRA(constraints, spline, grid, solver_wrapper="seidel")
+        reference = instance.compute_parameterization(0.0, 0.0)[1]
+        ours = path_velocities(spline(grid, 1), spline(grid, 2), grid, vlim, a)
+        assert np.abs(ours - reference).max() < 1e-5 * reference.max()
+        expected = rest_to_rest_duration(grid, reference)
+        assert rest_to_rest_duration(grid, ours) == pytest.approx(expected, rel=1e-6)

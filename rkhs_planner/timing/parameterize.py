@@ -1,8 +1,10 @@
 """Time parameterization of a geometric path under joint velocity, acceleration and jerk limits.
 
 1. The path becomes a smooth quintic spline p(s), s in [0, 1] (`spline_fit`).
-2. TOPP-RA (toppra) finds the time-optimal rest-to-rest scaling s(t) under the velocity and
-   acceleration limits. Its path acceleration is bang-bang, so the joint jerk has impulses.
+2. TOPP-RA finds the time-optimal rest-to-rest scaling s(t) under the velocity and
+   acceleration limits: toppra's problem, solved by the compiled pass of `reachability`
+   (toppra itself where that finds no profile). Its path acceleration is bang-bang, so the
+   joint jerk has impulses.
 3. Jerk is bounded by a smooth re-timing: s(t) is averaged over a moving window of width w.
    That keeps s monotone, on the same path and at rest at both ends, and makes the path
    acceleration continuous with a bounded rate |s'''| <= 2 max|s''| / w.
@@ -34,6 +36,7 @@ from ..settings import TIMING_LIMIT_TOL as LIMIT_TOL
 from ..settings import TINY_MOTION
 from ..settings import TOPPRA_MAX_ERROR as MAX_ERROR
 from ..settings import TOPPRA_MAX_GRIDPOINTS as MAX_GRIDPOINTS
+from .reachability import path_velocities
 from .spline_fit import CALLABLE_SAMPLES, DEFAULT_MAX_DEVIATION, SplinePath, smooth_path
 from .timed import TimedTrajectory, peak_ratio
 
@@ -104,6 +107,23 @@ class _Scaling:
             np.where(moving, v0 + u * tau, 0.0),
             np.where(moving & (t < T), u, 0.0),
         )
+
+
+def _toppra_velocities(path: SplinePath, grid, vlim, alim) -> np.ndarray:
+    """toppra's own solution of the problem `reachability.path_velocities` solves."""
+    instance = toppra.algorithm.TOPPRA(
+        [
+            toppra.constraint.JointVelocityConstraint(vlim),
+            toppra.constraint.JointAccelerationConstraint(alim),
+        ],
+        path,
+        gridpoints=grid,
+        solver_wrapper="seidel",
+    )
+    _, sd, _ = instance.compute_parameterization(0.0, 0.0)
+    if sd is None or not np.all(np.isfinite(sd)):
+        raise RuntimeError(f"TOPP-RA failed: {instance.problem_data.return_code}")
+    return sd
 
 
 def _smoothed(scaling: _Scaling, w: float, path: SplinePath):
@@ -220,18 +240,9 @@ def time_parameterize(
         return _minimum_jerk(path, W[0], W[-1], vlim, alim, jlim, dt)
 
     grid = path_gridpoints(spline)
-    instance = toppra.algorithm.TOPPRA(
-        [
-            toppra.constraint.JointVelocityConstraint(vlim),
-            toppra.constraint.JointAccelerationConstraint(alim),
-        ],
-        spline,
-        gridpoints=grid,
-        solver_wrapper="seidel",
-    )
-    _, sd, _ = instance.compute_parameterization(0.0, 0.0)
-    if sd is None or not np.all(np.isfinite(sd)):
-        raise RuntimeError(f"TOPP-RA failed: {instance.problem_data.return_code}")
+    sd = path_velocities(spline(grid, 1), spline(grid, 2), grid, vlim, alim)
+    if sd is None:  # toppra's own LPs decide where the compiled pass finds no profile
+        sd = _toppra_velocities(spline, grid, vlim, alim)
     scaling = _Scaling.from_toppra(grid, sd)
 
     best = None
