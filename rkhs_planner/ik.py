@@ -34,17 +34,18 @@ def damped_least_squares(
     data = model.createData()
     fid = model.getFrameId(frame)
     norms: list[float] = []
+    damped = damping * np.eye(6)
     for k in range(iterations):
-        qf = robot.full_configuration(q)
-        pin.framesForwardKinematics(model, data, qf)
+        pin.computeJointJacobians(model, data, robot.full_configuration(q))  # one kinematics
+        pin.updateFramePlacements(model, data)  # pass serves the error and the Jacobian
         err = pin.log6(data.oMf[fid].actInv(target)).vector
         if done(err):
             return q, True
         norms.append(float(np.linalg.norm(err)))
         if k >= STALL_AFTER and norms[-1] > STALL_GAIN * norms[-1 - STALL_SPAN]:
             return None
-        J = pin.computeFrameJacobian(model, data, qf, fid, pin.LOCAL)[:, : robot.dof]
-        step = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(6), err)
+        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL)[:, : robot.dof]
+        step = J.T @ np.linalg.solve(J @ J.T + damped, err)
         step *= min(1.0, max_step / max(np.abs(step).max(), 1e-12))
         q = np.clip(q + step, robot.lower, robot.upper)
     return q, False
