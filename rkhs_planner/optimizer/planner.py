@@ -9,6 +9,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..collision import CollisionModel
 from ..cost import (
     WorkspaceCost,
     chomp_gradient,
@@ -90,7 +91,7 @@ class Planner:
         """Algorithm 1's seed: the straight line from start to goal."""
         return KernelTrajectory.straight(self.problem.start, self.problem.goal, self.kernel)
 
-    def scene_came_closer(self, traj: KernelTrajectory, before) -> bool:
+    def scene_came_closer(self, traj: KernelTrajectory, before: CollisionModel) -> bool:
         """Whether this problem's scene comes nearer to the robot along `traj` (at the
         optimizer's samples) than the scene of `before` (the CollisionModel a previous plan
         was certified in) did: at some state the smallest robot-scene sphere bound is
