@@ -36,18 +36,20 @@ def load_problem(
         )
     scene_ = load_scene(scene)
     robot = attach(load_panda(finger), req.held + _scene_held(scene, req.start))
-    goal = req.goal
+    goal, limit = req.goal, req.time_limit
     if goal is None:  # a pose goal: the best of k collision-free IK solutions
+        t0 = time.perf_counter()
         goal = pose_goal_configuration(robot, scene_, req.start, req.pose_goal)
+        limit = time_left(limit, time.perf_counter() - t0)
     return Problem(
-        robot,
-        scene_,
-        req.start,
-        goal,
-        name=req.name,
-        time_limit=req.time_limit,
-        pose_goal=req.pose_goal,
+        robot, scene_, req.start, goal, name=req.name, time_limit=limit, pose_goal=req.pose_goal
     )
+
+
+def time_left(limit: float | None, spent: float) -> float | None:
+    """What a time limit (s; None: none) leaves for the plan after `spent` s of IK: a pose
+    request's allowed_planning_time holds for the IK and the plan together."""
+    return None if limit is None else max(limit - spent, 1e-6)
 
 
 def _scene_held(scene: str | Path, start: np.ndarray) -> tuple:
@@ -136,9 +138,16 @@ def plan_to_pose(
     R, p = placement(pose, "pose")
     goal = PoseGoal.at(frame, pin.SE3(R, p), position_tolerance, axis_tolerance)
     start = robot.check_configuration(start, "start")
+    t0 = time.perf_counter()
     q = pose_goal_configuration(robot, scene, start, goal, goal_set)
+    spent = time.perf_counter() - t0
     name = getattr(problem_or_scene, "name", "")
-    problem = Problem(robot, scene, start, q, name=name, pose_goal=goal, goal_set=goal_set)
+    limit = time_left(getattr(problem_or_scene, "time_limit", None), spent)
+    problem = Problem(
+        robot, scene, start, q, name=name, time_limit=limit, pose_goal=goal, goal_set=goal_set
+    )
+    if plan_options.get("time_limit") is not None:
+        plan_options["time_limit"] = time_left(plan_options["time_limit"], spent)
     return plan(problem, **plan_options)
 
 

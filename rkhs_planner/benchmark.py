@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .api import load_problem, plan
+from .api import load_problem, plan, time_left
 from .errors import PlanningInputError, PlanningWarning
 from .multistart import RRT_TIME
 from .optimizer import chomp_options
@@ -104,7 +104,8 @@ def _solve(name: str, problem, settings: dict):
 def as_pose_goal(problem, frame: str = "panda_hand", goal_set: bool = False):
     """The problem with its joint goal turned into that configuration's `frame` pose
     (1 mm, 0.01 rad), solved again by IK as a pose request is (`api.pose_goal_configuration`),
-    as cuRobo benchmarks MotionBenchMaker; and the IK's time, which counts as planning."""
+    as cuRobo benchmarks MotionBenchMaker; and the IK's time, which counts as planning (the
+    problem's time limit is what the IK leaves of it, `api.time_left`)."""
     import time
     from dataclasses import replace
 
@@ -114,7 +115,9 @@ def as_pose_goal(problem, frame: str = "panda_hand", goal_set: bool = False):
     goal = PoseGoal.at(frame, problem.robot.frame_pose(problem.goal, frame))
     t0 = time.perf_counter()
     q = pose_goal_configuration(problem.robot, problem.scene, problem.start, goal, goal_set)
-    return replace(problem, goal=q, pose_goal=goal, goal_set=goal_set), time.perf_counter() - t0
+    spent = time.perf_counter() - t0
+    limit = time_left(problem.time_limit, spent)
+    return replace(problem, goal=q, pose_goal=goal, goal_set=goal_set, time_limit=limit), spent
 
 
 @cache
@@ -148,6 +151,7 @@ def run_task(task: tuple) -> Record:
         ik_time = 0.0
         if settings.get("pose_goals"):
             problem, ik_time = as_pose_goal(problem, goal_set=bool(settings.get("goal_sets")))
+            settings = dict(settings, time_limit=time_left(settings.get("time_limit"), ik_time))
         result, seeds, kind, report_time = _solve(name, problem, settings)
         result.planning_time += ik_time
     except PlanningInputError as exc:

@@ -58,6 +58,15 @@ def test_a_pose_goal_on_the_countertop_is_reached_within_tolerance(tmp_path):
     assert np.abs(pin.log3(M.rotation.T @ end.rotation)).max() <= 0.01
 
 
+def test_a_pose_requests_time_limit_holds_for_the_ik_and_the_plan_together(tmp_path):
+    path, _ = _reachable(tmp_path)
+    spec = yaml.safe_load(path.read_text())
+    spec["allowed_planning_time"] = 5.0
+    path.write_text(yaml.safe_dump(spec))
+    problem = load_problem(DEFAULT_SCENE, path)
+    assert 0.0 < problem.time_limit < 5.0  # the IK took its share
+
+
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
