@@ -265,8 +265,11 @@ IK_ROTATION_TOL = 2e-3
 # count: IK seeds tried (the start first, then uniform within the limits), and distinct
 # collision-free solutions kept (the nearest is planned to). More costs IK time, which
 # counts as planning time: lowered from 32 and 8 with the pose-goal benchmark
-# (`scripts/bench_mbm.py --pose-goals`).
-IK_SEEDS = 16
+# (`scripts/bench_mbm.py --pose-goals`), then seeds from 16 to 8: on the five tuning
+# classes as many plans certified (293/297), median planning time 0.71 of 16's, the same
+# median motion time (1.432 s against 1.431); checked on bookshelf_thin and cage: 118/120
+# both, 0.71 of the time, motions 0.5% longer at the median.
+IK_SEEDS = 8
 IK_SOLUTIONS = 4
 # count: while none of IK_SEEDS gave a collision-free solution, more seeds up to this many.
 # On the sample's pose goals whose 16 seeds found none, 256 found one for 11 of the first
