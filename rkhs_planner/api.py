@@ -38,12 +38,18 @@ def load_problem(
     robot = attach(load_panda(finger), req.held + _scene_held(scene, req.start))
     goal, limit = req.goal, req.time_limit
     if goal is None:  # a pose goal: the best of k collision-free IK solutions
-        t0 = time.perf_counter()
-        goal = pose_goal_configuration(robot, scene_, req.start, req.pose_goal)
-        limit = time_left(limit, time.perf_counter() - t0)
+        goal, spent = timed_pose_goal(robot, scene_, req.start, req.pose_goal)
+        limit = time_left(limit, spent)
     return Problem(
         robot, scene_, req.start, goal, name=req.name, time_limit=limit, pose_goal=req.pose_goal
     )
+
+
+def timed_pose_goal(robot, scene, start, goal, goal_set: bool = False) -> tuple[np.ndarray, float]:
+    """`pose_goal_configuration` and the seconds its IK took, which count as planning."""
+    t0 = time.perf_counter()
+    q = pose_goal_configuration(robot, scene, start, goal, goal_set)
+    return q, time.perf_counter() - t0
 
 
 def time_left(limit: float | None, spent: float) -> float | None:
@@ -138,9 +144,7 @@ def plan_to_pose(
     R, p = placement(pose, "pose")
     goal = PoseGoal.at(frame, pin.SE3(R, p), position_tolerance, axis_tolerance)
     start = robot.check_configuration(start, "start")
-    t0 = time.perf_counter()
-    q = pose_goal_configuration(robot, scene, start, goal, goal_set)
-    spent = time.perf_counter() - t0
+    q, spent = timed_pose_goal(robot, scene, start, goal, goal_set)
     name = getattr(problem_or_scene, "name", "")
     limit = time_left(getattr(problem_or_scene, "time_limit", None), spent)
     problem = Problem(

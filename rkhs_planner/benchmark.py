@@ -103,19 +103,16 @@ def _solve(name: str, problem, settings: dict):
 
 def as_pose_goal(problem, frame: str = "panda_hand", goal_set: bool = False):
     """The problem with its joint goal turned into that configuration's `frame` pose
-    (1 mm, 0.01 rad), solved again by IK as a pose request is (`api.pose_goal_configuration`),
+    (1 mm, 0.01 rad), solved again by IK as a pose request is (`api.timed_pose_goal`),
     as cuRobo benchmarks MotionBenchMaker; and the IK's time, which counts as planning (the
     problem's time limit is what the IK leaves of it, `api.time_left`)."""
-    import time
     from dataclasses import replace
 
-    from .api import pose_goal_configuration
+    from .api import timed_pose_goal
     from .pose_goal import PoseGoal
 
     goal = PoseGoal.at(frame, problem.robot.frame_pose(problem.goal, frame))
-    t0 = time.perf_counter()
-    q = pose_goal_configuration(problem.robot, problem.scene, problem.start, goal, goal_set)
-    spent = time.perf_counter() - t0
+    q, spent = timed_pose_goal(problem.robot, problem.scene, problem.start, goal, goal_set)
     limit = time_left(problem.time_limit, spent)
     return replace(problem, goal=q, pose_goal=goal, goal_set=goal_set, time_limit=limit), spent
 

@@ -273,7 +273,7 @@ class _Bounds:
         """One level tighter for each of `pairs` at `state` (hull, then mesh); nothing once
         the deadline has passed (`timed_out`, checked state by state)."""
         pairs = pairs[self.level[state][pairs] < 2]
-        if not pairs.size or self._late():
+        if not pairs.size or self.late():
             return
         checker = self.checker
         checker.place(self.Q[state])
@@ -286,7 +286,8 @@ class _Bounds:
             else:
                 self._measure(state, p)
 
-    def _late(self) -> bool:
+    def late(self) -> bool:
+        """Whether the deadline has passed (once past, it stays past)."""
         if not self.timed_out and self.deadline is not None:
             self.timed_out = time.perf_counter() > self.deadline
         return self.timed_out
@@ -355,7 +356,7 @@ def certify(
     splits, depth = 0, 0
     level = [(i, i + 1, float(t[i]), float(t[i + 1]), p) for i, p in store.tighten_grid(move)]
     while level:  # breadth first: one level of bisection at a time, in time order
-        if store._late():
+        if store.late():
             return undecided()
         motions = store.tighten_segments(level, W, 0 if depth == 0 else 2)
         if store.timed_out:  # a bound it needed was not tightened
