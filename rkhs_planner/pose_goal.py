@@ -147,28 +147,38 @@ def ik_solutions(
 ) -> list[np.ndarray]:
     """Up to `n_solutions` distinct configurations that meet the goal within POSITION_TOL
     and ROTATION_TOL, inside the joint limits and, when `free(q)` is given, free of
-    collision; from the start, then seeds drawn uniformly within the limits (`n_seeds`,
-    and up to `more_seeds` while none has given a solution). Ordered by
-    joint-space distance from the start. With `scene`, a solution that collides first
-    slides along the arm's self-motion (the Jacobian's null space) away from the scene
-    (`_repaired`). Deterministic for a given `rng_seed`."""
+    collision; ordered by joint-space distance from the start. Seeds: the start and
+    `n_seeds` - 1 drawn uniformly within the limits, then, while none has given a free
+    solution, more one by one up to `more_seeds`. A round's solutions are judged by `free`
+    nearest the start first, until `n_solutions` pass: a collision check costs about as
+    much as a solve, so only the answers needed are asked for. With `scene`, a solution
+    that collides first slides along the arm's self-motion (the Jacobian's null space) away
+    from the scene (`_repaired`). Deterministic for a given `rng_seed`."""
     rng = np.random.default_rng(rng_seed)
     seeds = [np.asarray(start, float)]
     seeds += list(rng.uniform(robot.lower, robot.upper, (max(n_seeds, more_seeds) - 1, robot.dof)))
     found: list[np.ndarray] = []
-    for k, q0 in enumerate(seeds):
-        if k >= n_seeds and found:
-            break
-        q = _solve(robot, goal, q0)
-        if q is not None and free is not None and not free(q) and scene is not None:
-            q = _repaired(robot, goal, q, scene, free)  # slide along the pose's self-motion
-        if q is None or (free is not None and not free(q)):
-            continue
-        if all(np.abs(q - other).max() > 1e-3 for other in found):
-            found.append(q)
-        if len(found) >= n_solutions:
+    rounds = [seeds[:n_seeds]] + [[q0] for q0 in seeds[n_seeds:]]
+    for batch in rounds:
+        solved: list[np.ndarray] = []
+        for q in (_solve(robot, goal, q0) for q0 in batch):
+            if q is not None and _new(q, solved):
+                solved.append(q)
+        for q in sorted(solved, key=lambda q: float(np.linalg.norm(q - start))):
+            if free is not None and not free(q):
+                q = _repaired(robot, goal, q, scene, free) if scene is not None else None
+            if q is not None and _new(q, found):
+                found.append(q)
+            if len(found) >= n_solutions:
+                break
+        if found:
             break
     return sorted(found, key=lambda q: float(np.linalg.norm(q - start)))
+
+
+def _new(q: np.ndarray, kept: list[np.ndarray]) -> bool:
+    """Whether q is more than 1e-3 rad from every configuration kept."""
+    return all(np.abs(q - other).max() > 1e-3 for other in kept)
 
 
 def _solve(robot: Robot, goal: PoseGoal, q0: np.ndarray) -> np.ndarray | None:

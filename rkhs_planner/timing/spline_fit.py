@@ -10,10 +10,12 @@ after densifying: straight stretches are followed exactly, corners cut within
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
 import toppra
+from numba import njit
 from scipy.interpolate import BSpline
 
 from ..settings import CALLABLE_SAMPLES, DEFAULT_MAX_DEVIATION, FIT_FLOOR
@@ -93,17 +95,36 @@ def fit_callable(
     return prev
 
 
-def polyline_distance(points: np.ndarray, waypoints: np.ndarray, chunk: int = 256) -> np.ndarray:
+def polyline_distance(points: np.ndarray, waypoints: np.ndarray) -> np.ndarray:
     """Joint-space distance of each point (n, D) from the polyline through waypoints (m, D)."""
-    points, waypoints = np.atleast_2d(points), np.atleast_2d(waypoints)
-    a, ab = waypoints[:-1], np.diff(waypoints, axis=0)
-    L2 = np.maximum(np.einsum("md,md->m", ab, ab), 1e-300)
-    out = np.empty(len(points))
-    for i in range(0, len(points), chunk):
-        p = points[i : i + chunk, None, :] - a[None]  # (c, m, D)
-        u = np.clip(np.einsum("cmd,md->cm", p, ab) / L2, 0.0, 1.0)
-        d = p - u[..., None] * ab[None]
-        out[i : i + chunk] = np.sqrt(np.einsum("cmd,cmd->cm", d, d).min(axis=1))
+    points = np.ascontiguousarray(np.atleast_2d(points), dtype=float)
+    waypoints = np.ascontiguousarray(np.atleast_2d(waypoints), dtype=float)
+    return _polyline_distance(points, waypoints)
+
+
+@njit(cache=True)
+def _polyline_distance(points: np.ndarray, waypoints: np.ndarray) -> np.ndarray:
+    n, D = points.shape
+    m = waypoints.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        best = np.inf
+        for k in range(max(m - 1, 1)):
+            b = waypoints[min(k + 1, m - 1)]
+            a = waypoints[k]
+            L2 = 0.0
+            dot = 0.0
+            for j in range(D):
+                ab = b[j] - a[j]
+                L2 += ab * ab
+                dot += (points[i, j] - a[j]) * ab
+            u = min(max(dot / max(L2, 1e-300), 0.0), 1.0)
+            d2 = 0.0
+            for j in range(D):
+                e = points[i, j] - a[j] - u * (b[j] - a[j])
+                d2 += e * e
+            best = min(best, d2)
+        out[i] = math.sqrt(best)
     return out
 
 
@@ -127,6 +148,14 @@ def _polyline_deviation(spline: SplinePath, waypoints: np.ndarray, per_knot: int
     return float(max(d.max(), polyline_distance(spline(fine), waypoints).max()))
 
 
+def _polyline_spline(waypoints: np.ndarray, h: float) -> tuple[SplinePath, float]:
+    """The clamped quintic B-spline on the polyline densified to spacing h, and its
+    largest distance from the polyline."""
+    control = _densify(waypoints, h)
+    spline = SplinePath(BSpline(_clamped_knots(len(control) - DEGREE), control, DEGREE))
+    return spline, _polyline_deviation(spline, waypoints)
+
+
 def fit_polyline(
     waypoints: np.ndarray, max_deviation: float = DEFAULT_MAX_DEVIATION
 ) -> tuple[SplinePath, float]:
@@ -140,16 +169,14 @@ def fit_polyline(
     """
     length = float(np.sum(np.linalg.norm(np.diff(waypoints, axis=0), axis=1)))
     h_max = length / (2 * (DEGREE + 1))  # at least 12 control points
-    h = min(max_deviation, h_max)
+    h = h_max  # the roundest, and the cheapest to test: from there down, then back up
     best, count = None, -1
     for _ in range(40):
-        control = _densify(waypoints, h)
-        spline = SplinePath(BSpline(_clamped_knots(len(control) - DEGREE), control, DEGREE))
-        dev = _polyline_deviation(spline, waypoints)
+        spline, dev = _polyline_spline(waypoints, h)
         if dev <= max_deviation:
-            if len(control) == count:  # enlarging h no longer changes the control polygon
+            if spline.knots.size == count:  # enlarging h no longer changes the control polygon
                 break
-            best, count = (spline, dev), len(control)
+            best, count = (spline, dev), spline.knots.size
             if h >= h_max or dev >= 0.9 * max_deviation:
                 break
             h = min(h_max, h * 0.95 * max_deviation / max(dev, 1e-12))
