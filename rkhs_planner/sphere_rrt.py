@@ -226,13 +226,21 @@ def _state_free(q, *args):
 
 
 @njit(cache=True)
-def _free(
+def _free(q, work, *args):
+    return _clearance(q, work, *args) >= 0.0
+
+
+@njit(cache=True)
+def _clearance(
     q, work, iq, parent, R0, p0, kind, axis, fixed, sj, sc, sr, bj, bc, br, rs, rn, R, tl, h,
     code, la, lb, ia, ib, gs, qs, qg, allow_s, allow_g, relax, speed, wstep,
 ):  # fmt: skip
-    """No sphere inside an object (beyond what it is allowed near an end), no two spheres
-    of a self pair overlapping. Sphere centres are placed only for links whose ball
-    reaches an object's box or another link's ball."""
+    """-1 where a sphere is inside an object (beyond what it is allowed near an end) or two
+    spheres of a self pair overlap; else a lower bound (m, >= 0) on how far any sphere
+    centre may move before either can happen: the least gap to an object, or half the
+    least gap of a self pair (both of its spheres move). Sphere centres are placed only for
+    links whose ball reaches an object's box or another link's ball; the others' gaps are
+    bounded by their balls."""
     q9, Rj, pj, C, L, have = work
     dof = q.size
     q9[:dof] = q
@@ -246,21 +254,27 @@ def _free(
         ds = max(ds, abs(q[j] - qs[j]))
         dg = max(dg, abs(q[j] - qg[j]))
     ws, wg = max(0.0, 1.0 - ds / relax), max(0.0, 1.0 - dg / relax)
+    gap = np.inf
     for k in range(br.size):
         for o in range(R.shape[0]):
-            if sdf._box_distance(L, k, R, tl, h, o) - br[k] > 0.0:
+            ball = sdf._box_distance(L, k, R, tl, h, o) - br[k]
+            if ball > 0.0:
+                gap = min(gap, ball)
                 continue
             _centres(Rj, pj, sj, sc, rs[k], rn[k], C, have, k)
             for m in range(rs[k], rs[k] + rn[k]):
                 px, py, pz = sdf._local(C, m, R, tl, o)
                 q0, q1, q2 = sdf._face_gaps(px, py, pz, h, o, code[o])
-                allowed = min(ws * allow_s[m], wg * allow_g[m])
-                if sdf._signed(q0, q1, q2) - sr[m] < allowed:
-                    return False
+                d = sdf._signed(q0, q1, q2) - sr[m]
+                if d < min(ws * allow_s[m], wg * allow_g[m]):
+                    return -1.0
+                gap = min(gap, d)
     for g in range(la.size):
         ka, kb = la[g], lb[g]
         dx, dy, dz = L[ka, 0] - L[kb, 0], L[ka, 1] - L[kb, 1], L[ka, 2] - L[kb, 2]
-        if math.sqrt(dx * dx + dy * dy + dz * dz) - br[ka] - br[kb] > 0.0:
+        ball = math.sqrt(dx * dx + dy * dy + dz * dz) - br[ka] - br[kb]
+        if ball > 0.0:
+            gap = min(gap, 0.5 * ball)
             continue
         _centres(Rj, pj, sj, sc, rs[ka], rn[ka], C, have, ka)
         _centres(Rj, pj, sj, sc, rs[kb], rn[kb], C, have, kb)
@@ -268,9 +282,11 @@ def _free(
         for n in range(gs[g], stop):
             i, j = ia[n], ib[n]
             dx, dy, dz = C[i, 0] - C[j, 0], C[i, 1] - C[j, 1], C[i, 2] - C[j, 2]
-            if math.sqrt(dx * dx + dy * dy + dz * dz) < sr[i] + sr[j]:
-                return False
-    return True
+            d = math.sqrt(dx * dx + dy * dy + dz * dz) - sr[i] - sr[j]
+            if d < 0.0:
+                return -1.0
+            gap = min(gap, 0.5 * d)
+    return max(gap, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -289,9 +305,11 @@ def _edge_free(qa, qb, *args):
 @njit(cache=True)
 def _edge(qa, qb, work, *args):
     """Every state from qa (excluded) to qb (included), no sphere centre moving more than
-    `wstep` between two of them, is free; coarse states first (bit-reversed order)."""
+    `wstep` between two of them, is free; coarse states first (bit-reversed order). A
+    checked state's clearance (`_clearance`) also clears the states within it, which are
+    then skipped (conservative advancement: in open space a few checks cover an edge)."""
     speed, wstep = args[-2], args[-1]
-    reach = 0.0
+    reach = 0.0  # m: the most any sphere centre moves over the whole edge
     for j in range(qa.size):
         reach += abs(qb[j] - qa[j]) * speed[j]
     n = max(1, int(math.ceil(reach / wstep)))
@@ -299,19 +317,23 @@ def _edge(qa, qb, work, *args):
     while (1 << levels) < n:
         levels += 1
     q = np.empty(qa.size)
+    cleared = np.zeros(n + 1, dtype=np.bool_)
     for k in range(1 << levels):
         i = 0
         for b in range(levels):  # bit reversal of k: n, n/2, n/4 ... first
             if k & (1 << b):
                 i |= 1 << (levels - 1 - b)
         i = (1 << levels) - i
-        if i > n:
+        if i > n or cleared[i]:
             continue
         s = i / n
         for j in range(qa.size):
             q[j] = qa[j] + s * (qb[j] - qa[j])
-        if not _free(q, work, *args):
+        gap = _clearance(q, work, *args)
+        if gap < 0.0:
             return False
+        span = int(gap * n / reach) if reach > 0.0 else n
+        cleared[max(1, i - span) : min(n, i + span) + 1] = True
     return True
 
 
