@@ -123,11 +123,13 @@ APPROACH_BUDGET = 600
 # farther from the scene than the goal's (the goal is the tight end). Larger tries it first
 # on fewer problems. Introduced with this order of the last resorts (scripts/bench_mbm.py).
 ROOMIER_START = 0.05
-# samples of the sphere sampler's two attempts: on the covering spheres (RNG seed 1, about
-# 0.2 s at most), then on the relaxed ones (RELAXED_SHRINK, RNG seed 2). More finds more
-# ways at more time per failure. The second opened cage 6 and 53 (p95 over the sample
-# 2.2 -> 1.7 s).
-SPHERE_SAMPLES = (1500, 3000)
+# samples of the sphere sampler's two attempts: on the covering spheres (RNG seed 1), then
+# on the relaxed ones (RELAXED_SHRINK, RNG seed 2). More finds more ways at more time per
+# failure. The relaxed attempt's 12000 (was 3000) cost 3-4 s where they fail (0.3 ms a
+# sample on a slow day, since edges are checked by conservative advancement), a third of
+# RRT-Connect's RRT_STATES, which now comes after the later rounds. Set on the tuning
+# classes' problems that reached the last resorts (scripts/bench_mbm.py).
+SPHERE_SAMPLES = (1500, 12000)
 # states at which a found path is sampled before it is shortened and refitted as a seed,
 # and of the straight approach joined to it. More follows the path more closely, costs a
 # larger refit. Not swept.

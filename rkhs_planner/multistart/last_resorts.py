@@ -2,7 +2,8 @@
 
 Each is a generator of (kind, trajectory) pairs in the planner's kernel, computed only if
 the one before did not solve: a path through a backed-off goal, the sphere sampler's
-paths, CHOMP's path, then OMPL's RRT-Connect's. All stop at the planner's deadline.
+paths, CHOMP's path, then (after the multi-start's later rounds) OMPL's RRT-Connect's.
+All stop at the planner's deadline.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from ..settings import (
 from ..trajectory import KernelTrajectory
 from ..validation import CollisionChecker
 from .options import MultiStartOptions
-from .schedule import plan_multistart
+from .schedule import LATER_ROUNDS, plan_multistart
 
 
 def waypoint_seeds(
@@ -137,9 +138,10 @@ def last_resort_seeds(
     """(kind, trajectory) seeds for when the planner's own have failed: a path through a
     backed-off goal (`approach_path_seeds`) if the goal is the tight end (the start's body
     spheres are at least `roomier` m farther from the scene), the sphere sampler's paths
-    (`sphere_path_seeds`), CHOMP's path, then RRT-Connect's (searched for up to
-    `rrt_states` state checks, none if 0; both stop at the planner's deadline). A
-    generator, so each is only computed if the one before did not solve. Pass as
+    (`sphere_path_seeds`), CHOMP's path, then, after the later rounds (LATER_ROUNDS: its
+    exact mesh checks cost seconds), RRT-Connect's (searched for up to `rrt_states` state
+    checks, none if 0; both stop at the planner's deadline). A generator, so each is only
+    computed if the one before did not solve. Pass as
     `plan_multistart(..., extra_seeds=last_resort_seeds)`."""
     from ..sampling import kernel_seed, rrt_connect
 
@@ -149,6 +151,7 @@ def last_resort_seeds(
         yield from approach_path_seeds(planner)
     yield from sphere_path_seeds(planner)
     yield from waypoint_seeds(planner)
+    yield LATER_ROUNDS
     goal_free = not planner.problem.goal_set or planner.checker.state_is_free(goal_q)[0]
     if rrt_states > 0 and not planner.late() and goal_free:  # (a goal set's may collide)
         found = rrt_connect(

@@ -27,6 +27,9 @@ from .options import MultiStartOptions
 from .seeds import SeedFamily, random_seeds, seed_order
 
 WARM_START = "warm start"  # the seed kind of a previous plan tried first
+# yielded by extra seeds: the later rounds come here, the extra seeds after it only if
+# they fail (`Schedule.last_resort`)
+LATER_ROUNDS = ("later rounds", None)
 
 # extra_seeds(planner): (kind, trajectory) pairs, drawn lazily (`last_resort_seeds`)
 ExtraSeeds = Callable[[Planner], Iterable[tuple[str, KernelTrajectory]]]
@@ -54,7 +57,8 @@ class Schedule:
         self.line = planner.straight()
         self.runs: dict[int, Run] = {}  # by index into `seeds`, once started
         self._extra_seeds = extra_seeds
-        self._last_resorts: Iterator[tuple[str, KernelTrajectory]] | None = None
+        self._last_resorts: Iterator[tuple[str, KernelTrajectory | None]] | None = None
+        self._paused: bool | None = False  # at LATER_ROUNDS; None: no extra seeds left
 
     @cached_property
     def own(self) -> SeedFamily:
@@ -97,17 +101,25 @@ class Schedule:
             self.runs[k] = self.planner.start(None if seed is self.line else seed, step=step)
         return self.attempt(label, self.runs[k], iterations)
 
-    def last_resort(self) -> bool:
-        """Try the extra seeds, made lazily: each only if the one before failed."""
-        if self._extra_seeds is None:
+    def last_resort(self, final: bool = False) -> bool:
+        """Try the extra seeds, made lazily: each only if the one before failed, a quantum
+        each, up to LATER_ROUNDS. `final` (after the later rounds): the seeds after it,
+        each run to its `run_iterations`, as nothing else is left to share them with."""
+        if self._extra_seeds is None or self._paused != final:
             return False
         if self._last_resorts is None:
             self._last_resorts = iter(self._extra_seeds(self.planner))
+        ms = self.options
         for kind, traj in self._last_resorts:
-            if self.attempt(kind, self.planner.start(traj, anchored=True), self.options.quantum):
+            if traj is None:  # LATER_ROUNDS
+                self._paused = True
+                return False
+            run = self.planner.start(traj, anchored=True)
+            if self.attempt(kind, run, ms.run_iterations if final else ms.quantum):
                 return True
             if self.planner.late():
                 break
+        self._paused = None  # drawn to the end
         return False
 
     def order(self) -> Iterator[tuple[int, float]]:
@@ -216,7 +228,9 @@ def plan_multistart(
     in a few large steps where the default step, tuned for shallow contacts, stalls; which
     step escapes varies from problem to problem, so several are tried.
     `extra_seeds(planner)`, (kind, trajectory) pairs of paths found otherwise
-    (`last_resort_seeds`), each anchored, come after the first `last_resort_after` seeds.
+    (`last_resort_seeds`), each anchored, come after the first `last_resort_after` seeds,
+    up to where they yield LATER_ROUNDS: those after it (a sampler that checks exact meshes
+    state by state, seconds where the rest take milliseconds) wait for the later rounds.
     When even the best seed's key exceeds `hopeless_key` (every seed starts deep in
     collision), the bold runs go first of all, the one of lowest obstacle cost then
     gets a second quantum, and then come the extra seeds.
@@ -224,7 +238,7 @@ def plan_multistart(
     A seed that clears at all clears within a few iterations; one that does not is usually
     stuck in a local minimum, so later rounds continue only the `keep` runs of lowest
     obstacle cost, doubling their iterations each round, until `iteration_budget`
-    iterations (all runs together) are spent.
+    iterations (all runs together) are spent. Then come the extra seeds after LATER_ROUNDS.
 
     Budgets of iterations and seeds decide the search, so it is deterministic for a given
     `multistart.rng_seed`. `time_limit` (s; and the problem's own, the request's
@@ -242,6 +256,7 @@ def plan_multistart(
     done = done or schedule.first_round()
     done = done or (not planner.late() and schedule.last_resort())
     done = done or schedule.later_rounds()
+    done = done or (not planner.late() and schedule.last_resort(final=True))
     label, run = schedule.chosen(done)
     result = planner.finish(run)
     tried = len(schedule.tried)
