@@ -61,3 +61,24 @@ def test_the_relaxed_model_opens_a_way_the_covering_spheres_close(mbm_dir):
     result = plan(problem)
     assert result.success and result.seed_kind == "sphere RRT path (relaxed)"
     assert result.certified_clearance > 0
+
+
+def test_an_edge_is_judged_as_its_states_at_the_workspace_step_are(mbm_dir):
+    """Conservative advancement skips the states a checked state's clearance covers; the
+    verdict on an edge is still that of checking every state WORKSPACE_STEP apart."""
+    from rkhs_planner.sphere_rrt import WORKSPACE_STEP
+
+    problem = _problem(mbm_dir, "cage", 57)
+    model = SphereModel(problem)
+    rng = np.random.default_rng(3)
+    verdicts = []
+    for _ in range(60):
+        a = rng.uniform(model.lower, model.upper)
+        while not model.state_free(a):
+            a = rng.uniform(model.lower, model.upper)
+        b = a + rng.uniform(-0.6, 0.6, a.size)
+        n = max(1, int(np.ceil(np.abs(b - a) @ model.speed / WORKSPACE_STEP)))
+        dense = all(model.state_free(a + (i / n) * (b - a)) for i in range(1, n + 1))
+        assert model.edge_free(a, b) == dense
+        verdicts.append(dense)
+    assert 0 < sum(verdicts) < len(verdicts)  # both verdicts were tested
