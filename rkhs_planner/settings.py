@@ -125,10 +125,13 @@ APPROACH_BUDGET = 600
 ROOMIER_START = 0.05
 # samples of the sphere sampler's two attempts: on the covering spheres (RNG seed 1), then
 # on the relaxed ones (RELAXED_SHRINK, RNG seed 2). More finds more ways at more time per
-# failure. The relaxed attempt's 12000 (was 3000) cost 3-4 s where they fail (0.3 ms a
-# sample on a slow day, since edges are checked by conservative advancement), a third of
-# RRT-Connect's RRT_STATES, which now comes after the later rounds. Set on the tuning
-# classes' problems that reached the last resorts (scripts/bench_mbm.py).
+# failure. The relaxed attempt's 12000 (was 3000) are set by their cost: where they fail,
+# 3-4 s on a slow day (0.3 ms a sample since edges are checked by conservative
+# advancement), a third of what RRT-Connect's RRT_STATES take, which now come after the
+# later rounds. The sampler runs looked at before choosing were mostly cage's, so cage is
+# no independent check of this constant. Full sample (scripts/bench_mbm.py, against the
+# 3000 of the day before): tuning classes 295/297 both, p99 13.3 -> 7.5 s; checking
+# 118/120 -> 120/120; one plan won by RRT-Connect's path instead of 11.
 SPHERE_SAMPLES = (1500, 12000)
 # states at which a found path is sampled before it is shortened and refitted as a seed,
 # and of the straight approach joined to it. More follows the path more closely, costs a
