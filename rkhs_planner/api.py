@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import warnings
 from pathlib import Path
@@ -205,6 +206,10 @@ def plan(
     t0 = time.perf_counter()
     result = _dispatch(problem, options, method, multistart, time_limit, seed, callback,
                        rrt_time, warm_start)  # fmt: skip
+    if method == "multistart" and warm_start is None and _budgets_spent(problem, result):
+        result, problem = _other_pose_solutions(problem, result, t0, time_limit, lambda p, lim: (
+            _dispatch(p, options, method, multistart, lim, seed, callback, rrt_time, None)
+        ))  # fmt: skip
     if refine is None:
         refine = method == "multistart"
     if not isinstance(refine, bool | RefineOptions):
@@ -217,6 +222,50 @@ def plan(
     return shorten(
         problem, result, refine, deadline=deadline_after(t0, time_limit, problem.time_limit)
     )
+
+
+def _budgets_spent(problem: Problem, result) -> bool:
+    """Whether a plan to a pose goal's IK solution failed after every budget (not cut by
+    its time limit), so that another IK solution of the pose may be tried."""
+    return (
+        not result.success
+        and result.status != "time_limit"
+        and problem.pose_goal is not None
+        and not problem.goal_set
+    )
+
+
+def _other_pose_solutions(problem: Problem, first, t0: float, time_limit, run):
+    """Best of k IK solutions, in turn: when the plan to the solution nearest the start
+    fails after every budget (a goal the arm can hold but not reach in its tight spot),
+    plan to the next of `pose_goal.other_solutions`, within what is left of the time limit,
+    until one succeeds. (result, problem): the success and the problem it solved, else the
+    first failure, its message saying how many solutions failed."""
+    from .optimizer.clock import deadline_after, is_past
+    from .pose_goal import other_solutions
+
+    deadline = deadline_after(t0, time_limit, problem.time_limit)
+    tried = 1
+    for q in other_solutions(problem.robot, problem.scene, problem.start, problem.pose_goal,
+                             problem.goal, deadline):  # fmt: skip
+        spent = time.perf_counter() - t0
+        if is_past(deadline):
+            break
+        other = dataclasses.replace(
+            problem, goal=q, time_limit=time_left(problem.time_limit, spent)
+        )
+        result = run(other, time_left(time_limit, spent))
+        tried += 1
+        result.planning_time = time.perf_counter() - t0
+        if result.success:
+            result.message = f"IK solution {tried} of the pose (the nearer ones failed)"
+            return result, other
+        if result.status == "time_limit":
+            break
+    first.planning_time = time.perf_counter() - t0
+    if tried > 1:
+        first.message += f"; {tried - 1} other IK solutions of the pose failed too"
+    return first, problem
 
 
 def _dispatch(

@@ -17,6 +17,7 @@ import pinocchio as pin
 
 from .errors import PlanningInputError
 from .ik import damped_least_squares
+from .optimizer.clock import is_past
 from .robot import Robot
 from .settings import (
     IK_DAMPING,
@@ -144,6 +145,7 @@ def ik_solutions(
     more_seeds: int = IK_MORE_SEEDS,
     rng_seed: int = 0,
     scene=None,
+    deadline: float | None = None,
 ) -> list[np.ndarray]:
     """Up to `n_solutions` distinct configurations that meet the goal within POSITION_TOL
     and ROTATION_TOL, inside the joint limits and, when `free(q)` is given, free of
@@ -153,7 +155,8 @@ def ik_solutions(
     nearest the start first, until `n_solutions` pass: a collision check costs about as
     much as a solve, so only the answers needed are asked for. With `scene`, a solution
     that collides first slides along the arm's self-motion (the Jacobian's null space) away
-    from the scene (`_repaired`). Deterministic for a given `rng_seed`."""
+    from the scene (`_repaired`). Deterministic for a given `rng_seed`; a `deadline`
+    (time.perf_counter() value) stops it between solves."""
     rng = np.random.default_rng(rng_seed)
     seeds = [np.asarray(start, float)]
     seeds += list(rng.uniform(robot.lower, robot.upper, (max(n_seeds, more_seeds) - 1, robot.dof)))
@@ -161,7 +164,10 @@ def ik_solutions(
     rounds = [seeds[:n_seeds]] + [[q0] for q0 in seeds[n_seeds:]]
     for batch in rounds:
         solved: list[np.ndarray] = []
-        for q in (_solve(robot, goal, q0) for q0 in batch):
+        for q0 in batch:
+            if is_past(deadline):
+                break
+            q = _solve(robot, goal, q0)
             if q is not None and _new(q, solved):
                 solved.append(q)
         for q in sorted(solved, key=lambda q: float(np.linalg.norm(q - start))):
@@ -171,9 +177,36 @@ def ik_solutions(
                 found.append(q)
             if len(found) >= n_solutions:
                 break
-        if found:
+        if found or is_past(deadline):
             break
     return sorted(found, key=lambda q: float(np.linalg.norm(q - start)))
+
+
+def other_solutions(
+    robot: Robot, scene, start: np.ndarray, goal: PoseGoal, used: np.ndarray, deadline=None
+):
+    """Collision-free IK solutions of `goal` other than `used` (the one planned to first),
+    lazily: those of the draw of seeds that found it (`ik_solutions`, rng_seed 0), then of
+    further draws (rng_seed 1, 2, ...), nearest the start first within a draw; up to
+    IK_SOLUTIONS solutions in all, `used` counted, from at most that many draws. A
+    `deadline` (time.perf_counter() value) stops the IK between solves."""
+    from .validation import CollisionChecker
+
+    checker = CollisionChecker(robot, scene)
+    tried = [np.asarray(used, dtype=float)]
+    for rng_seed in range(IK_SOLUTIONS):
+        if is_past(deadline):
+            return
+        found = ik_solutions(
+            robot, goal, start, lambda q: checker.state_is_free(q)[0],
+            rng_seed=rng_seed, scene=scene, deadline=deadline,
+        )  # fmt: skip
+        for q in found:
+            if _new(q, tried):
+                tried.append(q)
+                yield q
+                if len(tried) >= IK_SOLUTIONS:
+                    return
 
 
 def _new(q: np.ndarray, kept: list[np.ndarray]) -> bool:

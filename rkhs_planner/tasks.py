@@ -139,11 +139,13 @@ def pick_and_place(
         return steps[-1].success
 
     def free_plan(name, robot_, scene_, held, q0, target: pin.SE3):
+        goal = PoseGoal.at(TCP, target)
         try:
-            q1 = pose_goal_configuration(robot_, scene_, q0, PoseGoal.at(TCP, target))
+            q1 = pose_goal_configuration(robot_, scene_, q0, goal)
         except PlanningInputError as exc:
             return None, f"{name}: {exc}"
-        result = plan(Problem(robot_, scene_, q0, q1, name=name))
+        result = plan(Problem(robot_, scene_, q0, q1, name=name, pose_goal=goal))
+        q1 = result.trajectory.goal  # another IK solution where the nearest was unreachable
         if not step(name, robot_, scene_, held, result, q0, q1):
             return None, f"{name}: {result.message}"
         return q1, ""

@@ -88,3 +88,22 @@ def test_a_zero_quaternion_and_an_unreachable_pose_are_refused(tmp_path):
     with pytest.raises(PlanningInputError, match="unreachable"):
         load_problem(DEFAULT_SCENE, far)
     assert load_problem(DEFAULT_SCENE, DEFAULT_REQUEST).pose_goal is None  # joint goals stay
+
+
+def test_a_pose_whose_nearest_ik_solution_is_unreachable_is_planned_to_another(mbm_dir):
+    """bookshelf_small 54 as a pose goal: the collision-free IK solution nearest the start
+    sits where no seed reaches it (the last link against the shelf top); after every
+    budget the plan goes to the next solution of the pose, which it reaches, within the
+    request's time limit and the pose's tolerances."""
+    from rkhs_planner.benchmark import as_pose_goal
+
+    folder = mbm_dir / "bookshelf_small"
+    problem, _ = as_pose_goal(
+        load_problem(folder / "scene0054.yaml", folder / "request0054.yaml", finger=0.065)
+    )
+    result = plan(problem)
+    assert result.success, result.message
+    assert "IK solution 2" in result.message
+    assert np.abs(result.trajectory.goal - problem.goal).max() > 1.0  # another solution
+    assert problem.pose_goal.met_by(problem.robot, result.trajectory.goal)
+    assert result.planning_time <= problem.time_limit + 0.02
