@@ -170,7 +170,7 @@ def run_task(task: tuple) -> Record:
         seed=kind if result.success else "",
         min_clearance_m=result.min_clearance,
         certified_clearance_m=result.certified_clearance,
-        time_limit_s=min(limits) if limits else float("inf"),
+        time_limit_s=min(limits) + ik_time if limits else float("inf"),  # as planning_time_s
         report_time_s=report_time,
     )
     record["refine_time_s"] = result.timings.get("refine", 0.0)

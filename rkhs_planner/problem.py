@@ -56,9 +56,17 @@ class Problem:
             raise PlanningInputError("a goal set needs a pose goal")
 
     def ends(self, trajectory) -> tuple[np.ndarray, np.ndarray]:
-        """The start and goal a trajectory must meet: the problem's, or with a goal set the
-        trajectory's own end (which `goal_reached` then judges)."""
-        return self.start, (trajectory.goal if self.goal_set else self.goal)
+        """The start and goal a trajectory must meet: the problem's; with a goal set the
+        trajectory's own end (which `goal_reached` then judges); with a pose goal the
+        trajectory's own end where it meets the pose (`api.plan` may have planned to
+        another IK solution than `goal`)."""
+        if self.goal_set:
+            return self.start, trajectory.goal
+        if self.pose_goal is not None:
+            end = np.asarray(trajectory.goal, dtype=float)
+            if np.abs(end - self.goal).max() > 1e-6 and self.pose_goal.met_by(self.robot, end):
+                return self.start, end
+        return self.start, self.goal
 
     def goal_reached(self, q: np.ndarray) -> bool:
         """Whether configuration q is an acceptable end: the goal itself, or with a goal set

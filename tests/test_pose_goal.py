@@ -107,3 +107,7 @@ def test_a_pose_whose_nearest_ik_solution_is_unreachable_is_planned_to_another(m
     assert np.abs(result.trajectory.goal - problem.goal).max() > 1.0  # another solution
     assert problem.pose_goal.met_by(problem.robot, result.trajectory.goal)
     assert result.planning_time <= problem.time_limit + 0.02
+    from rkhs_planner.timing import certified_timing
+
+    timed = certified_timing(problem, result)  # the problem as posed, its other solution
+    assert timed.certificate.ok and np.allclose(timed.timed.positions[-1], result.trajectory.goal)
