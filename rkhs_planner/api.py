@@ -207,9 +207,12 @@ def plan(
     result = _dispatch(problem, options, method, multistart, time_limit, seed, callback,
                        rrt_time, warm_start)  # fmt: skip
     if method == "multistart" and warm_start is None and _budgets_spent(problem, result):
-        result, problem = _other_pose_solutions(problem, result, t0, time_limit, lambda p, lim: (
-            _dispatch(p, options, method, multistart, lim, seed, callback, rrt_time, None)
-        ))  # fmt: skip
+
+        def again(other: Problem, limit: float | None):
+            return _dispatch(other, options, method, multistart, limit, seed, callback,
+                             rrt_time, None)  # fmt: skip
+
+        result, problem = _other_pose_solutions(problem, result, t0, time_limit, again)
     if refine is None:
         refine = method == "multistart"
     if not isinstance(refine, bool | RefineOptions):
@@ -246,8 +249,10 @@ def _other_pose_solutions(problem: Problem, first, t0: float, time_limit, run):
 
     deadline = deadline_after(t0, time_limit, problem.time_limit)
     tried = 1
-    for q in other_solutions(problem.robot, problem.scene, problem.start, problem.pose_goal,
-                             problem.goal, deadline):  # fmt: skip
+    robot, scene = problem.robot, problem.scene
+    for q in other_solutions(
+        robot, scene, problem.start, problem.pose_goal, problem.goal, deadline
+    ):
         spent = time.perf_counter() - t0
         if is_past(deadline):
             break
