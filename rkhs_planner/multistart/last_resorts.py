@@ -1,10 +1,9 @@
 """The last resorts: seeds found by other means when the multi-start's own seeds fail.
 
 Each is a generator of (kind, trajectory) pairs in the planner's kernel, computed only if
-the one before did not solve: the sphere sampler's path on the covering spheres, a path
-through a backed-off goal, the sampler's path on the relaxed spheres, CHOMP's path, then
-(after the multi-start's later rounds) OMPL's RRT-Connect's. All stop at the planner's
-deadline.
+the one before did not solve: a path through a backed-off goal, the sphere sampler's
+paths, CHOMP's path, then (after the multi-start's later rounds) OMPL's RRT-Connect's.
+All stop at the planner's deadline.
 """
 
 from __future__ import annotations
@@ -31,11 +30,6 @@ from ..trajectory import KernelTrajectory
 from ..validation import CollisionChecker
 from .options import MultiStartOptions
 from .schedule import LATER_ROUNDS, plan_multistart
-
-# the sphere sampler's attempts, (RNG seed, radius shrink (m), samples): on the covering
-# spheres, then on the relaxed ones (see SPHERE_SAMPLES)
-COVERING = (1, 0.0, SPHERE_SAMPLES[0])
-RELAXED = (2, RELAXED_SHRINK, SPHERE_SAMPLES[1])
 
 
 def waypoint_seeds(
@@ -121,7 +115,8 @@ def sphere_path_seeds(
     from ..sphere_rrt import SphereModel, sphere_rrt_connect
 
     if attempts is None:
-        attempts = (COVERING, RELAXED)
+        covering, relaxed = SPHERE_SAMPLES
+        attempts = ((1, 0.0, covering), (2, RELAXED_SHRINK, relaxed))
     models: dict[float, SphereModel] = {}
     for seed, shrink, samples in attempts:
         if planner.late():
@@ -140,12 +135,10 @@ def sphere_path_seeds(
 def last_resort_seeds(
     planner: Planner, rrt_states: int = RRT_STATES, roomier: float = ROOMIER_START
 ) -> Iterator[tuple[str, KernelTrajectory]]:
-    """(kind, trajectory) seeds for when the planner's own have failed: the sphere
-    sampler's path on the covering spheres (`sphere_path_seeds`: a fraction of a second
-    where it fails), a path through a backed-off goal (`approach_path_seeds`, a nested
-    multi-start: seconds where it fails) if the goal is the tight end (the start's body
-    spheres are at least `roomier` m farther from the scene), the sampler's path on the
-    relaxed spheres, CHOMP's path, then, after the later rounds (LATER_ROUNDS: its
+    """(kind, trajectory) seeds for when the planner's own have failed: a path through a
+    backed-off goal (`approach_path_seeds`) if the goal is the tight end (the start's body
+    spheres are at least `roomier` m farther from the scene), the sphere sampler's paths
+    (`sphere_path_seeds`), CHOMP's path, then, after the later rounds (LATER_ROUNDS: its
     exact mesh checks cost seconds), RRT-Connect's (searched for up to `rrt_states` state
     checks, none if 0; both stop at the planner's deadline). A generator, so each is only
     computed if the one before did not solve. Pass as
@@ -154,10 +147,9 @@ def last_resort_seeds(
 
     start, goal = planner.workspace.end_clearance
     goal_q = planner.problem.goal
-    yield from sphere_path_seeds(planner, (COVERING,))
     if start >= goal + roomier:
         yield from approach_path_seeds(planner)
-    yield from sphere_path_seeds(planner, (RELAXED,))
+    yield from sphere_path_seeds(planner)
     yield from waypoint_seeds(planner)
     yield LATER_ROUNDS
     goal_free = not planner.problem.goal_set or planner.checker.state_is_free(goal_q)[0]
