@@ -161,6 +161,10 @@ def ik_solutions(
     seeds = [np.asarray(start, float)]
     seeds += list(rng.uniform(robot.lower, robot.upper, (max(n_seeds, more_seeds) - 1, robot.dof)))
     found: list[np.ndarray] = []
+
+    def nearest_first(qs: list[np.ndarray]) -> list[np.ndarray]:
+        return sorted(qs, key=lambda q: float(np.linalg.norm(q - start)))
+
     rounds = [seeds[:n_seeds]] + [[q0] for q0 in seeds[n_seeds:]]
     for batch in rounds:
         solved: list[np.ndarray] = []
@@ -170,7 +174,7 @@ def ik_solutions(
             q = _solve(robot, goal, q0)
             if q is not None and _new(q, solved):
                 solved.append(q)
-        for q in sorted(solved, key=lambda q: float(np.linalg.norm(q - start))):
+        for q in nearest_first(solved):
             if free is not None and not free(q):
                 q = _repaired(robot, goal, q, scene, free) if scene is not None else None
             if q is not None and _new(q, found):
@@ -179,7 +183,7 @@ def ik_solutions(
                 break
         if found or is_past(deadline):
             break
-    return sorted(found, key=lambda q: float(np.linalg.norm(q - start)))
+    return nearest_first(found)
 
 
 def other_solutions(

@@ -58,7 +58,7 @@ class Schedule:
         self.runs: dict[int, Run] = {}  # by index into `seeds`, once started
         self._extra_seeds = extra_seeds
         self._last_resorts: Iterator[tuple[str, KernelTrajectory | None]] | None = None
-        self._paused: bool | None = False  # at LATER_ROUNDS; None: no extra seeds left
+        self._paused = False  # drawn up to LATER_ROUNDS: the rest wait for `final`
 
     @cached_property
     def own(self) -> SeedFamily:
@@ -119,7 +119,6 @@ class Schedule:
                 return True
             if self.planner.late():
                 break
-        self._paused = None  # drawn to the end
         return False
 
     def order(self) -> Iterator[tuple[int, float]]:
