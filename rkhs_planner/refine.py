@@ -8,8 +8,11 @@ joint limits (every state is a convex combination of the plan's and the line's, 
 the limit box), and pulls the path toward the line, which is the shortest in time unless an
 obstacle is in the way. The smallest r whose motion is still certified is searched for
 from r = 1 toward the line (FIRST_STEP), each candidate judged by the same certificate as
-the plan; the result is compared with the plan by the duration at full speed under the
-velocity limits (`velocity_duration`, a proxy for the timed motion's duration).
+the plan. Candidates are compared by TOPP-RA's time-optimal duration under the velocity
+and acceleration limits (`optimal_duration`, a proxy for the jerk-limited timed motion),
+and only one faster than the best so far is certified; the velocity limits alone
+(`velocity_duration`) miss what a bend costs in acceleration and call most shrinks no
+gain.
 
 A plan that still detours (DETOUR) has its path shortcut by OMPL's vertex reduction,
 refitted in the kernel and optimized until certified (`shortcut_refit`), and that path is
@@ -110,21 +113,31 @@ class Refinement:
 def _shrunk(problem, traj: KernelTrajectory, report, options: RefineOptions, checker, deadline):
     """Lever 1 on traj (FIRST_STEP): (factor, proxy duration, trajectory, report,
     certificates spent, cut by the deadline); factor 1.0 and traj itself where no
-    candidate is certified and faster."""
-    vlim = problem.robot.velocity_limit
-    lo, hi, cut = None, 1.0, False  # lo: the largest factor that failed, once one has
-    found, checks = None, 0
-    for _ in range(options.candidates):
+    candidate is certified and faster. A candidate is certified only if its proxy beats
+    the best so far by `min_gain` (else the search moves on toward the line, without a
+    certificate), and none is if even the line does not beat the plan."""
+    limits = _limits(problem.robot)
+    best = (1.0, optimal_duration(traj, *limits), traj, report)
+    lo, hi, cut, checks = None, 1.0, False, 0  # lo: the largest factor that failed
+    if optimal_duration(traj.scaled(0.0), *limits) >= best[1] * (1.0 - options.min_gain):
+        return (*best, checks, cut)
+    while checks < options.candidates:
         if lo is None:
             factor = 1.0 - FIRST_STEP if hi == 1.0 else max(2.0 * hi - 1.0, 0.0)
         elif hi - lo <= RESOLUTION:
             break
         else:
             factor = 0.5 * (lo + hi)
+        candidate = traj.scaled(factor)
+        duration = optimal_duration(candidate, *limits)
+        if duration >= best[1] * (1.0 - options.min_gain):
+            if factor == 0.0:
+                break
+            hi = factor  # no faster than the best: nearer the line may be
+            continue
         if deadline is not None and time.perf_counter() > deadline:
             cut = True
             break
-        candidate = traj.scaled(factor)
         verdict = checker.check(
             candidate, deadline=deadline, ends=problem.ends(traj), max_splits=REFINE_MAX_SPLITS
         )
@@ -133,16 +146,11 @@ def _shrunk(problem, traj: KernelTrajectory, report, options: RefineOptions, che
             break
         checks += 1
         if verdict.ok:
-            hi, found = factor, (factor, candidate, verdict)
+            hi, best = factor, (factor, duration, candidate, verdict)
             if factor == 0.0:
                 break
         else:
             lo = factor
-    best = (1.0, velocity_duration(traj, vlim), traj, report)
-    if found is not None:
-        duration = velocity_duration(found[1], vlim)
-        if duration < best[1] * (1.0 - options.min_gain):
-            best = (found[0], duration, found[1], found[2])
     return (*best, checks, cut)
 
 
@@ -173,7 +181,7 @@ def shortcut_refit(problem, traj: KernelTrajectory, options: RefineOptions, chec
     found = planner.finish(run)
     if not found.success:
         return None
-    limits = (vlim, _acceleration_limit(problem.robot))
+    limits = _limits(problem.robot)
     if optimal_duration(found.trajectory, *limits) >= optimal_duration(traj, *limits) * (
         1.0 - options.min_gain
     ):
@@ -181,9 +189,9 @@ def shortcut_refit(problem, traj: KernelTrajectory, options: RefineOptions, chec
     return found
 
 
-def _acceleration_limit(robot):
-    """The robot's acceleration limits, or None for a robot without (velocity only)."""
-    return robot.acceleration_limit
+def _limits(robot) -> tuple:
+    """The robot's velocity and acceleration limits (None: a robot without, velocity only)."""
+    return robot.velocity_limit, robot.acceleration_limit
 
 
 def velocity_duration(
@@ -233,7 +241,7 @@ def shorten(
     checker = checker or CollisionChecker(problem.robot, problem.scene)
     robot = problem.robot
     original, original_report = traj, result.validation
-    before = velocity_duration(original, robot.velocity_limit)
+    before = optimal_duration(original, *_limits(robot))
     factor, duration, refined, report, checks, cut = _shrunk(
         problem, traj, result.validation, options, checker, deadline
     )

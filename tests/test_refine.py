@@ -7,7 +7,7 @@ import pytest
 
 from rkhs_planner import load_problem, plan
 from rkhs_planner.errors import PlanningInputError
-from rkhs_planner.refine import RefineOptions, optimal_duration, shorten
+from rkhs_planner.refine import RefineOptions, optimal_duration, shorten, velocity_duration
 from rkhs_planner.timing import PANDA_ACCELERATION_LIMIT, certified_timing
 from rkhs_planner.validation import CollisionChecker
 
@@ -56,6 +56,22 @@ def test_refinement_shortens_a_plan_that_bends_more_than_it_must(mbm_dir):
         first.trajectory, *limits
     )
     assert certified_timing(problem, refined).timed.duration < 0.95 * (
+        certified_timing(problem, first).timed.duration
+    )
+
+
+def test_a_shrink_the_velocity_limits_alone_call_no_gain_is_kept(mbm_dir):
+    """bookshelf_tall 11's bend moves only joints that are not the slowest: at full speed
+    under the velocity limits its path is no slower than the line, but the bend costs
+    acceleration, and the timed motion of the shrunk plan is shorter."""
+    problem = _problem(mbm_dir, "bookshelf_tall", 11)
+    first, refined = plan(problem, refine=False), plan(problem)
+    vlim = problem.robot.velocity_limit
+    assert velocity_duration(refined.trajectory, vlim) == pytest.approx(
+        velocity_duration(first.trajectory, vlim), rel=1e-6
+    )
+    assert refined.refinement.factor < 1.0
+    assert certified_timing(problem, refined).timed.duration < 0.99 * (
         certified_timing(problem, first).timed.duration
     )
 
