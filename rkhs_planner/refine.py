@@ -52,8 +52,9 @@ class RefineOptions:
     """`candidates`: most certificates spent on the search over the shrink factor r (see
     FIRST_STEP). 3 keep the refinement's median cost under 20 ms of planning time: on every
     12th problem of the sample they cost 18.6 ms at the median and shorten the motion by
-    3.4% on average, 5 cost 22.5 ms for 3.8% (with TOPP-RA as the proxy; the velocity
-    proxy brought the 3 down to 14 ms). `min_gain`: the refined trajectory replaces the
+    3.4% on average, 5 cost 22.5 ms for 3.8% (with TOPP-RA as the proxy, as again now that
+    it is compiled; for a while the velocity limits alone were, which cost 14 ms by
+    calling most shrinks no gain). `min_gain`: the refined trajectory replaces the
     plan only if it is at least this much faster by the proxy (relative), so clearance is
     not traded for nothing; 0.1% is the timing's own resolution (1 ms on a 1.5 s motion)."""
 
@@ -199,8 +200,8 @@ def velocity_duration(
 ) -> float:
     """The path's duration at full speed under the velocity limits alone (s): the sum over
     `samples` - 1 segments of max_j |dq_j| / v_j. A lower bound on any timing's duration
-    and the refinement's proxy: shrinking toward the line shortens it where it shortens
-    the path, in microseconds rather than TOPP-RA's milliseconds."""
+    and the measure of a detour (DETOUR), blind to a bend of a joint that is not the
+    slowest (the refinement compares by `optimal_duration`)."""
     Q = trajectory(np.linspace(0.0, 1.0, samples))
     return float((np.abs(np.diff(Q, axis=0)) / np.asarray(velocity_limit)).max(axis=1).sum())
 
