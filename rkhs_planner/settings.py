@@ -345,6 +345,13 @@ SPHERE_RRT_CHUNK = 32
 # count: random shortcut attempts on a found path. More gives shorter paths at more time.
 # Not measured.
 SPHERE_RRT_SHORTCUTS = 200
+# count: partial shortcuts (two random points anywhere on the path joined straight) after
+# the vertex shortcuts. More cuts the sampler's corners closer to a locally shortest path.
+SPHERE_RRT_CORNER_CUTS = 200
+# m: a corner cut keeps this much clearance beyond the covering spheres (their radii grown
+# by it, the ends' own depths allowed as in the search). A shortest path grazes what it
+# rounds; the kernel's refit of the path and the optimizer's steps need room beside it.
+SPHERE_RRT_CUT_MARGIN = 0.02
 # m off every radius for the relaxed model: half the bulge the sphere fit allows the arm's
 # spheres beyond the meshes (scripts/fit_spheres.py ARM_TARGET, 20 mm), so the spheres hug
 # the meshes about as much as they overshoot them. Larger opens narrower ways whose paths

@@ -32,6 +32,8 @@ from .settings import RANGE_SHARE, RELAX, WORKSPACE_STEP
 from .settings import RELAXED_MIN_RADIUS as MIN_RADIUS
 from .settings import RELAXED_SHRINK as RELAXED_SHRINK  # the relaxed model's, named here
 from .settings import SPHERE_RRT_CHUNK as CHUNK
+from .settings import SPHERE_RRT_CORNER_CUTS as CORNER_CUTS
+from .settings import SPHERE_RRT_CUT_MARGIN as CUT_MARGIN
 from .settings import SPHERE_RRT_MAX_SAMPLES as MAX_SAMPLES
 from .settings import SPHERE_RRT_SHORTCUTS as SHORTCUTS
 
@@ -132,7 +134,10 @@ def sphere_rrt_connect(
     deadline: float | None = None,
     model: SphereModel | None = None,
 ) -> SpherePath:
-    """RRT-Connect from start to goal over the body spheres, then random shortcuts.
+    """RRT-Connect from start to goal over the body spheres, then random shortcuts: of
+    vertices under `model`, then partial ones (`_cut_corners`) under the covering spheres
+    grown by CUT_MARGIN: a relaxed path keeps the narrow ways it found, and no cut takes
+    it nearer the meshes than that.
 
     Deterministic for a given `seed`; `deadline` (time.perf_counter() value) may only cut
     the search short between chunks of CHUNK samples."""
@@ -160,6 +165,8 @@ def sphere_rrt_connect(
         done += n
         if found:
             path = _shortcut(_join(trees, parents, link), SHORTCUTS, *args)
+            roomy = SphereModel(problem, -CUT_MARGIN)
+            path = _cut_corners(path, CORNER_CUTS, *roomy.args())
             return SpherePath(True, path, done, int(sizes.sum()), time.perf_counter() - t0)
         if deadline is not None and time.perf_counter() > deadline:
             break
@@ -422,4 +429,46 @@ def _shortcut(path, attempts, *args):
             gap = j - i - 1
             pts[i + 1 : n - gap] = pts[j:n].copy()
             n -= gap
+    return pts[:n].copy()
+
+
+@njit(cache=True)
+def _cut_corners(path, attempts, *args):
+    """OMPL's partial shortcuts: two points drawn uniformly by arc length, on different
+    segments, are joined straight where that edge is free, and the path between them is
+    dropped. Vertex shortcuts leave the sampler's corners at its nodes; these cut them, so
+    the path the kernel refits is nearer the shortest in its passage."""
+    work = _work(*args)
+    cap = path.shape[0] + attempts  # a cut adds at most one vertex
+    pts = np.empty((cap, path.shape[1]))
+    n = path.shape[0]
+    pts[:n] = path
+    length = np.zeros(cap)
+    for _ in range(attempts):
+        if n <= 2:
+            break
+        for k in range(1, n):
+            length[k] = length[k - 1] + math.sqrt(((pts[k] - pts[k - 1]) ** 2).sum())
+        if length[n - 1] <= 0.0:
+            break
+        s1, s2 = np.random.random() * length[n - 1], np.random.random() * length[n - 1]  # noqa: NPY002
+        if s1 > s2:
+            s1, s2 = s2, s1
+        i = min(max(np.searchsorted(length[:n], s1, side="right") - 1, 0), n - 2)
+        j = min(max(np.searchsorted(length[:n], s2, side="right") - 1, 0), n - 2)
+        if i == j:
+            continue
+        a = pts[i] + (s1 - length[i]) / max(length[i + 1] - length[i], 1e-300) * (
+            pts[i + 1] - pts[i]
+        )
+        b = pts[j] + (s2 - length[j]) / max(length[j + 1] - length[j], 1e-300) * (
+            pts[j + 1] - pts[j]
+        )
+        if not (_free(a, work, *args) and _edge(a, b, work, *args)):
+            continue
+        tail = pts[j + 1 : n].copy()
+        pts[i + 1] = a
+        pts[i + 2] = b
+        pts[i + 3 : i + 3 + tail.shape[0]] = tail
+        n = i + 3 + tail.shape[0]
     return pts[:n].copy()

@@ -5,7 +5,7 @@ deep as they do there)."""
 import numpy as np
 import pytest
 
-from rkhs_planner import load_problem
+from rkhs_planner import load_problem, sphere_rrt
 from rkhs_planner.sphere_rrt import RELAX, SphereModel, sphere_rrt_connect
 from rkhs_planner.validation import CollisionChecker
 
@@ -34,6 +34,26 @@ def test_sphere_paths_collide_with_the_meshes_only_where_their_spheres_do(mbm_di
             if not checker.state_is_free(q)[0]:
                 near_end = np.abs(q - ends).max(axis=1).min() < RELAX
                 assert near_end and model.sphere_depths(q).min() < 0.0
+
+
+def test_corner_cuts_shorten_the_sampler_paths(mbm_dir, monkeypatch):
+    """The same search with and without the partial shortcuts: cutting corners never
+    lengthens a path, and on these problems shortens them by a tenth at least in all."""
+
+    def length(W):
+        return float(np.linalg.norm(np.diff(W, axis=0), axis=1).sum())
+
+    cut, kept = 0.0, 0.0
+    for cls, i in PROBLEMS:
+        problem = _problem(mbm_dir, cls, i)
+        with_cuts = sphere_rrt_connect(problem, seed=1)
+        monkeypatch.setattr(sphere_rrt, "CORNER_CUTS", 0)
+        without = sphere_rrt_connect(problem, seed=1)
+        monkeypatch.undo()
+        assert with_cuts.samples == without.samples  # the same search before the cuts
+        assert length(with_cuts.waypoints) <= length(without.waypoints) + 1e-12
+        cut, kept = cut + length(with_cuts.waypoints), kept + length(without.waypoints)
+    assert cut < 0.9 * kept
 
 
 def test_sphere_search_is_deterministic_and_stops_at_its_budget(mbm_dir):
