@@ -204,8 +204,7 @@ def _transform(model: CollisionModel, data: CollisionData, g: int) -> coal.Trans
         return model.scene_transforms[g - model.n_robot]
     placed = data.transforms.get(g)
     if placed is None:
-        M = data.geometry_data.oMg[g]
-        placed = data.transforms[g] = coal.Transform3s(M.rotation, M.translation)
+        placed = data.transforms[g] = coal.Transform3s(data.geometry_data.oMg[g])
     return placed
 
 
