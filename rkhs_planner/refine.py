@@ -50,16 +50,19 @@ from .trajectory import KernelTrajectory
 @dataclass(frozen=True)
 class RefineOptions:
     """`candidates`: most certificates spent on the search over the shrink factor r (see
-    FIRST_STEP). 3 keep the refinement's median cost under 20 ms of planning time: on every
-    12th problem of the sample they cost 18.6 ms at the median and shorten the motion by
-    3.4% on average, 5 cost 22.5 ms for 3.8% (with TOPP-RA as the proxy, as again now that
-    it is compiled; for a while the velocity limits alone were, which cost 14 ms by
-    calling most shrinks no gain). `min_gain`: the refined trajectory replaces the
-    plan only if it is at least this much faster by the proxy (relative), so clearance is
-    not traded for nothing; 0.1% is the timing's own resolution (1 ms on a 1.5 s motion)."""
+    FIRST_STEP); `min_gain`: a candidate is certified only if the proxy calls it at least
+    this much faster (relative) than the best so far, and replaces the plan only then.
+
+    A certificate costs 10-15 ms of planning; 1% of a 1.5 s motion is 15 ms, so at 0.01 a
+    certificate is spent only where it promises at least about what it costs (planning and
+    motion both delay the user). Tuning classes, every 3rd problem, one warm process
+    (`scripts/bench_refine.py --min-gains`): 0.001 cost 29.9 ms at the median for motions
+    4.84% shorter on average, 0.01 19.8 ms for 4.66%, 0.02 16.2 ms for 4.45% (one
+    candidate alone: 10.9 ms for 3.82%). Checking classes: 45.5 ms for 3.17%, 39.3 ms for
+    3.11%, 24.0 ms for 2.67% (13.6 ms for 2.05%): cage's certificates cost more."""
 
     candidates: int = 3  # certificates of the shrink search, at most (see above)
-    min_gain: float = 0.001  # relative proxy gain a refined plan needs to replace the plan
+    min_gain: float = 0.01  # relative proxy gain a candidate must promise (see above)
     detour: float = DETOUR  # ratio: plans detouring more are shortcut (settings.DETOUR)
     shortcut_iterations: int = SHORTCUT_ITERATIONS  # of the shortcut's refit, at most
 

@@ -1,6 +1,6 @@
 """What each motion-time lever gives, side by side on the same first plans.
 
-    python scripts/bench_refine.py scenes/mbm_panda [--every 3]
+    python scripts/bench_refine.py scenes/mbm_panda [--every 3] [--min-gains 0.001,0.01]
 
 For every `--every`-th problem of each class, in one warm process: the multi-start's first
 certified plan (no refinement), then each lever applied to that same plan, every result
@@ -65,8 +65,9 @@ def _timed(problem, result, checker) -> float:
         return float("inf")
 
 
-def measure(problem) -> dict | None:
-    """Motion times (s) and costs (s) of the levers on one problem; None if it failed."""
+def measure(problem, min_gains: tuple[float, ...] = ()) -> dict | None:
+    """Motion times (s) and costs (s) of the levers on one problem, and of the refinement
+    with each of `min_gains`; None if it failed."""
     first = plan(problem, refine=False)
     if not first.success:
         return None
@@ -86,7 +87,13 @@ def measure(problem) -> dict | None:
         problem.start, problem.goal, make_kernel(problem, PlannerOptions())
     )
     refined_timed = certified_timing(problem, refined, checker).timed
-    return {
+    gated = {}
+    for gain in min_gains:
+        t0 = time.perf_counter()
+        result = shorten(problem, first, RefineOptions(min_gain=gain), checker=checker)
+        gated[f"min_gain {gain:g} cost"] = time.perf_counter() - t0
+        gated[f"min_gain {gain:g}"] = _timed(problem, result, checker)
+    return gated | {
         "first plan": base,
         "refined": refined_timed.duration,
         "shrink": min(base, _timed(problem, shrunk, checker)),
@@ -100,6 +107,7 @@ def measure(problem) -> dict | None:
 
 
 def table(rows: list[tuple[str, dict]]) -> str:
+    """The levers' table, tuning and checking classes apart."""
     head = (
         "| classes | problems | "
         + " | ".join(f"{c} (s)" for c in COLUMNS)
@@ -130,12 +138,39 @@ def table(rows: list[tuple[str, dict]]) -> str:
     return "\n".join(lines)
 
 
+def gain_table(rows: list[tuple[str, dict]], min_gains: tuple[float, ...]) -> str:
+    """The refinement's motion time and cost by `min_gain`, tuning and checking apart."""
+    lines = [
+        "| classes | min_gain | median motion (s) | motion / first plan | refine cost (ms) |",
+        "|---|---|---|---|---|",
+    ]
+    for label, member in (
+        ("tuning", lambda c: c in TUNING_CLASSES),
+        ("checking", lambda c: c not in TUNING_CLASSES),
+    ):
+        got = [m for c, m in rows if member(c)]
+        for gain in min_gains if got else ():
+            key = f"min_gain {gain:g}"
+            ratio = np.mean([m[key] / m["first plan"] for m in got])
+            lines.append(
+                f"| {label} | {gain:g} | {np.median([m[key] for m in got]):.3f} | {ratio:.4f}"
+                f" | {1e3 * np.median([m[key + ' cost'] for m in got]):.1f} |"
+            )
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("folders", nargs="+", type=Path)
     p.add_argument("--every", type=int, default=3, help="every N-th problem of each class")
     p.add_argument("--finger", type=float, default=0.065)
+    p.add_argument(
+        "--min-gains",
+        default="",
+        help="comma-separated RefineOptions.min_gain values to compare (motion and cost)",
+    )
     args = p.parse_args(argv)
+    gains = tuple(float(g) for g in args.min_gains.split(",") if g)
     problems = find_problems(args.folders)
     chosen = [
         x
@@ -149,10 +184,13 @@ def main(argv: list[str] | None = None) -> int:
         except PlanningInputError as exc:  # a rejected request (out-of-limit goal)
             print(f"{klass}/{request.name}: skipped ({exc})", file=sys.stderr)
             continue
-        m = measure(problem)
+        m = measure(problem, gains)
         if m is not None:
             rows.append((klass, m))
     print(table(rows))
+    if gains:
+        print()
+        print(gain_table(rows, gains))
     return 0
 
 
