@@ -55,11 +55,11 @@ class RefineOptions:
 
     A certificate costs 10-15 ms of planning; 1% of a 1.5 s motion is 15 ms, so at 0.01 a
     certificate is spent only where it promises at least about what it costs (planning and
-    motion both delay the user). Tuning classes, every 3rd problem, one warm process
-    (`scripts/bench_refine.py --min-gains`): 0.001 cost 29.9 ms at the median for motions
-    4.84% shorter on average, 0.01 19.8 ms for 4.66%, 0.02 16.2 ms for 4.45% (one
-    candidate alone: 10.9 ms for 3.82%). Checking classes: 45.5 ms for 3.17%, 39.3 ms for
-    3.11%, 24.0 ms for 2.67% (13.6 ms for 2.05%): cage's certificates cost more."""
+    motion both delay the user). Every 3rd problem, one warm process
+    (`scripts/bench_refine.py --min-gains 0.001,0.01,0.02`, docs/mbm/levers.md): on the
+    tuning classes 0.001 cost 29.0 ms at the median for motions 4.84% shorter on
+    average, 0.01 21.9 ms for 4.66%, 0.02 15.6 ms for 4.45%; on the checking classes 43.7
+    ms for 3.17%, 27.9 ms for 3.11%, 20.1 ms for 2.67%."""
 
     candidates: int = 3  # certificates of the shrink search, at most (see above)
     min_gain: float = 0.01  # relative proxy gain a candidate must promise (see above)
