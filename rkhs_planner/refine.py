@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import PlanningInputError
+from .optimizer.constraints import meet_ends
 from .result import PlanResult
 from .settings import (
     DETOUR,
@@ -119,8 +120,11 @@ def _shrunk(problem, traj: KernelTrajectory, report, options: RefineOptions, che
     certificates spent, cut by the deadline); factor 1.0 and traj itself where no
     candidate is certified and faster. A candidate is certified only if its proxy beats
     the best so far by `min_gain` (else the search moves on toward the line, without a
-    certificate), and none is if even the line does not beat the plan."""
+    certificate), and none is if even the line does not beat the plan. A candidate meets
+    start and goal exactly, as the optimizer's iterates do (`meet_ends`: the scaled
+    expansion misses them by rounding), so a later warm start takes it as it is."""
     limits = _limits(problem.robot)
+    ends_inverse = np.linalg.pinv(traj.kernel(np.array([0.0, 1.0])))
     best = (1.0, optimal_duration(traj, *limits), traj, report)
     lo, hi, cut, checks = None, 1.0, False, 0  # lo: the largest factor that failed
     if optimal_duration(traj.scaled(0.0), *limits) >= best[1] * (1.0 - options.min_gain):
@@ -132,7 +136,7 @@ def _shrunk(problem, traj: KernelTrajectory, report, options: RefineOptions, che
             break
         else:
             factor = 0.5 * (lo + hi)
-        candidate = traj.scaled(factor)
+        candidate = meet_ends(traj.scaled(factor), ends_inverse)
         duration = optimal_duration(candidate, *limits)
         if duration >= best[1] * (1.0 - options.min_gain):
             if factor == 0.0:

@@ -75,6 +75,17 @@ def limit_targets(traj: KernelTrajectory, lower, upper, margin: float) -> LimitT
     )
 
 
+def meet_ends(traj: KernelTrajectory, ends_inverse: np.ndarray) -> KernelTrajectory:
+    """traj plus the kernel terms at times 0 and 1 that make it meet its start and goal
+    exactly (`ends_inverse`: the pseudo-inverse of the kernel there, `LimitTargets.ends`);
+    traj itself where it meets them already, so a trajectory that does is left as it is."""
+    ends = np.array([0.0, 1.0])
+    residual = np.concatenate([traj.start, traj.goal]) - traj(ends).reshape(-1)
+    if np.abs(residual).max() > 0.0:
+        traj = traj.added(ends, (ends_inverse @ residual).reshape(2, traj.dim))
+    return traj
+
+
 def constrain(traj: KernelTrajectory, targets: LimitTargets) -> KernelTrajectory:
     """Restore start and goal exactly and bring joint-limit violations back inside.
 
@@ -90,10 +101,7 @@ def constrain(traj: KernelTrajectory, targets: LimitTargets) -> KernelTrajectory
     t_act = np.repeat([0.0, 1.0], D)
     j_act = np.tile(np.arange(D), 2)
     v_act = np.concatenate([traj.start, traj.goal])
-    ends = np.array([0.0, 1.0])
-    residual = v_act - traj(ends).reshape(-1)
-    if np.abs(residual).max() > 0.0:  # a trajectory that meets its ends is left as it is
-        traj = traj.added(ends, (targets.ends @ residual).reshape(2, D))
+    traj = meet_ends(traj, targets.ends)
     for round_ in range(LIMIT_ROUNDS):
         if round_:
             traj = project(traj, t_act, j_act, v_act)
