@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import PlanningInputError
-from .optimizer.constraints import meet_ends
+from .optimizer.constraints import ends_pinv, meet_ends
 from .result import PlanResult
 from .settings import (
     DETOUR,
@@ -124,7 +124,7 @@ def _shrunk(problem, traj: KernelTrajectory, report, options: RefineOptions, che
     start and goal exactly, as the optimizer's iterates do (`meet_ends`: the scaled
     expansion misses them by rounding), so a later warm start takes it as it is."""
     limits = _limits(problem.robot)
-    ends_inverse = np.linalg.pinv(traj.kernel(np.array([0.0, 1.0])))
+    ends_inverse = ends_pinv(traj.kernel)
     best = (1.0, optimal_duration(traj, *limits), traj, report)
     lo, hi, cut, checks = None, 1.0, False, 0  # lo: the largest factor that failed
     if optimal_duration(traj.scaled(0.0), *limits) >= best[1] * (1.0 - options.min_gain):

@@ -433,6 +433,12 @@ def _shortcut(path, attempts, *args):
 
 
 @njit(cache=True)
+def _along(pts, length, k, s):
+    """The point at arc length s of the path's segment k (cumulative lengths `length`)."""
+    return pts[k] + (s - length[k]) / max(length[k + 1] - length[k], 1e-300) * (pts[k + 1] - pts[k])
+
+
+@njit(cache=True)
 def _cut_corners(path, attempts, *args):
     """OMPL's partial shortcuts: two points drawn uniformly by arc length, on different
     segments, are joined straight where that edge is free, and the path between them is
@@ -458,12 +464,7 @@ def _cut_corners(path, attempts, *args):
         j = min(max(np.searchsorted(length[:n], s2, side="right") - 1, 0), n - 2)
         if i == j:
             continue
-        a = pts[i] + (s1 - length[i]) / max(length[i + 1] - length[i], 1e-300) * (
-            pts[i + 1] - pts[i]
-        )
-        b = pts[j] + (s2 - length[j]) / max(length[j + 1] - length[j], 1e-300) * (
-            pts[j + 1] - pts[j]
-        )
+        a, b = _along(pts, length, i, s1), _along(pts, length, j, s2)
         if not (_free(a, work, *args) and _edge(a, b, work, *args)):
             continue
         tail = pts[j + 1 : n].copy()

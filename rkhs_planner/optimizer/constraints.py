@@ -64,7 +64,7 @@ def limit_targets(traj: KernelTrajectory, lower, upper, margin: float) -> LimitT
     grid = np.linspace(0.0, 1.0, LIMIT_CHECK_SAMPLES)[1:-1]  # the ends are equalities
     hi = upper - margin * _room(grid, upper - traj.start, upper - traj.goal, margin)
     lo = lower + margin * _room(grid, traj.start - lower, traj.goal - lower, margin)
-    ends = np.linalg.pinv(traj.kernel(np.array([0.0, 1.0])))
+    ends = ends_pinv(traj.kernel)
     return LimitTargets(
         grid,
         hi,
@@ -75,10 +75,16 @@ def limit_targets(traj: KernelTrajectory, lower, upper, margin: float) -> LimitT
     )
 
 
+def ends_pinv(kernel) -> np.ndarray:
+    """The pseudo-inverse of the kernel at times 0 and 1: it maps a residual at the ends to
+    the kernel terms there that remove it (`meet_ends`, `LimitTargets.ends`)."""
+    return np.linalg.pinv(kernel(np.array([0.0, 1.0])))
+
+
 def meet_ends(traj: KernelTrajectory, ends_inverse: np.ndarray) -> KernelTrajectory:
     """traj plus the kernel terms at times 0 and 1 that make it meet its start and goal
-    exactly (`ends_inverse`: the pseudo-inverse of the kernel there, `LimitTargets.ends`);
-    traj itself where it meets them already, so a trajectory that does is left as it is."""
+    exactly (`ends_inverse`: `ends_pinv` of its kernel); traj itself where it meets them
+    already, so a trajectory that does is left as it is."""
     ends = np.array([0.0, 1.0])
     residual = np.concatenate([traj.start, traj.goal]) - traj(ends).reshape(-1)
     if np.abs(residual).max() > 0.0:
