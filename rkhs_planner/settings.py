@@ -133,6 +133,15 @@ ROOMIER_START = 0.05
 # 3000 of the day before): tuning classes 295/297 both, p99 13.3 -> 7.5 s; checking
 # 118/120 -> 120/120; one plan won by RRT-Connect's path instead of 11.
 SPHERE_SAMPLES = (1500, 12000)
+# count: more relaxed sphere-sampler draws, each with a fresh RNG seed (3, 4, ...) and the
+# relaxed attempt's samples, once the later rounds have failed, before RRT-Connect. A
+# problem that reaches them has failed everything else, so they cost only plans that would
+# otherwise take RRT-Connect's seconds or fail. Whether one draw finds a way, and whether
+# the kernel certifies what it found, is luck of that draw: on the hard problems whose
+# covering attempt fails, each had a relaxed path within 20000 samples for some seed but
+# not for every seed (stop 22's run-length distribution). Set by cost: about 2.4 s a failed
+# draw here, so four of them cost what RRT_STATES does. Not swept.
+SPHERE_RETRIES = 4
 # states at which a found path is sampled before it is shortened and refitted as a seed,
 # and of the straight approach joined to it. More follows the path more closely, costs a
 # larger refit. Not swept.

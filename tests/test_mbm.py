@@ -221,3 +221,17 @@ def test_plain_rkhs_plan_solves_a_problem_of_every_class(mbm_dir, tmp_path, caps
     files += ["--request", str(folder / f"request{number:04d}.yaml")]
     assert main([*files, "--out", str(tmp_path / "t.json"), "--quiet"]) == 0
     assert "status: success" in capsys.readouterr().out
+
+
+def test_a_problem_every_first_draw_fails_is_solved_by_a_fresh_draw_of_the_sampler(mbm_dir):
+    """bookshelf_tall/request0002: the own seeds, the sampler's covering and relaxed draws,
+    CHOMP and the later rounds all fail; a fresh draw of the relaxed sampler after them
+    finds a way that the kernel refits and certifies, before RRT-Connect's seconds."""
+    from rkhs_planner import plan
+
+    folder = mbm_dir / "bookshelf_tall"
+    problem = load_problem(folder / "scene0002.yaml", folder / "request0002.yaml")
+    result = plan(problem)
+    assert result.success, result.message
+    assert result.seed_kind == "sphere RRT path (relaxed)"
+    assert result.certified_clearance > 0

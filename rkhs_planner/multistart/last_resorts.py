@@ -2,7 +2,8 @@
 
 Each is a generator of (kind, trajectory) pairs in the planner's kernel, computed only if
 the one before did not solve: a path through a backed-off goal, the sphere sampler's
-paths, CHOMP's path, then (after the multi-start's later rounds) OMPL's RRT-Connect's.
+paths, CHOMP's path, then (after the multi-start's later rounds) more draws of the sphere
+sampler and OMPL's RRT-Connect's path.
 All stop at the planner's deadline.
 """
 
@@ -24,6 +25,7 @@ from ..settings import (
     RELAXED_SHRINK,
     ROOMIER_START,
     RRT_STATES,
+    SPHERE_RETRIES,
     SPHERE_SAMPLES,
 )
 from ..trajectory import KernelTrajectory
@@ -138,9 +140,10 @@ def last_resort_seeds(
     """(kind, trajectory) seeds for when the planner's own have failed: a path through a
     backed-off goal (`approach_path_seeds`) if the goal is the tight end (the start's body
     spheres are at least `roomier` m farther from the scene), the sphere sampler's paths
-    (`sphere_path_seeds`), CHOMP's path, then, after the later rounds (LATER_ROUNDS: its
-    exact mesh checks cost seconds), RRT-Connect's (searched for up to `rrt_states` state
-    checks, none if 0; both stop at the planner's deadline). A generator, so each is only
+    (`sphere_path_seeds`), CHOMP's path, then, after the later rounds (LATER_ROUNDS),
+    SPHERE_RETRIES more relaxed sphere paths, each a fresh draw, and RRT-Connect's (its
+    exact mesh checks cost seconds; searched for up to `rrt_states` state checks, none if
+    0). All stop at the planner's deadline. A generator, so each is only
     computed if the one before did not solve. Pass as
     `plan_multistart(..., extra_seeds=last_resort_seeds)`."""
     from ..sampling import kernel_seed, rrt_connect
@@ -152,6 +155,9 @@ def last_resort_seeds(
     yield from sphere_path_seeds(planner)
     yield from waypoint_seeds(planner)
     yield LATER_ROUNDS
+    relaxed = SPHERE_SAMPLES[1]
+    retries = [(3 + k, RELAXED_SHRINK, relaxed) for k in range(SPHERE_RETRIES)]
+    yield from sphere_path_seeds(planner, retries)
     goal_free = not planner.problem.goal_set or planner.checker.state_is_free(goal_q)[0]
     if rrt_states > 0 and not planner.late() and goal_free:  # (a goal set's may collide)
         found = rrt_connect(
