@@ -140,7 +140,11 @@ SPHERE_SAMPLES = (1500, 12000)
 # the kernel certifies what it found, is luck of that draw: on the hard problems whose
 # covering attempt fails, each had a relaxed path within 20000 samples for some seed but
 # not for every seed (stop 22's run-length distribution). Set by cost: about 2.4 s a failed
-# draw here, so four of them cost what RRT_STATES does. Not swept.
+# draw here, so four of them cost what RRT_STATES does. Not swept. Full sample
+# (scripts/bench_mbm.py, against none): tuning classes 294/297 -> 297/297 (bookshelf_tall 2
+# and 44, bookshelf_small 44: 9-14 s instead of failing after 20-22), checking 120/120 both
+# (cage 13 and 15, RRT-Connect's before, 8.5 and 10.6 s instead of 11.3 and 18.2; cage 13's
+# motion 3.94 s instead of 1.93); every other plan unchanged.
 SPHERE_RETRIES = 4
 # states at which a found path is sampled before it is shortened and refitted as a seed,
 # and of the straight approach joined to it. More follows the path more closely, costs a

@@ -90,12 +90,18 @@ def test_a_zero_quaternion_and_an_unreachable_pose_are_refused(tmp_path):
     assert load_problem(DEFAULT_SCENE, DEFAULT_REQUEST).pose_goal is None  # joint goals stay
 
 
-def test_a_pose_whose_nearest_ik_solution_is_unreachable_is_planned_to_another(mbm_dir):
+def test_a_pose_whose_nearest_ik_solution_is_unreachable_is_planned_to_another(
+    mbm_dir, monkeypatch
+):
     """bookshelf_small 54 as a pose goal: the collision-free IK solution nearest the start
-    sits where no seed reaches it (the last link against the shelf top); after every
-    budget the plan goes to the next solution of the pose, which it reaches, within the
-    request's time limit and the pose's tolerances."""
+    sits where only a lucky draw of the sphere sampler reaches it (the last link against
+    the shelf top). With those extra draws off, after every budget the plan goes to the
+    next solution of the pose, which it reaches, within the request's time limit and the
+    pose's tolerances."""
     from rkhs_planner.benchmark import as_pose_goal
+    from rkhs_planner.multistart import last_resorts
+
+    monkeypatch.setattr(last_resorts, "SPHERE_RETRIES", 0)
 
     folder = mbm_dir / "bookshelf_small"
     problem, _ = as_pose_goal(
