@@ -115,8 +115,17 @@ class Refinement:
         }
 
 
-def _shrunk(problem, traj: KernelTrajectory, report, options: RefineOptions, checker, deadline):
-    """Lever 1 on traj (FIRST_STEP): (factor, proxy duration, trajectory, report,
+def _shrunk(
+    problem,
+    traj: KernelTrajectory,
+    duration: float,
+    report,
+    options: RefineOptions,
+    checker,
+    deadline,
+):
+    """Lever 1 on traj, whose proxy duration is `duration` (FIRST_STEP): (factor, proxy
+    duration, trajectory, report,
     certificates spent, cut by the deadline); factor 1.0 and traj itself where no
     candidate is certified and faster. A candidate is certified only if its proxy beats
     the best so far by `min_gain` (else the search moves on toward the line, without a
@@ -125,7 +134,7 @@ def _shrunk(problem, traj: KernelTrajectory, report, options: RefineOptions, che
     expansion misses them by rounding), so a later warm start takes it as it is."""
     limits = _limits(problem.robot)
     ends_inverse = ends_pinv(traj.kernel)
-    best = (1.0, optimal_duration(traj, *limits), traj, report)
+    best = (1.0, duration, traj, report)
     lo, hi, cut, checks = None, 1.0, False, 0  # lo: the largest factor that failed
     if optimal_duration(traj.scaled(0.0), *limits) >= best[1] * (1.0 - options.min_gain):
         return (*best, checks, cut)
@@ -162,19 +171,21 @@ def _shrunk(problem, traj: KernelTrajectory, report, options: RefineOptions, che
     return (*best, checks, cut)
 
 
-def shortcut_refit(problem, traj: KernelTrajectory, options: RefineOptions, checker, deadline):
-    """The path shortcut, refitted and certified (see DETOUR), if TOPP-RA's velocity and
-    acceleration optimum (`optimal_duration`: the velocity proxy misjudges a shortcut,
-    which trades length for sharper bends) says it is faster; else None."""
+def shortcut_refit(
+    problem, traj: KernelTrajectory, duration: float, options: RefineOptions, checker, deadline
+):
+    """The path shortcut, refitted and certified (see DETOUR), and its proxy duration, if
+    TOPP-RA's velocity and acceleration optimum (`optimal_duration`: the velocity proxy
+    misjudges a shortcut, which trades length for sharper bends) says it is faster than
+    traj's `duration`; else None."""
     from .optimizer import Planner
     from .sampling import kernel_seed, shortened
 
     vlim = problem.robot.velocity_limit
     line = KernelTrajectory.straight(traj.start, traj.goal, traj.kernel)
-    duration = velocity_duration(traj, vlim)
-    if not options.shortcut_iterations or duration <= options.detour * velocity_duration(
-        line, vlim
-    ):
+    if not options.shortcut_iterations or velocity_duration(
+        traj, vlim
+    ) <= options.detour * velocity_duration(line, vlim):
         return None
     if problem.goal_set or (deadline is not None and time.perf_counter() > deadline):
         return None
@@ -189,12 +200,10 @@ def shortcut_refit(problem, traj: KernelTrajectory, options: RefineOptions, chec
     found = planner.finish(run)
     if not found.success:
         return None
-    limits = _limits(problem.robot)
-    if optimal_duration(found.trajectory, *limits) >= optimal_duration(traj, *limits) * (
-        1.0 - options.min_gain
-    ):
+    found_duration = optimal_duration(found.trajectory, *_limits(problem.robot))
+    if found_duration >= duration * (1.0 - options.min_gain):
         return None
-    return found
+    return found, found_duration
 
 
 def _limits(robot) -> tuple:
@@ -251,13 +260,17 @@ def shorten(
     original, original_report = traj, result.validation
     before = optimal_duration(original, *_limits(robot))
     factor, duration, refined, report, checks, cut = _shrunk(
-        problem, traj, result.validation, options, checker, deadline
+        problem, traj, before, result.validation, options, checker, deadline
     )
-    shortcut = None if cut else shortcut_refit(problem, refined, options, checker, deadline)
+    shortcut = None
+    if not cut:
+        shortcut = shortcut_refit(problem, refined, duration, options, checker, deadline)
     if shortcut is not None:  # the refitted shortcut, shrunk in turn
+        found, found_duration = shortcut
         factor, duration, refined, report, more, cut = _shrunk(
-            problem, shortcut.trajectory, shortcut.validation, options, checker, deadline
-        )
+            problem, found.trajectory, found_duration, found.validation, options, checker,
+            deadline,
+        )  # fmt: skip
         checks += more
     spent = time.perf_counter() - t0
     out = dataclasses.replace(

@@ -36,7 +36,7 @@ from rkhs_planner.benchmark import TUNING_CLASSES, find_problems
 from rkhs_planner.errors import PlanningInputError
 from rkhs_planner.optimizer import PlannerOptions, make_kernel
 from rkhs_planner.progress import progress
-from rkhs_planner.refine import RefineOptions, shortcut_refit, shorten
+from rkhs_planner.refine import RefineOptions, optimal_duration, shortcut_refit, shorten
 from rkhs_planner.sampling import shortened
 from rkhs_planner.timing import (
     PANDA_ACCELERATION_LIMIT,
@@ -77,7 +77,11 @@ def measure(problem, min_gains: tuple[float, ...] = ()) -> dict | None:
     refined = shorten(problem, first, checker=checker)
     refine_cost = time.perf_counter() - t0
     shrunk = shorten(problem, first, RefineOptions(shortcut_iterations=0), checker=checker)
-    refit = shortcut_refit(problem, first.trajectory, RefineOptions(detour=1.0), checker, None)
+    robot = problem.robot
+    duration = optimal_duration(first.trajectory, robot.velocity_limit, robot.acceleration_limit)
+    refit = shortcut_refit(
+        problem, first.trajectory, duration, RefineOptions(detour=1.0), checker, None
+    )
     t0 = time.perf_counter()
     waypoints = shortened(problem, first.trajectory.sample(100)[1], checker)
     shortcut_cost = time.perf_counter() - t0
@@ -98,7 +102,7 @@ def measure(problem, min_gains: tuple[float, ...] = ()) -> dict | None:
         "refined": refined_timed.duration,
         "shrink": min(base, _timed(problem, shrunk, checker)),
         "shortcut": min(base, _timed(problem, polyline, checker)),
-        "shortcut, refitted": min(base, _timed(problem, refit, checker)) if refit else base,
+        "shortcut, refitted": min(base, _timed(problem, refit[0], checker)) if refit else base,
         "straight line": time_parameterize(line, *limits).duration,
         "refined, v/a optimum": refined_timed.optimal_duration,
         "refine cost": refine_cost,
