@@ -131,8 +131,15 @@ ROOMIER_START = 0.05
 # later rounds. The sampler runs looked at before choosing were mostly cage's, so cage is
 # no independent check of this constant. Full sample (scripts/bench_mbm.py, against the
 # 3000 of the day before): tuning classes 295/297 both, p99 13.3 -> 7.5 s; checking
-# 118/120 -> 120/120; one plan won by RRT-Connect's path instead of 11.
-SPHERE_SAMPLES = (1500, 12000)
+# 118/120 -> 120/120; one plan won by RRT-Connect's path instead of 11. The covering
+# attempt's 768 (was 1500) are the knee of its run lengths on the tuning classes: of their
+# 84 sample problems that reach the last resorts, 61 had a covering path within 672 samples,
+# none between 672 and 1600, 12 more by 6000 (RNG seed 1, counted in chunks of 32); 768 is
+# 24 chunks. Past the knee the relaxed attempt finds ways sooner. Side by side in one
+# process on those 136 problems of all classes, 1500 against 768: every plan the same,
+# planning time 0.994 per problem at the median on the tuning classes, 0.960 on the
+# checking ones (whose four covering paths between 672 and 1500 samples had not won).
+SPHERE_SAMPLES = (768, 12000)
 # count: more relaxed sphere-sampler draws, each with a fresh RNG seed (3, 4, ...) and the
 # relaxed attempt's samples, once the later rounds have failed, before RRT-Connect. A
 # problem that reaches them has failed everything else, so they cost only plans that would
