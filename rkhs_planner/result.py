@@ -46,6 +46,8 @@ class PlanResult:
     seed_kind: str = "straight"
     total_iterations: int | None = None  # of every run (multi-start); None: `nit`
     refinement: Refinement | None = None  # what `refine.shorten` did; None: it did not run
+    # wall seconds of the multi-start's phases that ran, in order (`plan_multistart`)
+    phases: dict[str, float] = field(default_factory=dict)
 
     @property
     def min_clearance(self) -> float:
@@ -110,6 +112,7 @@ class PlanResult:
             "smoothness_history": self.smoothness,
             "support_size_history": self.support_size,
             "timings_s": self.timings,
+            "phases_s": self.phases,
             "seeds_tried": self.seeds_tried,
             "seed_kind": self.seed_kind,
             "refinement": self.refinement.to_dict() if self.refinement else None,

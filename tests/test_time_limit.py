@@ -59,3 +59,24 @@ def test_a_generous_limit_changes_nothing():
     free, limited = plan_multistart(problem), plan_multistart(problem, time_limit=30.0)
     assert free.success and limited.success
     assert np.array_equal(free.trajectory.coeffs, limited.trajectory.coeffs)
+
+
+def test_a_plan_reports_the_time_of_each_phase_it_ran(mbm_dir, tmp_path):
+    """What a slow plan spent its time on: the multi-start's phases in the order they ran,
+    together at most its planning time, and written to the trajectory file."""
+    import json
+
+    warm_up(0.065)
+    problem = load_problem(*_hard(mbm_dir), finger=0.065)
+    result = plan_multistart(problem, extra_seeds=last_resort_seeds, time_limit=0.3)
+    phases = list(result.phases)
+    assert phases[:2] == ["warm start", "first round"]
+    assert phases == [p for p in PHASES if p in phases]
+    assert all(t >= 0.0 for t in result.phases.values())
+    assert result.phases["first round"] > 0.1  # its seeds and the last resorts it reached
+    assert sum(result.phases.values()) <= result.planning_time
+    result.save_json(tmp_path / "t.json")
+    assert json.loads((tmp_path / "t.json").read_text())["phases_s"] == result.phases
+
+
+PHASES = ["warm start", "first round", "last resorts", "later rounds", "final last resorts"]

@@ -243,7 +243,8 @@ def plan_multistart(
     `multistart.rng_seed`. `time_limit` (s; and the problem's own, the request's
     `allowed_planning_time`, whichever is shorter) may only cut it short, between
     iterations or inside a check: the result then has status "time_limit". On failure the
-    result is the lowest-cost run's.
+    result is the lowest-cost run's. `result.phases` holds the wall time of each phase that
+    ran (the first round's includes the last resorts it reaches).
     """
     ms = multistart or MultiStartOptions()
     t0 = time.perf_counter()
@@ -251,11 +252,23 @@ def plan_multistart(
     planner = Planner(problem, options)
     planner.deadline = deadline
     schedule = Schedule(planner, ms, extra_seeds)
-    done = warm_start is not None and schedule.warm_start(*_previous(warm_start))
-    done = done or schedule.first_round()
-    done = done or (not planner.late() and schedule.last_resort())
-    done = done or schedule.later_rounds()
-    done = done or (not planner.late() and schedule.last_resort(final=True))
+    phases = {
+        "warm start": lambda: (
+            warm_start is not None and schedule.warm_start(*_previous(warm_start))
+        ),
+        "first round": schedule.first_round,
+        "last resorts": lambda: not planner.late() and schedule.last_resort(),
+        "later rounds": schedule.later_rounds,
+        "final last resorts": lambda: not planner.late() and schedule.last_resort(final=True),
+    }
+    spent: dict[str, float] = {}
+    done = False
+    for name, phase in phases.items():
+        if done:
+            break
+        begun = time.perf_counter()
+        done = phase()
+        spent[name] = time.perf_counter() - begun
     label, run = schedule.chosen(done)
     result = planner.finish(run)
     tried = len(schedule.tried)
@@ -273,6 +286,7 @@ def plan_multistart(
                 f"no seed passed the dense check ({tried} tried); best: {result.message}"
             )
     result.timings["setup"] = planner.setup_time
+    result.phases = spent
     result.planning_time = time.perf_counter() - t0
     return result
 
