@@ -156,8 +156,12 @@ def _shrunk(
             cut = True
             break
         verdict = checker.check(
-            candidate, deadline=deadline, ends=problem.ends(traj), max_splits=REFINE_MAX_SPLITS
-        )
+            candidate,
+            deadline=deadline,
+            ends=problem.ends(traj),
+            max_splits=REFINE_MAX_SPLITS,
+            deepest_first=True,  # only the verdict counts: a shrink into an obstacle is
+        )  # refused at its deepest state
         if verdict.timed_out:
             cut = True
             break

@@ -217,6 +217,7 @@ class CollisionChecker:
         ends: tuple[np.ndarray, np.ndarray] | None = None,
         max_splits: int = MAX_SPLITS,
         reference: ValidationReport | None = None,
+        deepest_first: bool = False,
     ) -> ValidationReport:
         """Validate a trajectory on [0, 1]: `check_path` of its dense grid, the polyline
         whose vertices are at most `max_step` rad apart (the path a user executes, written
@@ -228,7 +229,9 @@ class CollisionChecker:
         except OverflowError as exc:
             return _failure(str(exc))
         start, goal = ends if ends is not None else (trajectory.start, trajectory.goal)
-        return self.check_path(t, Q, start, goal, collect, deadline, max_splits, reference)
+        return self.check_path(
+            t, Q, start, goal, collect, deadline, max_splits, reference, deepest_first
+        )
 
     def check_path(
         self,
@@ -240,6 +243,7 @@ class CollisionChecker:
         deadline: float | None = None,
         max_splits: int = MAX_SPLITS,
         reference: ValidationReport | None = None,
+        deepest_first: bool = False,
     ) -> ValidationReport:
         """Validate the polyline through states Q (S, 7) at times t, linear in between: it
         meets start and goal, its vertices are within the limits (so is every state between
@@ -261,7 +265,12 @@ class CollisionChecker:
         A `reference`, the report of a polyline near this one judged by the same model
         (the certified path a timing follows within a millimetre), lends its vertex
         bounds (`certificate.inherited_bounds`): spheres are measured only at the states
-        where the inherited bounds neither clear every pair nor certify both segments."""
+        where the inherited bounds neither clear every pair nor certify both segments.
+
+        `deepest_first` (for a caller that needs only the verdict): the states are tested
+        from the deepest sphere penetration up, not in time order, and the first collision
+        found is reported, which need not be the earliest. The verdict is the same; a
+        candidate that collides is refused sooner."""
         t, Q = np.asarray(t, dtype=float), np.asarray(Q, dtype=float)
         robot = self.robot
         if not np.all(np.isfinite(Q)):
@@ -283,7 +292,11 @@ class CollisionChecker:
         queries = 0
         hits: list[tuple[int, int]] = []  # (state, pair) opening each run of colliding states
         last_hit, going = -2, -1  # the last colliding state, and its pair
-        for k in np.flatnonzero((bound <= 0.0).any(axis=1)):
+        order = np.flatnonzero((bound <= 0.0).any(axis=1))
+        if deepest_first:
+            order = order[np.argsort(bound[order].min(axis=1), kind="stable")]
+            collect = 1
+        for k in order:
             self.place(Q[k])
             if k == last_hit + 1 and bound[k, going] <= 0.0 and self.pair_collides(going):
                 last_hit = k  # the run goes on (only its first state needs confirming)

@@ -263,3 +263,19 @@ def test_a_warm_start_knows_when_the_scene_came_nearer_and_still_plans_round_it(
     assert Planner(blocked).scene_came_closer(first.trajectory, certified_in)
     again = plan(blocked, warm_start=first)
     assert again.success and again.certified_clearance > 0
+
+
+def test_a_verdict_only_check_refuses_what_the_time_ordered_one_does(robot, countertop):
+    """`deepest_first` (the refinement's candidates): the same verdict as the dense check in
+    time order, on colliding lines and on a certified plan, and the state it reports does
+    collide."""
+    checker = CollisionChecker(robot, countertop)
+    for path in REQUESTS:
+        problem = load_problem(request=path)
+        kernel = make_kernel(problem, PlannerOptions())
+        line = KernelTrajectory.straight(problem.start, problem.goal, kernel)
+        first, deepest = checker.check(line), checker.check(line, deepest_first=True)
+        assert not first.ok and not deepest.ok
+        assert not checker.state_is_free(line(np.array([deepest.collision_time]))[0])[0]
+    certified = plan(load_problem(), method="single").trajectory
+    assert checker.check(certified, deepest_first=True).ok
