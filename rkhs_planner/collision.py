@@ -16,7 +16,6 @@ time, those made set-up quadratic in the number of objects.
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -28,7 +27,8 @@ from . import sdf
 from .certificate import pair_weights
 from .robot import Robot
 from .scene import Scene
-from .settings import EXACT_BELOW, SHARED_MODELS, WITNESS_DECIMALS
+from .settings import EXACT_BELOW, WITNESS_DECIMALS
+from .shared import Recent
 
 
 def _frozen(a) -> np.ndarray:
@@ -170,7 +170,7 @@ class CollisionData:
         self.collision_result = coal.CollisionResult()
 
 
-_shared: OrderedDict[tuple[int, int], CollisionModel] = OrderedDict()
+_shared: Recent[CollisionModel] = Recent()
 
 
 def collision_model(robot: Robot, scene: Scene) -> CollisionModel:
@@ -178,14 +178,7 @@ def collision_model(robot: Robot, scene: Scene) -> CollisionModel:
     resorts, the refinement and the timing of one problem check the same objects. Both
     are immutable values, known here by identity; the SHARED_MODELS most recent are kept
     (a kept model holds its robot and scene, so their identities stay theirs)."""
-    key = (id(robot), id(scene))
-    model = _shared.get(key)
-    if model is None:
-        model = _shared[key] = CollisionModel.build(robot, scene)
-        while len(_shared) > SHARED_MODELS:
-            _shared.popitem(last=False)
-    _shared.move_to_end(key)
-    return model
+    return _shared.get((id(robot), id(scene)), lambda: CollisionModel.build(robot, scene))
 
 
 def place(model: CollisionModel, data: CollisionData, q: np.ndarray) -> None:

@@ -36,6 +36,7 @@ from .settings import SPHERE_RRT_CORNER_CUTS as CORNER_CUTS
 from .settings import SPHERE_RRT_CUT_MARGIN as CUT_MARGIN
 from .settings import SPHERE_RRT_MAX_SAMPLES as MAX_SAMPLES
 from .settings import SPHERE_RRT_SHORTCUTS as SHORTCUTS
+from .shared import Recent
 
 
 @dataclass(frozen=True)
@@ -127,6 +128,17 @@ class SphereModel:
         return bool(_edge_free(np.asarray(qa, float), np.asarray(qb, float), *self.args()))
 
 
+_models: Recent[SphereModel] = Recent()
+
+
+def sphere_model(problem: Problem, shrink: float = 0.0) -> SphereModel:
+    """The SphereModel of `problem` with `shrink`, built once and shared (about 10 ms to
+    build): the last resorts draw several paths on one problem, and each found path's
+    corner cuts are judged on the grown spheres (the model holds its problem, so the
+    problem's identity stays its own while it is kept)."""
+    return _models.get((id(problem), shrink), lambda: SphereModel(problem, shrink))
+
+
 def sphere_rrt_connect(
     problem: Problem,
     seed: int = 1,
@@ -142,7 +154,7 @@ def sphere_rrt_connect(
     Deterministic for a given `seed`; `deadline` (time.perf_counter() value) may only cut
     the search short between chunks of CHUNK samples."""
     t0 = time.perf_counter()
-    model = model or SphereModel(problem)
+    model = model or sphere_model(problem)
     dof = problem.robot.dof
     extent = float(np.linalg.norm(model.upper - model.lower))
     n_max = max_samples + 2
@@ -165,7 +177,7 @@ def sphere_rrt_connect(
         done += n
         if found:
             path = _shortcut(_join(trees, parents, link), SHORTCUTS, *args)
-            roomy = SphereModel(problem, -CUT_MARGIN)
+            roomy = sphere_model(problem, -CUT_MARGIN)
             path = _cut_corners(path, CORNER_CUTS, *roomy.args())
             return SpherePath(True, path, done, int(sizes.sum()), time.perf_counter() - t0)
         if deadline is not None and time.perf_counter() > deadline:

@@ -114,18 +114,15 @@ def sphere_path_seeds(
     SPHERE_SAMPLES): a narrow way in that the covering spheres close. A generator:
     each attempt only if the path before did not solve."""
     from ..sampling import kernel_seed
-    from ..sphere_rrt import SphereModel, sphere_rrt_connect
+    from ..sphere_rrt import sphere_model, sphere_rrt_connect
 
     if attempts is None:
         covering, relaxed = SPHERE_SAMPLES
         attempts = ((1, 0.0, covering), (2, RELAXED_SHRINK, relaxed))
-    models: dict[float, SphereModel] = {}
     for seed, shrink, samples in attempts:
         if planner.late():
             return
-        if shrink not in models:
-            models[shrink] = SphereModel(planner.problem, shrink)
-        model = models[shrink]
+        model = sphere_model(planner.problem, shrink)
         found = sphere_rrt_connect(
             planner.problem, seed, samples, deadline=planner.deadline, model=model
         )
