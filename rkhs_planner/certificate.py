@@ -59,30 +59,46 @@ def motion_radii(model: pin.Model, geometry_model: pin.GeometryModel, q: np.ndar
     1 for a prismatic joint, whose unit motion moves every point by one).
 
     The joints after the first `dof` are held at the values in the full configuration `q`.
-    For g's own joint the bound is exact over the geometry's vertices (a mesh's points are
-    convex combinations of its vertices, a primitive lies in its bounding box, and the
-    distance from an axis is convex). For an earlier joint i whose child on the way to g is
-    c: r_i <= dist(o_c, axis_i) + max |p - o_c|, with max |p - o_c| bounded in turn by the
-    constant offsets of the joints below and g's reach about its own joint."""
+    A mesh's points are convex combinations of its vertices and a primitive lies in its
+    bounding box, so the bound over those outline points (`point_radii`) holds for g."""
     data = model.createData()
     pin.forwardKinematics(model, data, q)
     out = np.zeros((dof, geometry_model.ngeoms))
     for g, geometry in enumerate(geometry_model.geometryObjects):
-        joint = geometry.parentJoint
-        while joint > dof:  # a held joint: rigid on its parent at this configuration
-            joint = model.parents[joint]
-        if joint == 0:
-            continue
-        local = data.oMi[joint].actInv(data.oMi[geometry.parentJoint] * geometry.placement)
-        points = _outline(geometry.geometry) @ local.rotation.T + local.translation
-        reach = np.linalg.norm(points, axis=1).max()
-        out[joint - 1, g] = _axis_distance(model, joint, points).max()
-        child = joint
-        for i in _ancestors(model, joint):
-            offset = model.jointPlacements[child].translation
-            out[i - 1, g] = _axis_distance(model, i, offset[None])[0] + reach
-            reach += np.linalg.norm(offset)
-            child = i
+        placement = geometry.placement
+        points = _outline(geometry.geometry) @ placement.rotation.T + placement.translation
+        out[:, g] = point_radii(model, data, geometry.parentJoint, points, dof)
+    return out
+
+
+def point_radii(
+    model: pin.Model, data: pin.Data, joint: int, points: np.ndarray, dof: int
+) -> np.ndarray:
+    """r (dof,): for each planned joint j, an upper bound on the distance from j's axis of
+    any point in the convex hull of `points` (k, 3), fixed in `joint`'s frame, over all
+    configurations; `data` holds the forward kinematics at the held joints' values (those
+    after the first `dof` are rigid on their parent there).
+
+    For the points' own planned joint the bound is exact over the hull (the distance from
+    an axis is convex). For an earlier joint i whose child on the way is c:
+    r_i <= dist(o_c, axis_i) + max |p - o_c|, with max |p - o_c| bounded in turn by the
+    constant offsets of the joints below and the points' reach about their own joint."""
+    out = np.zeros(dof)
+    own = joint
+    while own > dof:  # a held joint: rigid on its parent at this configuration
+        own = model.parents[own]
+    if own == 0:
+        return out
+    local = data.oMi[own].actInv(data.oMi[joint])
+    points = np.asarray(points, dtype=float) @ local.rotation.T + local.translation
+    reach = np.linalg.norm(points, axis=1).max()
+    out[own - 1] = _axis_distance(model, own, points).max()
+    child = own
+    for i in _ancestors(model, own):
+        offset = model.jointPlacements[child].translation
+        out[i - 1] = _axis_distance(model, i, offset[None])[0] + reach
+        reach += np.linalg.norm(offset)
+        child = i
     return out
 
 

@@ -238,6 +238,27 @@ class Robot:
         return motion_radii(self.model, self.collision_model, q, self.dof)
 
     @cached_property
+    def link_motion_radii(self) -> np.ndarray:
+        """(dof, links) bounds on each sphere link's sphere centres' distance from each
+        joint axis over all configurations (`certificate.point_radii`; links as in
+        `link_balls`), the fingers held where this robot holds them: a centre moves at most
+        sum_j |dq_j| r[j, link] along a straight joint motion."""
+        from .certificate import point_radii
+
+        data = self.model.createData()
+        pin.forwardKinematics(self.model, data, self.full_configuration(np.zeros(self.dof)))
+        start, size = self.sphere_runs
+        joint = self.link_balls[0]
+        centres = self.spheres.center
+        return np.stack(
+            [
+                point_radii(self.model, data, int(j), centres[a : a + n], self.dof)
+                for j, a, n in zip(joint, start, size, strict=True)
+            ],
+            axis=1,
+        )
+
+    @cached_property
     def geometry_links(self) -> np.ndarray:
         """For each collision geometry, the index of its link among sphere_links."""
         links, _ = self.sphere_links

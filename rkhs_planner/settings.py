@@ -180,6 +180,11 @@ CHECK_LIMIT_TOL = 1e-9
 # rad (max-norm): how far a trajectory's ends may miss start and goal. Not measured: a
 # rounding allowance.
 ENDPOINT_TOL = 1e-6
+# rad (max-norm): a trajectory that meets its start and goal this closely is left as it is
+# by the optimizer's end correction (`meet_ends`): a correction's own rounding leaves a
+# residual of about 1e-16, so a certified plan taken up again (a warm start) is not
+# changed by a correction of that rounding. Not measured: a rounding allowance.
+ENDS_ROUNDING = 1e-12
 # m: clearances below it are made exact, and it is the sphere bounds' default `near` (a link
 # whose ball is nearer has its spheres measured). Larger costs more exact distances per
 # check for a reported clearance that is exact over a wider range. Not measured.

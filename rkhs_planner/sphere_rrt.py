@@ -80,6 +80,7 @@ class SphereModel:
         self.self_pairs = (a, b, ia, ib, group_start)
         self.lower, self.upper = robot.lower.copy(), robot.upper.copy()
         self.speed = robot.motion_radii.max(axis=1)  # (dof,) m per rad of any geometry
+        self.link_speed = robot.link_motion_radii  # (dof, links) m per rad of a link's centres
         self.start, self.goal = problem.start.copy(), problem.goal.copy()
         self.allow_start = self._allowance(self.start)
         self.allow_goal = self._allowance(self.goal)
@@ -116,6 +117,7 @@ class SphereModel:
             self.allow_goal,
             RELAX,
             self.speed,
+            self.link_speed,
             WORKSPACE_STEP,
         )
 
@@ -225,9 +227,9 @@ def _sphere_depths(
 @njit(cache=True)
 def _work(*args):
     """Scratch for one state check, sized from `SphereModel.args`: full configuration,
-    joint placements, sphere and link-ball centres, and which links' sphere centres are
-    computed."""
-    iq, fixed, sr, br, qs = args[0], args[6], args[9], args[12], args[25]
+    joint placements, sphere and link-ball centres, which links' sphere centres are
+    computed, and the clearance of each link to the scene and of each self link pair."""
+    iq, fixed, sr, br, la, qs = args[0], args[6], args[9], args[12], args[19], args[24]
     nj = iq.size
     return (
         np.empty(qs.size + fixed.size),
@@ -236,6 +238,8 @@ def _work(*args):
         np.empty((sr.size, 3)),
         np.empty((br.size, 3)),
         np.zeros(br.size, dtype=np.bool_),
+        np.empty(br.size),
+        np.empty(la.size),
     )
 
 
@@ -252,15 +256,16 @@ def _free(q, work, *args):
 @njit(cache=True)
 def _clearance(
     q, work, iq, parent, R0, p0, kind, axis, fixed, sj, sc, sr, bj, bc, br, rs, rn, R, tl, h,
-    code, la, lb, ia, ib, gs, qs, qg, allow_s, allow_g, relax, speed, wstep,
+    code, la, lb, ia, ib, gs, qs, qg, allow_s, allow_g, relax, speed, lspeed, wstep,
 ):  # fmt: skip
     """-1 where a sphere is inside an object (beyond what it is allowed near an end) or two
     spheres of a self pair overlap; else a lower bound (m, >= 0) on how far any sphere
     centre may move before either can happen: the least gap to an object, or half the
     least gap of a self pair (both of its spheres move). Sphere centres are placed only for
     links whose ball reaches an object's box or another link's ball; the others' gaps are
-    bounded by their balls."""
-    q9, Rj, pj, C, L, have = work
+    bounded by their balls. The work's last two arrays get each link's least gap to an
+    object and each self link pair's least gap (m, >= 0; until the first overlap found)."""
+    q9, Rj, pj, C, L, have, link_gap, pair_gap = work
     dof = q.size
     q9[:dof] = q
     q9[dof:] = fixed
@@ -275,10 +280,11 @@ def _clearance(
     ws, wg = max(0.0, 1.0 - ds / relax), max(0.0, 1.0 - dg / relax)
     gap = np.inf
     for k in range(br.size):
+        link_gap[k] = np.inf
         for o in range(R.shape[0]):
             ball = sdf._box_distance(L, k, R, tl, h, o) - br[k]
             if ball > 0.0:
-                gap = min(gap, ball)
+                link_gap[k] = min(link_gap[k], ball)
                 continue
             _centres(Rj, pj, sj, sc, rs[k], rn[k], C, have, k)
             for m in range(rs[k], rs[k] + rn[k]):
@@ -287,11 +293,14 @@ def _clearance(
                 d = sdf._signed(q0, q1, q2) - sr[m]
                 if d < min(ws * allow_s[m], wg * allow_g[m]):
                     return -1.0
-                gap = min(gap, d)
+                link_gap[k] = min(link_gap[k], d)
+        link_gap[k] = max(link_gap[k], 0.0)
+        gap = min(gap, link_gap[k])
     for g in range(la.size):
         ka, kb = la[g], lb[g]
         dx, dy, dz = L[ka, 0] - L[kb, 0], L[ka, 1] - L[kb, 1], L[ka, 2] - L[kb, 2]
         ball = math.sqrt(dx * dx + dy * dy + dz * dz) - br[ka] - br[kb]
+        pair_gap[g] = ball if ball > 0.0 else np.inf
         if ball > 0.0:
             gap = min(gap, 0.5 * ball)
             continue
@@ -304,6 +313,7 @@ def _clearance(
             d = math.sqrt(dx * dx + dy * dy + dz * dz) - sr[i] - sr[j]
             if d < 0.0:
                 return -1.0
+            pair_gap[g] = min(pair_gap[g], d)
             gap = min(gap, 0.5 * d)
     return max(gap, 0.0)
 
@@ -325,13 +335,22 @@ def _edge_free(qa, qb, *args):
 def _edge(qa, qb, work, *args):
     """Every state from qa (excluded) to qb (included), no sphere centre moving more than
     `wstep` between two of them, is free; coarse states first (bit-reversed order). A
-    checked state's clearance (`_clearance`) also clears the states within it, which are
-    then skipped (conservative advancement: in open space a few checks cover an edge)."""
-    speed, wstep = args[-2], args[-1]
+    checked state's clearances (`_clearance`) also clear the states within them, which are
+    then skipped (conservative advancement: in open space a few checks cover an edge):
+    each link's gap to the scene against how far that link's sphere centres move per
+    state, each self link pair's against both links' motion."""
+    speed, lspeed, wstep = args[-3], args[-2], args[-1]
+    la, lb = args[19], args[20]
+    link_gap, pair_gap = work[6], work[7]
     reach = 0.0  # m: the most any sphere centre moves over the whole edge
     for j in range(qa.size):
         reach += abs(qb[j] - qa[j]) * speed[j]
     n = max(1, int(math.ceil(reach / wstep)))
+    move = np.zeros(lspeed.shape[1])  # m per state, of each link's sphere centres
+    for k in range(move.size):
+        for j in range(qa.size):
+            move[k] += abs(qb[j] - qa[j]) * lspeed[j, k]
+        move[k] /= n
     levels = 0
     while (1 << levels) < n:
         levels += 1
@@ -348,10 +367,17 @@ def _edge(qa, qb, work, *args):
         s = i / n
         for j in range(qa.size):
             q[j] = qa[j] + s * (qb[j] - qa[j])
-        gap = _clearance(q, work, *args)
-        if gap < 0.0:
+        if _clearance(q, work, *args) < 0.0:
             return False
-        span = int(gap * n / reach) if reach > 0.0 else n
+        room = float(n)  # states on either side that stay free, at most
+        for k in range(move.size):
+            if move[k] > 0.0:
+                room = min(room, link_gap[k] / move[k])
+        for g in range(la.size):
+            both = move[la[g]] + move[lb[g]]
+            if both > 0.0:
+                room = min(room, pair_gap[g] / both)
+        span = int(room)
         cleared[max(1, i - span) : min(n, i + span) + 1] = True
     return True
 

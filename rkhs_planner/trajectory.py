@@ -5,13 +5,15 @@ RKHS, and the piecewise-linear path of a sampling planner."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from .arrays import scatter_add
+from .arrays import merge_support
 from .errors import PlanningInputError
 from .kernels import MatrixKernel
+from .kernels.radial import line_plus_gaussian
 from .settings import SUPPORT_MERGE_TOL as MERGE_TOL
 
 
@@ -82,7 +84,17 @@ class KernelTrajectory:
 
     def __call__(self, t, order: int = 0) -> np.ndarray:
         """xi(t) (order 0), velocity (1) or acceleration (2) for an array of times, (len(t), D)."""
+        width = getattr(self.kernel, "gaussian_width", None)  # (a bare line may have none)
+        if width is not None and 0 <= order <= 2:  # the optimizer's hot path, compiled
+            t = np.ascontiguousarray(np.atleast_1d(t), dtype=float)
+            return line_plus_gaussian(t, self.start, self.goal, self.times, self._coupled,
+                                      width, order)  # fmt: skip
         return self.seed(t, order) + self.deformation(t, order)
+
+    @cached_property
+    def _coupled(self) -> np.ndarray:
+        """The coefficients through the coupling of a single-term kernel, coeffs @ B."""
+        return np.ascontiguousarray(self.coeffs @ self.kernel.coupling)
 
     def norm2(self) -> float:
         """Squared RKHS norm of the deformation, sum_ij a_i^T K(t_i, t_j) a_j."""
@@ -102,17 +114,13 @@ class KernelTrajectory:
         """This trajectory plus sum_j K(., t_j) c_j, merging support times that coincide."""
         times = np.atleast_1d(np.asarray(times, dtype=float))
         coeffs = np.asarray(coeffs, dtype=float).reshape(times.size, self.dim)
-        all_t = np.concatenate([self.times, times])
-        if not all_t.size:
+        if not (self.times.size + times.size):
             return self
-        all_c = np.concatenate([self.coeffs, coeffs])
-        order = np.argsort(all_t, kind="stable")
-        all_t, all_c = all_t[order], all_c[order]
-        new = np.concatenate([[True], np.diff(all_t) > MERGE_TOL])
-        group = np.cumsum(new) - 1
-        merged = np.zeros((group[-1] + 1, self.dim))
-        scatter_add(merged, group, np.ascontiguousarray(all_c))
-        return KernelTrajectory(self.start, self.goal, self.kernel, all_t[new], merged)
+        merged_t, merged_c = merge_support(
+            self.times, np.ascontiguousarray(self.coeffs), times, np.ascontiguousarray(coeffs),
+            MERGE_TOL,
+        )  # fmt: skip
+        return KernelTrajectory(self.start, self.goal, self.kernel, merged_t, merged_c)
 
     def sample(self, n: int = 100) -> tuple[np.ndarray, np.ndarray]:
         """n uniform times on [0, 1] and the configurations there (n >= 2)."""

@@ -145,3 +145,26 @@ def test_the_clearances_are_measured_when_read_and_survive_pickling(countertop_p
     again = fresh.check(result.trajectory)
     assert callable(again.measured)  # not measured by the check itself
     assert again.min_clearance == pytest.approx(result.min_clearance, abs=1e-9)
+
+
+def test_no_sphere_centre_moves_further_than_its_link_bound():
+    """The sphere sampler's conservative advancement: along random straight joint motions,
+    no sphere centre gets further from where it started than its link's bound
+    (`Robot.link_motion_radii`), and the base link's spheres do not move."""
+    robot = load_panda(0.065)
+    start, size = robot.sphere_runs
+    link = np.repeat(np.arange(start.size), size)
+    radii = robot.link_motion_radii
+    assert radii.shape == (robot.dof, start.size) and not radii[:, 0].any()
+    rng = np.random.default_rng(2)
+    worst = 0.0
+    for _ in range(40):
+        qa = rng.uniform(robot.lower, robot.upper)
+        qb = np.clip(qa + rng.normal(0.0, 0.3, robot.dof), robot.lower, robot.upper)
+        bound = (np.abs(qb - qa) @ radii)[link]  # (M,)
+        Q = qa + np.linspace(0.0, 1.0, 50)[:, None] * (qb - qa)
+        C = robot.sphere_centers(Q)
+        moved = np.linalg.norm(C - C[0], axis=2).max(axis=0)
+        assert np.all(moved <= bound + 1e-12)
+        worst = max(worst, float((moved[bound > 0] / bound[bound > 0]).max()))
+    assert worst > 0.5  # the bound is not vacuous

@@ -56,3 +56,35 @@ def test_the_velocity_is_the_derivative_of_the_positions(trajectory):
     t, h = np.array([0.137, 0.411, 0.853]), 1e-7
     fd = (trajectory(t + h) - trajectory(t - h)) / (2 * h)
     assert np.allclose(trajectory(t, 1), fd, rtol=1e-5, atol=1e-5)
+
+
+@pytest.mark.parametrize("order", [0, 1, 2])
+def test_the_compiled_gaussian_path_is_the_kernel_expansion(order):
+    """A single-term Gaussian trajectory evaluates in one compiled pass; it agrees with the
+    line plus the matrix kernel's own expansion, joints coupled, for every derivative the
+    planner takes."""
+    B = np.eye(7) + 0.3 * np.ones((7, 7))
+    kernel = MatrixKernel.separable(GaussianRBF(0.15), B)
+    assert kernel.gaussian_width == 0.15
+    assert (kernel + kernel).gaussian_width is None  # a sum of terms takes the general path
+    traj = KernelTrajectory.straight(START, GOAL, kernel).added(
+        RNG.uniform(0.0, 1.0, 30), RNG.normal(size=(30, 7))
+    )
+    t = np.linspace(0.0, 1.0, 97)
+    general = traj.seed(t, order) + kernel.apply(t, traj.times, traj.coeffs, order)
+    assert np.allclose(traj(t, order), general, rtol=1e-12, atol=1e-10)
+
+
+def test_added_terms_at_coinciding_times_share_one_coefficient():
+    """Adding terms merges support times within the merge tolerance into the first of them
+    and sums their coefficients; the expansion is the same function."""
+    from rkhs_planner.trajectory import MERGE_TOL
+
+    kernel = MatrixKernel.separable(GaussianRBF(0.1), np.eye(7))
+    traj = KernelTrajectory.straight(START, GOAL, kernel).added([0.2, 0.6], np.ones((2, 7)))
+    more = traj.added([0.6 + 0.5 * MERGE_TOL, 0.4, 0.2], np.full((3, 7), 2.0))
+    assert np.array_equal(more.times, [0.2, 0.4, 0.6])
+    assert np.array_equal(more.coeffs[:, 0], [3.0, 2.0, 3.0])
+    t = np.linspace(0.0, 1.0, 11)
+    parts = traj(t) + kernel.apply(t, np.array([0.6, 0.4, 0.2]), np.full((3, 7), 2.0))
+    assert np.allclose(more(t), parts, atol=1e-9)

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+from .radial import GaussianRBF
 from .scalar import Kernel
 
 
@@ -51,6 +53,15 @@ class MatrixKernel:
     def coupling(self) -> np.ndarray:
         """The joint coupling B of a single-term kernel k B (ValueError for a sum)."""
         return self._single()[1]
+
+    @cached_property
+    def gaussian_width(self) -> float | None:
+        """The width of a single-term Gaussian kernel k B (the planner's default), None for
+        any other: trajectories in it evaluate in one compiled pass
+        (`radial.line_plus_gaussian`)."""
+        if len(self.terms) == 1 and type(self.terms[0][0]) is GaussianRBF:
+            return float(self.terms[0][0].width)
+        return None
 
     def _single(self) -> tuple[Kernel, np.ndarray]:
         if len(self.terms) != 1:

@@ -62,9 +62,34 @@ class GaussianRBF(_Radial):
 
 @njit(cache=True)
 def _gaussian_apply(s, t, A, width, ds):
-    """sum_j d^ds/ds^ds exp(-x^2 / 2) A_j, x = (s_i - t_j) / width: the derivative is
-    (-1/width)^ds He_ds(x) exp(-x^2 / 2) with He_0 = 1, He_1 = x, He_2 = x^2 - 1."""
+    """sum_j d^ds/ds^ds exp(-x^2 / 2) A_j, x = (s_i - t_j) / width, (len(s), D)."""
     out = np.zeros((s.size, A.shape[1]))
+    _add_gaussian(out, s, t, A, width, ds)
+    return out
+
+
+@njit(cache=True)
+def line_plus_gaussian(t, start, goal, times, coupled, width, order):
+    """The straight line start -> goal plus sum_j k(t_i, times_j) coupled_j, or their
+    order-th time derivative (order <= 2), for a Gaussian k of `width`: a kernel trajectory
+    in K = k B with coupled = coeffs @ B, (len(t), D), in one compiled pass."""
+    out = np.empty((t.size, start.size))
+    for i in range(t.size):
+        for d in range(start.size):
+            if order == 0:
+                out[i, d] = start[d] + t[i] * (goal[d] - start[d])
+            elif order == 1:
+                out[i, d] = goal[d] - start[d]
+            else:
+                out[i, d] = 0.0
+    _add_gaussian(out, t, times, coupled, width, order)
+    return out
+
+
+@njit(cache=True)
+def _add_gaussian(out, s, t, A, width, ds):
+    """out += sum_j d^ds/ds^ds exp(-x^2 / 2) A_j, x = (s_i - t_j) / width: the derivative
+    is (-1/width)^ds He_ds(x) exp(-x^2 / 2) with He_0 = 1, He_1 = x, He_2 = x^2 - 1."""
     scale = (-1.0 / width) ** ds
     for i in range(s.size):
         for j in range(t.size):
@@ -77,7 +102,6 @@ def _gaussian_apply(s, t, A, width, ds):
             k *= scale
             for d in range(A.shape[1]):
                 out[i, d] += k * A[j, d]
-    return out
 
 
 @dataclass(frozen=True)

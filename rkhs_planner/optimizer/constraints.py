@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..settings import LIMIT_CHECK_SAMPLES, LIMIT_RAMP, LIMIT_ROUNDS
+from ..settings import ENDS_ROUNDING, LIMIT_CHECK_SAMPLES, LIMIT_RAMP, LIMIT_ROUNDS
 from ..settings import LIMIT_TARGET_TOL as LIMIT_TOL
 from ..trajectory import KernelTrajectory
 
@@ -84,10 +84,11 @@ def ends_pinv(kernel) -> np.ndarray:
 def meet_ends(traj: KernelTrajectory, ends_inverse: np.ndarray) -> KernelTrajectory:
     """traj plus the kernel terms at times 0 and 1 that make it meet its start and goal
     exactly (`ends_inverse`: `ends_pinv` of its kernel); traj itself where it meets them
-    already, so a trajectory that does is left as it is."""
+    already, to within rounding (ENDS_ROUNDING), so a trajectory that does is left as it
+    is."""
     ends = np.array([0.0, 1.0])
     residual = np.concatenate([traj.start, traj.goal]) - traj(ends).reshape(-1)
-    if np.abs(residual).max() > 0.0:
+    if np.abs(residual).max() > ENDS_ROUNDING:
         traj = traj.added(ends, (ends_inverse @ residual).reshape(2, traj.dim))
     return traj
 
