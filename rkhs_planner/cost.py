@@ -143,29 +143,21 @@ class WorkspaceCost:
         """Distances, directions, first and second sphere of every term: (S, K) arrays."""
         robot, spheres = self.robot, self.robot.spheres
         C = robot.points(placements, spheres.joint, spheres.center)
-        S, M = C.shape[:2]
         joint, centre, radius = robot.link_balls
         L = robot.points(placements, joint, centre)
         near = near_scene_pairs(robot, self.scene, L, self.margin, self.moving)
         d_scene, n_scene, _ = self.scene.sphere_distances(C, spheres.radius, near, self.margin)
         gap, n_self, pair = robot.self_distances(C, L, self.margin)
         ia, ib, _ = robot.self_sphere_pairs
-        measured = pair >= 0
-        d = np.concatenate([d_scene, np.where(measured, gap, np.inf)], axis=1)
-        first = np.concatenate(
-            [np.broadcast_to(np.arange(M), (S, M)), np.where(measured, ia[pair], 0)], axis=1
-        )
-        second = np.concatenate([np.full((S, M), -1), np.where(measured, ib[pair], -1)], axis=1)
-        return d, np.concatenate([n_scene, n_self], axis=1), first, second
+        return _terms(d_scene, n_scene, gap, n_self, pair, ia, ib)
 
     def evaluate(self, t: np.ndarray, placements) -> CostSamples:
         """Costs at times t from the joint placements there."""
         d, direction, first, second = self._distances(placements)
-        ramp = np.clip(np.minimum(t, 1.0 - t) / max(self.ramp, 1e-9), 0.0, 1.0)
-        tolerance = np.where(t[:, None] < 0.5, self.tolerated[0], self.tolerated[1])
-        d = d + (1.0 - ramp)[:, None] * tolerance
-        eps = np.maximum(ramp * self.margin, 1e-3)[:, None]
-        cost, dcost = hinge(d, eps)
+        t = np.ascontiguousarray(t, dtype=float)
+        d, cost, dcost = _ramped_hinge(
+            d, t, self.tolerated[0], self.tolerated[1], max(self.ramp, 1e-9), self.margin
+        )
         return CostSamples(t, d, cost, dcost, direction, first, second)
 
     def gradient(self, samples: CostSamples, s: int, terms, q: np.ndarray, data) -> np.ndarray:
@@ -188,6 +180,55 @@ class WorkspaceCost:
         g = np.einsum("kij,ki->kj", J[: rows.size], w)
         g[other] -= np.einsum("kij,ki->kj", J[rows.size :], w[other])  # `other` is unique
         return g
+
+
+@njit(cache=True)
+def _terms(d_scene, n_scene, gap, n_self, pair, ia, ib):
+    """The (S, K) term arrays of `WorkspaceCost._distances`: the M sphere-scene columns,
+    then one per self link pair, +inf (first 0, second -1) where only its balls were
+    measured."""
+    S, M = d_scene.shape
+    K = M + gap.shape[1]
+    d, direction = np.empty((S, K)), np.empty((S, K, 3))
+    first, second = np.empty((S, K), np.int64), np.empty((S, K), np.int64)
+    for s in range(S):
+        for k in range(K):
+            if k < M:
+                d[s, k], first[s, k], second[s, k] = d_scene[s, k], k, -1
+                for u in range(3):
+                    direction[s, k, u] = n_scene[s, k, u]
+                continue
+            p = pair[s, k - M]
+            if p >= 0:
+                d[s, k], first[s, k], second[s, k] = gap[s, k - M], ia[p], ib[p]
+            else:
+                d[s, k], first[s, k], second[s, k] = np.inf, 0, -1
+            for u in range(3):
+                direction[s, k, u] = n_self[s, k - M, u]
+    return d, direction, first, second
+
+
+@njit(cache=True)
+def _ramped_hinge(d, t, tolerated_start, tolerated_goal, ramp, margin):
+    """`WorkspaceCost.evaluate` on the distances d (S, K) at times t: the penetration
+    tolerated at the nearer end added, fading over `ramp`, and the hinge (`hinge`) with the
+    margin ramped down to 1 mm at the ends; (distance, cost, dc/dd)."""
+    S, K = d.shape
+    out, cost, slope = np.empty((S, K)), np.empty((S, K)), np.empty((S, K))
+    for s in range(S):
+        r = min(max(min(t[s], 1.0 - t[s]) / ramp, 0.0), 1.0)
+        eps = max(r * margin, 1e-3)
+        tolerated = tolerated_start if t[s] < 0.5 else tolerated_goal
+        for k in range(K):
+            x = d[s, k] + (1.0 - r) * tolerated[k]
+            out[s, k] = x
+            if x < 0.0:
+                cost[s, k], slope[s, k] = -x + 0.5 * eps, -1.0
+            elif x < eps:
+                cost[s, k], slope[s, k] = (x - eps) ** 2 / (2.0 * eps), (x - eps) / eps
+            else:
+                cost[s, k], slope[s, k] = 0.0, 0.0
+    return out, cost, slope
 
 
 def path_cost(workspace: WorkspaceCost, trajectory, n: int = 100) -> float:
