@@ -33,36 +33,37 @@ def placements(Q, iq, parent, R0, p0, kind, axis):
 
 @njit(cache=True)
 def place(q, iq, parent, R0, p0, kind, axis, R, p):
-    """`placements` of one configuration q (nq,), written into R (nj, 3, 3), p (nj, 3)."""
-    A = np.empty((3, 3))
-    M = np.empty((3, 3))
-    R[0] = np.eye(3)
-    p[0] = 0.0
+    """`placements` of one configuration q (nq,), written into R (nj, 3, 3), p (nj, 3);
+    no allocation (the sphere sampler places one state at a time, millions per search)."""
+    for u in range(3):
+        p[0, u] = 0.0
+        for v in range(3):
+            R[0, u, v] = 1.0 if u == v else 0.0
     for j in range(1, parent.size):
         a = parent[j]
         for u in range(3):
             p[j, u] = p[a, u]
             for v in range(3):
                 p[j, u] += R[a, u, v] * p0[j, v]
-                A[u, v] = (
-                    R[a, u, 0] * R0[j, 0, v] + R[a, u, 1] * R0[j, 1, v] + R[a, u, 2] * R0[j, 2, v]
-                )
         x, y, z = axis[j, 0], axis[j, 1], axis[j, 2]
         qj = q[iq[j]]
-        if kind[j] == PRISMATIC:
-            for u in range(3):
-                for v in range(3):
-                    R[j, u, v] = A[u, v]
-                p[j, u] += qj * (A[u, 0] * x + A[u, 1] * y + A[u, 2] * z)
-            continue
-        c, sn = math.cos(qj), math.sin(qj)
+        prismatic = kind[j] == PRISMATIC
+        c, sn = (1.0, 0.0) if prismatic else (math.cos(qj), math.sin(qj))
         t = 1.0 - c  # Rodrigues: I + sin K + (1 - cos) K^2, K = [axis]_x
-        M[0, 0], M[0, 1], M[0, 2] = c + t * x * x, t * x * y - sn * z, t * x * z + sn * y
-        M[1, 0], M[1, 1], M[1, 2] = t * x * y + sn * z, c + t * y * y, t * y * z - sn * x
-        M[2, 0], M[2, 1], M[2, 2] = t * x * z - sn * y, t * y * z + sn * x, c + t * z * z
-        for u in range(3):
-            for v in range(3):
-                R[j, u, v] = A[u, 0] * M[0, v] + A[u, 1] * M[1, v] + A[u, 2] * M[2, v]
+        m00, m01, m02 = c + t * x * x, t * x * y - sn * z, t * x * z + sn * y
+        m10, m11, m12 = t * x * y + sn * z, c + t * y * y, t * y * z - sn * x
+        m20, m21, m22 = t * x * z - sn * y, t * y * z + sn * x, c + t * z * z
+        for u in range(3):  # row u of A = R[a] R0[j], then of A M (A itself if prismatic)
+            a0 = R[a, u, 0] * R0[j, 0, 0] + R[a, u, 1] * R0[j, 1, 0] + R[a, u, 2] * R0[j, 2, 0]
+            a1 = R[a, u, 0] * R0[j, 0, 1] + R[a, u, 1] * R0[j, 1, 1] + R[a, u, 2] * R0[j, 2, 1]
+            a2 = R[a, u, 0] * R0[j, 0, 2] + R[a, u, 1] * R0[j, 1, 2] + R[a, u, 2] * R0[j, 2, 2]
+            if prismatic:
+                R[j, u, 0], R[j, u, 1], R[j, u, 2] = a0, a1, a2
+                p[j, u] += qj * (a0 * x + a1 * y + a2 * z)
+            else:
+                R[j, u, 0] = a0 * m00 + a1 * m10 + a2 * m20
+                R[j, u, 1] = a0 * m01 + a1 * m11 + a2 * m21
+                R[j, u, 2] = a0 * m02 + a1 * m12 + a2 * m22
 
 
 @njit(cache=True, inline="always")
