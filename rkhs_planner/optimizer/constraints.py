@@ -105,19 +105,21 @@ def constrain(traj: KernelTrajectory, targets: LimitTargets) -> KernelTrajectory
     D = traj.dim
     grid, hi, lo = targets.grid, targets.hi, targets.lo
     tol_hi, tol_lo = targets.tol_hi, targets.tol_lo
-    t_act = np.repeat([0.0, 1.0], D)
-    j_act = np.tile(np.arange(D), 2)
-    v_act = np.concatenate([traj.start, traj.goal])
     traj = meet_ends(traj, targets.ends)
+    t_act = j_act = v_act = None  # the active set, made at the first violation
     for round_ in range(LIMIT_ROUNDS):
         if round_:
             traj = project(traj, t_act, j_act, v_act)
         Q = traj(grid)
         over, under = Q - hi, lo - Q
-        viol = np.maximum(over, under)
         bad = (over > tol_hi) | (under > tol_lo)
         if not bad.any():
             break
+        if t_act is None:  # the endpoint equalities first
+            t_act = np.repeat([0.0, 1.0], D)
+            j_act = np.tile(np.arange(D), 2)
+            v_act = np.concatenate([traj.start, traj.goal])
+        viol = np.maximum(over, under)
         new_t, new_j, new_v = [], [], []
         for j in np.flatnonzero(bad.any(axis=0)):
             runs = np.flatnonzero(np.diff(np.concatenate([[0], (viol[:, j] > 0).astype(int), [0]])))

@@ -32,6 +32,7 @@ from .run import Evaluation, Run
 from .witnesses import with_witness_terms, witness_distance, witnesses_clear
 
 _DEFAULTS = PlannerOptions()  # frozen: one instance serves every planner given none
+_HISTORY_TIMES = np.linspace(0.0, 1.0, 100)  # the smoothness metric's samples (its convention)
 
 # callback(iteration, trajectory, {"costs": CostSamples}) after each update; True stops
 Callback = Callable[[int, KernelTrajectory, dict], bool | None]
@@ -214,9 +215,9 @@ class Planner:
     def _evaluate(self, run: Run) -> Evaluation:
         """The costs at the run's current trajectory, recorded in its history."""
         options, robot, traj, clock = self.options, self.problem.robot, run.traj, run.clock
-        t = np.unique(
-            np.concatenate([self.samples, self.cost_times, [w for w, _ in run.witnesses]])
-        )
+        t = self.samples  # sorted and distinct already
+        if run.witnesses or self.cost_times.size:
+            t = np.unique(np.concatenate([t, self.cost_times, [w for w, _ in run.witnesses]]))
         Q = traj(t)
         placements = robot.joint_placements(Q)
         clock.lap("kinematics")
@@ -236,7 +237,7 @@ class Planner:
             value = float(np.sum(self.cost_weights * speed * costs.cost[rows].sum(axis=1)))
             evaluation = Evaluation(costs, Q, witnesses, value, rows=rows, speed=speed)
         run.history["obstacle"].append(value)
-        run.history["smooth"].append(waypoint_smoothness(traj.sample(100)[1]))
+        run.history["smooth"].append(waypoint_smoothness(traj(_HISTORY_TIMES)))
         run.history["support"].append(traj.support_size)
         return evaluation
 
