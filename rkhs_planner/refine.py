@@ -197,7 +197,7 @@ def shortcut_refit(
     try:
         planner = Planner(problem, None, checker)
         planner.deadline = deadline
-        seed = kernel_seed(problem, shortened(problem, Q, checker), traj.kernel)
+        seed = kernel_seed(problem, shortened(problem, Q, checker, spheres=True), traj.kernel)
         run = planner.advance(planner.start(seed, anchored=True), options.shortcut_iterations)
     except PlanningInputError:
         return None

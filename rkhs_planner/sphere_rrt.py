@@ -55,9 +55,11 @@ class SphereModel:
     """The compiled sampler's view of one problem: arrays for the kinematics, the spheres,
     the scene and the per-sphere penetration allowed at the ends."""
 
-    def __init__(self, problem: Problem, shrink: float = 0.0):
+    def __init__(self, problem: Problem, shrink: float = 0.0, allow_ends: bool = True):
         """`shrink` (m) takes that much off every sphere's radius (to MIN_RADIUS at least):
-        0 keeps the spheres covering the meshes; see RELAXED_SHRINK."""
+        0 keeps the spheres covering the meshes; see RELAXED_SHRINK. `allow_ends` False:
+        no sphere may penetrate anywhere, not even near the ends (with shrink 0, a state
+        it calls free is free on the meshes)."""
         robot, scene = problem.robot, problem.scene
         self.problem = problem
         sph = robot.spheres
@@ -84,6 +86,8 @@ class SphereModel:
         self.start, self.goal = problem.start.copy(), problem.goal.copy()
         self.allow_start = self._allowance(self.start)
         self.allow_goal = self._allowance(self.goal)
+        if not allow_ends:
+            self.allow_start[:] = self.allow_goal[:] = 0.0
 
     def sphere_depths(self, q: np.ndarray) -> np.ndarray:
         """Each sphere's smallest signed distance to the scene's objects at q (m)."""
@@ -133,12 +137,14 @@ class SphereModel:
 _models: Recent[SphereModel] = Recent()
 
 
-def sphere_model(problem: Problem, shrink: float = 0.0) -> SphereModel:
-    """The SphereModel of `problem` with `shrink`, built once and shared (about 10 ms to
-    build): the last resorts draw several paths on one problem, and each found path's
-    corner cuts are judged on the grown spheres (the model holds its problem, so the
-    problem's identity stays its own while it is kept)."""
-    return _models.get((id(problem), shrink), lambda: SphereModel(problem, shrink))
+def sphere_model(problem: Problem, shrink: float = 0.0, allow_ends: bool = True) -> SphereModel:
+    """The SphereModel of `problem` with `shrink` and `allow_ends`, built once and shared
+    (about 10 ms to build): the last resorts draw several paths on one problem, and each
+    found path's corner cuts are judged on the grown spheres (the model holds its problem,
+    so the problem's identity stays its own while it is kept)."""
+    return _models.get(
+        (id(problem), shrink, allow_ends), lambda: SphereModel(problem, shrink, allow_ends)
+    )
 
 
 def sphere_rrt_connect(

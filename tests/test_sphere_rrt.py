@@ -102,3 +102,30 @@ def test_an_edge_is_judged_as_its_states_at_the_workspace_step_are(mbm_dir):
         assert model.edge_free(a, b) == dense
         verdicts.append(dense)
     assert 0 < sum(verdicts) < len(verdicts)  # both verdicts were tested
+
+
+def test_the_strict_covering_spheres_call_free_only_mesh_free_states(mbm_dir):
+    """With no penetration allowed anywhere, a state the covering spheres call free is free
+    on the meshes (the spheres hold them), so the refinement's vertex reduction may take a
+    motion they clear without the mesh checks; on a plan's path it finds the same
+    shortcut as the mesh checks alone."""
+    from rkhs_planner import plan
+    from rkhs_planner.sampling import shortened
+    from rkhs_planner.sphere_rrt import sphere_model
+
+    problem = _problem(mbm_dir, "table_under_pick", 7)
+    strict = sphere_model(problem, 0.0, allow_ends=False)
+    checker = CollisionChecker(problem.robot, problem.scene)
+    _, Q = plan(problem, refine=False).trajectory.sample(64)
+    rng = np.random.default_rng(4)
+    near = Q[rng.integers(0, len(Q), 300)] + rng.normal(0.0, 0.15, (300, Q.shape[1]))
+    near = np.clip(near, problem.robot.lower, problem.robot.upper)
+    free = [q for q in near if strict.state_free(q)]
+    assert 30 < len(free) < len(near)  # both verdicts occur
+    assert all(checker.state_is_free(q)[0] for q in free)
+    tight = _problem(mbm_dir, "bookshelf_small", 9)  # its goal's spheres enter the shelf
+    assert SphereModel(tight).state_free(tight.goal)
+    assert not sphere_model(tight, 0.0, allow_ends=False).state_free(tight.goal)
+    assert np.array_equal(
+        shortened(problem, Q, checker, spheres=True), shortened(problem, Q, checker)
+    )

@@ -56,7 +56,7 @@ def waypoint_seeds(
     if not result.success or planner.late():
         return
     _, q = result.trajectory.sample(PATH_SAMPLES)
-    short = shortened(problem, q, planner.checker)
+    short = shortened(problem, q, planner.checker, spheres=True)
     yield "CHOMP path (shortened)", kernel_seed(problem, short, planner.kernel)
     yield "CHOMP path", kernel_seed(problem, q, planner.kernel)
 
