@@ -2,8 +2,10 @@
 
 Between two states q_a and q_b of a polyline, linearly interpolated, a point of a body
 moves at most sum_j |dq_j| r_j, where r_j bounds the point's distance from joint j's axis
-over every configuration (`motion_radii`). A pair of bodies that is d_a apart at q_a and
-d_b apart at q_b, whose relative motion is bounded by m, therefore stays at least
+along the segment: over every configuration (`motion_radii`), or tighter, the body's
+ball's distance at q_a plus what the joints after j can add (`local_segment_motion`,
+the grid's segments; bisected parts keep the global bound). A pair of bodies that is
+d_a apart at q_a and d_b apart at q_b, whose relative motion is bounded by m, stays at least
 (d_a + d_b - m) / 2 apart along the whole segment: the segment is certified for that pair
 when d_a + d_b - m exceeds twice a tolerance for rounding. Any lower bounds on d serve:
 the body spheres' bound first, then the convex hulls', then coal's exact mesh distance;
@@ -14,6 +16,7 @@ on pinocchio and coal.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -21,6 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from .settings import CERTIFICATE_MAX_DEPTH as MAX_DEPTH
 from .settings import CERTIFICATE_MAX_SPLITS as MAX_SPLITS
@@ -84,13 +88,9 @@ def point_radii(
     r_i <= dist(o_c, axis_i) + max |p - o_c|, with max |p - o_c| bounded in turn by the
     constant offsets of the joints below and the points' reach about their own joint."""
     out = np.zeros(dof)
-    own = joint
-    while own > dof:  # a held joint: rigid on its parent at this configuration
-        own = model.parents[own]
+    own, points = in_planned_frame(model, data, joint, points, dof)
     if own == 0:
         return out
-    local = data.oMi[own].actInv(data.oMi[joint])
-    points = np.asarray(points, dtype=float) @ local.rotation.T + local.translation
     reach = np.linalg.norm(points, axis=1).max()
     out[own - 1] = _axis_distance(model, own, points).max()
     child = own
@@ -102,11 +102,124 @@ def point_radii(
     return out
 
 
+def in_planned_frame(
+    model: pin.Model, data: pin.Data, joint: int, points: np.ndarray, dof: int
+) -> tuple[int, np.ndarray]:
+    """The planned joint that moves points fixed in `joint`'s frame (the first of `dof` on
+    the way to the base, 0 for none: held joints are rigid at `data`'s configuration), and
+    the points in that joint's frame."""
+    own = joint
+    while own > dof:
+        own = model.parents[own]
+    local = data.oMi[own].actInv(data.oMi[joint])
+    return own, np.asarray(points, dtype=float) @ local.rotation.T + local.translation
+
+
+def geometry_balls(model: pin.Model, geometry_model: pin.GeometryModel, q: np.ndarray, dof: int):
+    """Per geometry: its planned joint (`in_planned_frame`), and the centre (in that joint's
+    frame) and radius of a ball holding it (about its outline's box centre): what
+    `local_segment_motion` bounds its distance from an axis by."""
+    data = model.createData()
+    pin.forwardKinematics(model, data, q)
+    n = geometry_model.ngeoms
+    own, centre, radius = np.zeros(n, np.int64), np.zeros((n, 3)), np.zeros(n)
+    for g, geometry in enumerate(geometry_model.geometryObjects):
+        placement = geometry.placement
+        points = _outline(geometry.geometry) @ placement.rotation.T + placement.translation
+        own[g], points = in_planned_frame(model, data, geometry.parentJoint, points, dof)
+        centre[g] = 0.5 * (points.min(axis=0) + points.max(axis=0))
+        radius[g] = np.linalg.norm(points - centre[g], axis=1).max()
+    return own, centre, radius
+
+
 def uncertified(a: np.ndarray, b: np.ndarray, m: np.ndarray) -> np.ndarray:
     """Where a segment whose ends are at least a and b from an obstacle, and whose points
     move at most m, is not certified by those bounds: a + b - m within twice the rounding
     tolerance."""
     return a + b - m <= 2.0 * TOLERANCE
+
+
+@njit(cache=True)
+def local_segment_motion(Q, R, p, kind, axis, own, centre, radius, radii, pair_a, pair_b, n_robot):
+    """(S-1, P) bounds on each pair's relative motion over each segment of the polyline Q
+    (S, dof), tighter than `segment_motion`'s: a point of geometry g is, along the segment,
+    at most d + sum_{k > j} |dq_k| r_k from joint j's axis, d its ball's distance (centre
+    distance plus radius) at the segment's start and r the global radii (`motion_radii`,
+    (dof, G)): only the joints after j move g relative to j's axis. The smaller of that
+    and r_j is g's radius about j on this segment, and the pair weights are formed from
+    those radii as `pair_weights` forms them from the global ones. R, p: the joint
+    placements at Q (`chain.placements`); kind, axis: the chain's (planned joint j is
+    chain joint j + 1); own, centre, radius: `geometry_balls`."""
+    S, dof = Q.shape
+    G, P = own.size, pair_a.size
+    out = np.zeros((S - 1, P))
+    r = np.zeros((dof, G))
+    m = np.zeros(G)
+    dq = np.zeros(dof)
+    for s in range(S - 1):
+        for j in range(dof):
+            dq[j] = abs(Q[s + 1, j] - Q[s, j])
+        for g in range(G):
+            o = own[g]
+            cx = (
+                R[s, o, 0, 0] * centre[g, 0]
+                + R[s, o, 0, 1] * centre[g, 1]
+                + R[s, o, 0, 2] * centre[g, 2]
+                + p[s, o, 0]
+            )
+            cy = (
+                R[s, o, 1, 0] * centre[g, 0]
+                + R[s, o, 1, 1] * centre[g, 1]
+                + R[s, o, 1, 2] * centre[g, 2]
+                + p[s, o, 1]
+            )
+            cz = (
+                R[s, o, 2, 0] * centre[g, 0]
+                + R[s, o, 2, 1] * centre[g, 1]
+                + R[s, o, 2, 2] * centre[g, 2]
+                + p[s, o, 2]
+            )
+            growth = 0.0  # sum over the joints after j of |dq_k| r_k, built from the last
+            m[g] = 0.0
+            for j in range(dof - 1, -1, -1):
+                r[j, g] = radii[j, g]
+                if radii[j, g] > 0.0 and kind[j + 1] == 0:  # revolute: the local distance
+                    i = j + 1
+                    ux = (
+                        R[s, i, 0, 0] * axis[i, 0]
+                        + R[s, i, 0, 1] * axis[i, 1]
+                        + R[s, i, 0, 2] * axis[i, 2]
+                    )
+                    uy = (
+                        R[s, i, 1, 0] * axis[i, 0]
+                        + R[s, i, 1, 1] * axis[i, 1]
+                        + R[s, i, 1, 2] * axis[i, 2]
+                    )
+                    uz = (
+                        R[s, i, 2, 0] * axis[i, 0]
+                        + R[s, i, 2, 1] * axis[i, 1]
+                        + R[s, i, 2, 2] * axis[i, 2]
+                    )
+                    vx, vy, vz = cx - p[s, i, 0], cy - p[s, i, 1], cz - p[s, i, 2]
+                    along = vx * ux + vy * uy + vz * uz
+                    d = math.sqrt(max(vx * vx + vy * vy + vz * vz - along * along, 0.0))
+                    r[j, g] = min(radii[j, g], d + radius[g] + growth)
+                growth += dq[j] * radii[j, g]
+                m[g] += dq[j] * r[j, g]
+        for q in range(P):
+            a, b = pair_a[q], pair_b[q]
+            if b >= n_robot:
+                out[s, q] = m[a]
+                continue
+            total = 0.0
+            for j in range(dof):
+                moves_a, moves_b = radii[j, a] > 0.0, radii[j, b] > 0.0
+                if moves_a and not moves_b:
+                    total += dq[j] * r[j, a]
+                elif moves_b and not moves_a:
+                    total += dq[j] * r[j, b]
+            out[s, q] = total
+    return out
 
 
 def segment_motion(Q: np.ndarray, W: np.ndarray) -> np.ndarray:

@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import sdf
-from .certificate import pair_weights
+from .certificate import local_segment_motion, pair_weights
 from .robot import Robot
 from .scene import Scene
 from .settings import EXACT_BELOW, WITNESS_DECIMALS
@@ -145,6 +145,19 @@ class CollisionModel:
         return sdf.pair_bounds(
             per_link, self.scene_pair_cell, per_group, self.self_pair_group, spheres.padding
         )
+
+    def segment_motion(self, Q: np.ndarray) -> np.ndarray:
+        """(S-1, P) bounds on each pair's relative motion over each segment of the polyline
+        Q (m): `certificate.local_segment_motion`, the geometries' distances from the
+        axes where each segment starts, at most the global `motion_weights`' bounds."""
+        robot = self.robot
+        R, p = robot.joint_placements(Q)
+        kind, axis = robot._chain[4], robot._chain[5]
+        own, centre, radius = robot.geometry_balls
+        return local_segment_motion(
+            np.ascontiguousarray(Q, dtype=float), R, p, kind, axis, own, centre, radius,
+            robot.motion_radii, self.pair_a, self.pair_b, self.n_robot,
+        )  # fmt: skip
 
     def create_data(self) -> CollisionData:
         """Fresh scratch data for this model's queries."""

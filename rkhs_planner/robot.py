@@ -238,6 +238,16 @@ class Robot:
         return motion_radii(self.model, self.collision_model, q, self.dof)
 
     @cached_property
+    def geometry_balls(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per collision geometry: its planned joint, and the centre (in that joint's frame)
+        and radius of a ball holding it (`certificate.geometry_balls`), the fingers held
+        where this robot holds them."""
+        from .certificate import geometry_balls
+
+        q = self.full_configuration(np.zeros(self.dof))
+        return geometry_balls(self.model, self.collision_model, q, self.dof)
+
+    @cached_property
     def link_motion_radii(self) -> np.ndarray:
         """(dof, links) bounds on each sphere link's sphere centres' distance from each
         joint axis over all configurations (`certificate.point_radii`; links as in

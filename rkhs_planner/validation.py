@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import collision
-from .certificate import MAX_SPLITS, certify, inherited_bounds, segment_motion, uncertified
+from .certificate import MAX_SPLITS, certify, inherited_bounds, uncertified
 from .collision import EXACT_BELOW
 from .robot import Robot
 from .scene import Scene
@@ -287,7 +287,7 @@ class CollisionChecker:
                 len(Q),
                 float(t[k]),
             )
-        move = segment_motion(Q, self.motion_weights)
+        move = self.model.segment_motion(Q)
         bound = self._vertex_bounds(Q, move, reference)
         queries = 0
         hits: list[tuple[int, int]] = []  # (state, pair) opening each run of colliding states

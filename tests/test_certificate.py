@@ -168,3 +168,44 @@ def test_no_sphere_centre_moves_further_than_its_link_bound():
         assert np.all(moved <= bound + 1e-12)
         worst = max(worst, float((moved[bound > 0] / bound[bound > 0]).max()))
     assert worst > 0.5  # the bound is not vacuous
+
+
+def test_the_local_motion_bound_holds_on_the_meshes_and_beats_the_global_one():
+    """The certificate's per-segment motion bound (each geometry's distance from the axes
+    where the segment starts, `CollisionModel.segment_motion`): along random straight
+    motions no outline point of a geometry moves further than its scene pairs' bound, nor
+    a geometry relative to another further than their self pair's; never above the global
+    bound (`segment_motion` with `motion_weights`), and well below it at the median."""
+    from rkhs_planner.collision import collision_model
+
+    robot = load_panda(0.065)
+    model = collision_model(robot, load_problem().scene)
+    data, geometry_data = robot.model.createData(), pin.GeometryData(robot.collision_model)
+    outlines = [_outline(g.geometry) for g in robot.collision_model.geometryObjects]
+    first_pair = [int(np.flatnonzero(model.pair_a == g)[0]) for g in range(len(outlines))]
+    own = np.flatnonzero(model.is_self)
+    rng = np.random.default_rng(7)
+    ratios = []
+    for _ in range(30):
+        qa = rng.uniform(robot.lower, robot.upper)
+        qb = np.clip(
+            qa + rng.normal(0.0, rng.choice([0.02, 0.3]), robot.dof), robot.lower, robot.upper
+        )
+        Q = np.stack([qa, qb])
+        local = model.segment_motion(Q)[0]
+        wide = segment_motion(Q, model.motion_weights)[0]
+        assert np.all(local <= wide + 1e-12)
+        ratios.append(local[first_pair].sum() / wide[first_pair].sum())
+        start = _mesh_points(robot, qa, data, geometry_data, outlines)
+        frames0 = [geometry_data.oMg[g].copy() for g in range(len(outlines))]
+        for s in np.linspace(0.0, 1.0, 20)[1:]:
+            now = _mesh_points(robot, qa + s * (qb - qa), data, geometry_data, outlines)
+            frames = [geometry_data.oMg[g] for g in range(len(outlines))]
+            for g, pair in enumerate(first_pair):
+                assert np.linalg.norm(now[g] - start[g], axis=1).max() <= local[pair] + 1e-12
+            for k in own:
+                a, b = model.pair_a[k], model.pair_b[k]
+                was = (start[b] - frames0[a].translation) @ frames0[a].rotation
+                rel = (now[b] - frames[a].translation) @ frames[a].rotation
+                assert np.linalg.norm(rel - was, axis=1).max() <= local[k] + 1e-12
+    assert np.median(ratios) < 0.9
