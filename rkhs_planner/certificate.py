@@ -65,14 +65,24 @@ def motion_radii(model: pin.Model, geometry_model: pin.GeometryModel, q: np.ndar
     The joints after the first `dof` are held at the values in the full configuration `q`.
     A mesh's points are convex combinations of its vertices and a primitive lies in its
     bounding box, so the bound over those outline points (`point_radii`) holds for g."""
+    data, outlines = _outlines_at(model, geometry_model, q)
+    out = np.zeros((dof, len(outlines)))
+    for g, (joint, points) in enumerate(outlines):
+        out[:, g] = point_radii(model, data, joint, points, dof)
+    return out
+
+
+def _outlines_at(model: pin.Model, geometry_model: pin.GeometryModel, q: np.ndarray):
+    """pinocchio data at the full configuration q (where the held joints are), and each
+    geometry's parent joint with its outline points (`_outline`) in that joint's frame."""
     data = model.createData()
     pin.forwardKinematics(model, data, q)
-    out = np.zeros((dof, geometry_model.ngeoms))
-    for g, geometry in enumerate(geometry_model.geometryObjects):
+    outlines = []
+    for geometry in geometry_model.geometryObjects:
         placement = geometry.placement
         points = _outline(geometry.geometry) @ placement.rotation.T + placement.translation
-        out[:, g] = point_radii(model, data, geometry.parentJoint, points, dof)
-    return out
+        outlines.append((geometry.parentJoint, points))
+    return data, outlines
 
 
 def point_radii(
@@ -119,14 +129,11 @@ def geometry_balls(model: pin.Model, geometry_model: pin.GeometryModel, q: np.nd
     """Per geometry: its planned joint (`in_planned_frame`), and the centre (in that joint's
     frame) and radius of a ball holding it (about its outline's box centre): what
     `local_segment_motion` bounds its distance from an axis by."""
-    data = model.createData()
-    pin.forwardKinematics(model, data, q)
-    n = geometry_model.ngeoms
+    data, outlines = _outlines_at(model, geometry_model, q)
+    n = len(outlines)
     own, centre, radius = np.zeros(n, np.int64), np.zeros((n, 3)), np.zeros(n)
-    for g, geometry in enumerate(geometry_model.geometryObjects):
-        placement = geometry.placement
-        points = _outline(geometry.geometry) @ placement.rotation.T + placement.translation
-        own[g], points = in_planned_frame(model, data, geometry.parentJoint, points, dof)
+    for g, (joint, points) in enumerate(outlines):
+        own[g], points = in_planned_frame(model, data, joint, points, dof)
         centre[g] = 0.5 * (points.min(axis=0) + points.max(axis=0))
         radius[g] = np.linalg.norm(points - centre[g], axis=1).max()
     return own, centre, radius
@@ -140,68 +147,42 @@ def uncertified(a: np.ndarray, b: np.ndarray, m: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def local_segment_motion(Q, R, p, kind, axis, own, centre, radius, radii, pair_a, pair_b, n_robot):
+def local_segment_motion(Q, C, R, p, kind, axis, radius, radii, pair_a, pair_b, n_robot):
     """(S-1, P) bounds on each pair's relative motion over each segment of the polyline Q
     (S, dof), tighter than `segment_motion`'s: a point of geometry g is, along the segment,
     at most d + sum_{k > j} |dq_k| r_k from joint j's axis, d its ball's distance (centre
     distance plus radius) at the segment's start and r the global radii (`motion_radii`,
     (dof, G)): only the joints after j move g relative to j's axis. The smaller of that
     and r_j is g's radius about j on this segment, and the pair weights are formed from
-    those radii as `pair_weights` forms them from the global ones. R, p: the joint
-    placements at Q (`chain.placements`); kind, axis: the chain's (planned joint j is
-    chain joint j + 1); own, centre, radius: `geometry_balls`."""
+    those radii as `pair_weights` forms them from the global ones. C (S, G, 3): the balls'
+    centres at Q (`geometry_balls`); R, p: the joint placements at Q (`chain.placements`);
+    kind, axis: the chain's (planned joint j is chain joint j + 1)."""
     S, dof = Q.shape
-    G, P = own.size, pair_a.size
+    G, P = radius.size, pair_a.size
     out = np.zeros((S - 1, P))
     r = np.zeros((dof, G))
     m = np.zeros(G)
     dq = np.zeros(dof)
+    u = np.zeros((dof, 3))  # each planned joint's axis in the world at the segment's start
     for s in range(S - 1):
         for j in range(dof):
             dq[j] = abs(Q[s + 1, j] - Q[s, j])
+            for k in range(3):
+                u[j, k] = (
+                    R[s, j + 1, k, 0] * axis[j + 1, 0]
+                    + R[s, j + 1, k, 1] * axis[j + 1, 1]
+                    + R[s, j + 1, k, 2] * axis[j + 1, 2]
+                )
         for g in range(G):
-            o = own[g]
-            cx = (
-                R[s, o, 0, 0] * centre[g, 0]
-                + R[s, o, 0, 1] * centre[g, 1]
-                + R[s, o, 0, 2] * centre[g, 2]
-                + p[s, o, 0]
-            )
-            cy = (
-                R[s, o, 1, 0] * centre[g, 0]
-                + R[s, o, 1, 1] * centre[g, 1]
-                + R[s, o, 1, 2] * centre[g, 2]
-                + p[s, o, 1]
-            )
-            cz = (
-                R[s, o, 2, 0] * centre[g, 0]
-                + R[s, o, 2, 1] * centre[g, 1]
-                + R[s, o, 2, 2] * centre[g, 2]
-                + p[s, o, 2]
-            )
             growth = 0.0  # sum over the joints after j of |dq_k| r_k, built from the last
             m[g] = 0.0
             for j in range(dof - 1, -1, -1):
                 r[j, g] = radii[j, g]
                 if radii[j, g] > 0.0 and kind[j + 1] == 0:  # revolute: the local distance
-                    i = j + 1
-                    ux = (
-                        R[s, i, 0, 0] * axis[i, 0]
-                        + R[s, i, 0, 1] * axis[i, 1]
-                        + R[s, i, 0, 2] * axis[i, 2]
-                    )
-                    uy = (
-                        R[s, i, 1, 0] * axis[i, 0]
-                        + R[s, i, 1, 1] * axis[i, 1]
-                        + R[s, i, 1, 2] * axis[i, 2]
-                    )
-                    uz = (
-                        R[s, i, 2, 0] * axis[i, 0]
-                        + R[s, i, 2, 1] * axis[i, 1]
-                        + R[s, i, 2, 2] * axis[i, 2]
-                    )
-                    vx, vy, vz = cx - p[s, i, 0], cy - p[s, i, 1], cz - p[s, i, 2]
-                    along = vx * ux + vy * uy + vz * uz
+                    vx = C[s, g, 0] - p[s, j + 1, 0]
+                    vy = C[s, g, 1] - p[s, j + 1, 1]
+                    vz = C[s, g, 2] - p[s, j + 1, 2]
+                    along = vx * u[j, 0] + vy * u[j, 1] + vz * u[j, 2]
                     d = math.sqrt(max(vx * vx + vy * vy + vz * vz - along * along, 0.0))
                     r[j, g] = min(radii[j, g], d + radius[g] + growth)
                 growth += dq[j] * radii[j, g]

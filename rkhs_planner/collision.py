@@ -121,14 +121,16 @@ class CollisionModel:
         """The names of pair p's two geometries, "first - second"."""
         return f"{self.names[self.pair_a[p]]} - {self.names[self.pair_b[p]]}"
 
-    def lower_bounds(self, Q: np.ndarray, near: float = EXACT_BELOW) -> np.ndarray:
+    def lower_bounds(self, Q: np.ndarray, near: float = EXACT_BELOW, placements=None) -> np.ndarray:
         """Lower bounds (S, P) on every pair's mesh distance at S states, from the spheres.
 
         Each link's ball (holding all its spheres) gives a first bound; only where that is
-        below `near` are the link's spheres themselves measured."""
+        below `near` are the link's spheres themselves measured. `placements`: the joint
+        placements at Q, if already computed."""
         robot = self.robot
         spheres = robot.spheres
-        placements = robot.joint_placements(Q)
+        if placements is None:
+            placements = robot.joint_placements(Q)
         C = robot.points(placements, spheres.joint, spheres.center)  # (S, M, 3)
         joint, centre, radius = robot.link_balls
         L = robot.points(placements, joint, centre)  # (S, links, 3)
@@ -146,16 +148,18 @@ class CollisionModel:
             per_link, self.scene_pair_cell, per_group, self.self_pair_group, spheres.padding
         )
 
-    def segment_motion(self, Q: np.ndarray) -> np.ndarray:
+    def segment_motion(self, Q: np.ndarray, placements=None) -> np.ndarray:
         """(S-1, P) bounds on each pair's relative motion over each segment of the polyline
         Q (m): `certificate.local_segment_motion`, the geometries' distances from the
-        axes where each segment starts, at most the global `motion_weights`' bounds."""
+        axes where each segment starts, at most the global `motion_weights`' bounds.
+        `placements`: the joint placements at Q, if already computed."""
         robot = self.robot
-        R, p = robot.joint_placements(Q)
-        kind, axis = robot._chain[4], robot._chain[5]
+        R, p = placements if placements is not None else robot.joint_placements(Q)
         own, centre, radius = robot.geometry_balls
+        C = robot.points((R, p), own, centre)
+        kind, axis = robot._chain[4], robot._chain[5]
         return local_segment_motion(
-            np.ascontiguousarray(Q, dtype=float), R, p, kind, axis, own, centre, radius,
+            np.ascontiguousarray(Q, dtype=float), C, R, p, kind, axis, radius,
             robot.motion_radii, self.pair_a, self.pair_b, self.n_robot,
         )  # fmt: skip
 

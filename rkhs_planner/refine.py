@@ -125,8 +125,8 @@ def _shrunk(
     deadline,
 ):
     """Lever 1 on traj, whose proxy duration is `duration` (FIRST_STEP): (factor, proxy
-    duration, trajectory, report,
-    certificates spent, cut by the deadline); factor 1.0 and traj itself where no
+    duration, trajectory, report, certificates spent, cut by the deadline); factor 1.0 and
+    traj itself where no
     candidate is certified and faster. A candidate is certified only if its proxy beats
     the best so far by `min_gain` (else the search moves on toward the line, without a
     certificate), and none is if even the line does not beat the plan. A candidate meets

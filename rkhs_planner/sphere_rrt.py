@@ -265,12 +265,11 @@ def _clearance(
     code, la, lb, ia, ib, gs, qs, qg, allow_s, allow_g, relax, speed, lspeed, wstep,
 ):  # fmt: skip
     """-1 where a sphere is inside an object (beyond what it is allowed near an end) or two
-    spheres of a self pair overlap; else a lower bound (m, >= 0) on how far any sphere
-    centre may move before either can happen: the least gap to an object, or half the
-    least gap of a self pair (both of its spheres move). Sphere centres are placed only for
-    links whose ball reaches an object's box or another link's ball; the others' gaps are
-    bounded by their balls. The work's last two arrays get each link's least gap to an
-    object and each self link pair's least gap (m, >= 0; until the first overlap found)."""
+    spheres of a self pair overlap, else 0; the work's last two arrays get the clearances
+    (m, >= 0; filled until the first overlap found): each link's least gap to an object,
+    and each self link pair's least gap. Sphere centres are placed only for links whose
+    ball reaches an object's box or another link's ball; the others' gaps are bounded by
+    their balls."""
     q9, Rj, pj, C, L, have, link_gap, pair_gap = work
     dof = q.size
     q9[:dof] = q
@@ -284,7 +283,6 @@ def _clearance(
         ds = max(ds, abs(q[j] - qs[j]))
         dg = max(dg, abs(q[j] - qg[j]))
     ws, wg = max(0.0, 1.0 - ds / relax), max(0.0, 1.0 - dg / relax)
-    gap = np.inf
     for k in range(br.size):
         link_gap[k] = np.inf
         for o in range(R.shape[0]):
@@ -301,14 +299,12 @@ def _clearance(
                     return -1.0
                 link_gap[k] = min(link_gap[k], d)
         link_gap[k] = max(link_gap[k], 0.0)
-        gap = min(gap, link_gap[k])
     for g in range(la.size):
         ka, kb = la[g], lb[g]
         dx, dy, dz = L[ka, 0] - L[kb, 0], L[ka, 1] - L[kb, 1], L[ka, 2] - L[kb, 2]
         ball = math.sqrt(dx * dx + dy * dy + dz * dz) - br[ka] - br[kb]
         pair_gap[g] = ball if ball > 0.0 else np.inf
         if ball > 0.0:
-            gap = min(gap, 0.5 * ball)
             continue
         _centres(Rj, pj, sj, sc, rs[ka], rn[ka], C, have, ka)
         _centres(Rj, pj, sj, sc, rs[kb], rn[kb], C, have, kb)
@@ -320,8 +316,7 @@ def _clearance(
             if d < 0.0:
                 return -1.0
             pair_gap[g] = min(pair_gap[g], d)
-            gap = min(gap, 0.5 * d)
-    return max(gap, 0.0)
+    return 0.0
 
 
 @njit(cache=True, inline="always")

@@ -140,10 +140,10 @@ class CollisionChecker:
     own_pairs = _from_model("own_pairs", "The self-collision pairs' columns (after).")
     motion_weights = _from_model("motion_weights", "(P, dof) `certificate.pair_weights`.")
 
-    def lower_bounds(self, Q: np.ndarray, near: float = EXACT_BELOW) -> np.ndarray:
+    def lower_bounds(self, Q: np.ndarray, near: float = EXACT_BELOW, placements=None) -> np.ndarray:
         """Sphere lower bounds (S, P) on every pair's mesh distance at S states
-        (`CollisionModel.lower_bounds`)."""
-        return self.model.lower_bounds(Q, near)
+        (`CollisionModel.lower_bounds`; `placements`: the joint placements at Q, if known)."""
+        return self.model.lower_bounds(Q, near, placements)
 
     def pair_name(self, p: int) -> str:
         """The names of pair p's two geometries, "first - second"."""
@@ -287,8 +287,9 @@ class CollisionChecker:
                 len(Q),
                 float(t[k]),
             )
-        move = self.model.segment_motion(Q)
-        bound = self._vertex_bounds(Q, move, reference)
+        placements = robot.joint_placements(Q)  # for the motion bounds and the spheres
+        move = self.model.segment_motion(Q, placements)
+        bound = self._vertex_bounds(Q, move, reference, placements)
         queries = 0
         hits: list[tuple[int, int]] = []  # (state, pair) opening each run of colliding states
         last_hit, going = -2, -1  # the last colliding state, and its pair
@@ -367,7 +368,7 @@ class CollisionChecker:
         )
 
     def _vertex_bounds(
-        self, Q: np.ndarray, move: np.ndarray, reference: ValidationReport | None
+        self, Q: np.ndarray, move: np.ndarray, reference: ValidationReport | None, placements
     ) -> np.ndarray:
         """Lower bounds (S, P) at the vertices Q: the spheres' (`lower_bounds`), or those
         inherited from `reference` where it lends them, and the spheres' at the states
@@ -375,10 +376,11 @@ class CollisionChecker:
         bounds pay where they spare exact queries: on a timed path, within a millimetre of
         its plan, a check took 0.8 of the time at the median of six sample problems; on a
         path a refinement or an optimizer step moved, nearly every state needed the
-        spheres again, and inheriting cost more than it spared.)"""
+        spheres again, and inheriting cost more than it spared.) `placements`: the joint
+        placements at Q."""
         near = max(self.exact_below, float(move.max(initial=0.0)))
         if reference is None or not reference.inheritable_by(self.model):
-            return self.lower_bounds(Q, near=near)
+            return self.lower_bounds(Q, near, placements)
         bound = inherited_bounds(
             reference.path_states, reference.vertex_bounds, Q, self.motion_weights, move
         )
@@ -387,7 +389,9 @@ class CollisionChecker:
         need[:-1] |= short.any(axis=1)
         need[1:] |= short.any(axis=1)
         if need.any():
-            bound[need] = np.maximum(bound[need], self.lower_bounds(Q[need], near=near))
+            R, p = placements
+            spheres = self.lower_bounds(Q[need], near, (R[need], p[need]))
+            bound[need] = np.maximum(bound[need], spheres)
         return bound
 
     def _bounded(self, bound: np.ndarray) -> Clearances:
