@@ -18,6 +18,12 @@ A plan that still detours (DETOUR) has its path shortcut by OMPL's vertex reduct
 refitted in the kernel and optimized until certified (`shortcut_refit`), and that path is
 shrunk in turn; it is kept where TOPP-RA finds it faster.
 
+The uniform shrink stops at the first obstacle, although most of the deformation could go
+further. The repair (`repaired`, off by default: `RefineOptions.repair_iterations`) then
+shrinks past it (REFINE_REPAIR_SHRINK) and lets the optimizer push only the parts that
+now collide back out, its norm term still pulling toward the line: kept where it is
+certified and TOPP-RA finds it faster.
+
 The search is decided by numbers of certificates and iterations, not by wall time, so a
 seeded plan stays deterministic; a time limit only cuts it short, and then the best
 certified trajectory so far is kept. Timing (`timing.certified_timing`) then times both
@@ -40,6 +46,7 @@ from .settings import (
     PROXY_GRIDPOINTS,
     PROXY_SAMPLES,
     REFINE_MAX_SPLITS,
+    REFINE_REPAIR_SHRINK,
     SHORTCUT_ITERATIONS,
 )
 from .settings import SHRINK_FIRST_STEP as FIRST_STEP
@@ -60,33 +67,42 @@ class RefineOptions:
     (`scripts/bench_refine.py --min-gains 0.001,0.01,0.02`, docs/mbm/levers.md): on the
     tuning classes 0.001 cost 29.0 ms at the median for motions 4.84% shorter on
     average, 0.01 21.9 ms for 4.66%, 0.02 15.6 ms for 4.45%; on the checking classes 43.7
-    ms for 3.17%, 27.9 ms for 3.11%, 20.1 ms for 2.67%."""
+    ms for 3.17%, 27.9 ms for 3.11%, 20.1 ms for 2.67%.
+
+    `repair_iterations` > 0 adds the repair (`repaired`). Every 3rd problem, one warm
+    process, TOPP-RA's v/a optimum of the refined path against the refinement without it:
+    2 iterations cost 5.8 ms more at the median for 0.14% shorter motions on average, 4
+    cost 9.0 ms for 0.51%, 8 cost 13.4 ms for 0.68% on the tuning classes (0.10%, 0.54%
+    and 0.54% for 6.1, 9.2 and 16.5 ms on the checking classes); by the rule above (1% of
+    the motion for about 15 ms) it does not pay for itself, so it is off by default.
+    `scripts/bench_refine.py --repair N` measures it."""
 
     candidates: int = 3  # certificates of the shrink search, at most (see above)
     min_gain: float = 0.01  # relative proxy gain a candidate must promise (see above)
     detour: float = DETOUR  # ratio: plans detouring more are shortcut (settings.DETOUR)
     shortcut_iterations: int = SHORTCUT_ITERATIONS  # of the shortcut's refit, at most
+    repair_iterations: int = 0  # of the repair, at most (0: none; see above)
 
     def __post_init__(self):
         if isinstance(self.candidates, bool) or not isinstance(self.candidates, int):
             raise PlanningInputError(f"candidates must be an integer, got {self.candidates!r}")
-        if isinstance(self.shortcut_iterations, bool) or not isinstance(
-            self.shortcut_iterations, int
-        ):
-            raise PlanningInputError(
-                f"shortcut_iterations must be an integer, got {self.shortcut_iterations!r}"
-            )
+        for name in ("shortcut_iterations", "repair_iterations"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise PlanningInputError(f"{name} must be an integer, got {value!r}")
         if (
             self.candidates < 0
             or not 0.0 <= self.min_gain < 1.0
             or not self.detour >= 1.0
             or self.shortcut_iterations < 0
+            or self.repair_iterations < 0
         ):
             raise PlanningInputError(
                 f"impossible refine settings: candidates={self.candidates}, "
                 f"min_gain={self.min_gain}, detour={self.detour}, shortcut_iterations="
-                f"{self.shortcut_iterations} (need candidates >= 0, 0 <= min_gain < 1, "
-                "detour >= 1, shortcut_iterations >= 0)"
+                f"{self.shortcut_iterations}, repair_iterations={self.repair_iterations} "
+                "(need candidates >= 0, 0 <= min_gain < 1, detour >= 1, "
+                "shortcut_iterations >= 0, repair_iterations >= 0)"
             )
 
 
@@ -105,6 +121,7 @@ class Refinement:
     original: KernelTrajectory
     original_validation: object  # the plan's validation.ValidationReport
     shortcut: bool = False  # the shrunk path was shortcut and refitted (DETOUR), then shrunk
+    repaired: bool = False  # then shrunk past an obstacle and optimized out of it (`repaired`)
 
     def to_dict(self) -> dict:
         """The figures, without the plan's own trajectory and report."""
@@ -182,7 +199,6 @@ def shortcut_refit(
     TOPP-RA's velocity and acceleration optimum (`optimal_duration`: the velocity proxy
     misjudges a shortcut, which trades length for sharper bends) says it is faster than
     traj's `duration`; else None."""
-    from .optimizer import Planner
     from .sampling import kernel_seed, shortened
 
     vlim = problem.robot.velocity_limit
@@ -195,11 +211,47 @@ def shortcut_refit(
         return None
     _, Q = traj.sample(64)
     try:
+        seed = kernel_seed(problem, shortened(problem, Q, checker, spheres=True), traj.kernel)
+    except PlanningInputError:
+        return None
+    return _optimized(problem, seed, True, options.shortcut_iterations, duration, options,
+                      checker, deadline)  # fmt: skip
+
+
+def repaired(
+    problem, traj: KernelTrajectory, duration: float, options: RefineOptions, checker, deadline
+):
+    """traj's expansion shrunk by REFINE_REPAIR_SHRINK, past the obstacle that stopped the shrink,
+    then optimized (not anchored: the norm term pulls toward the line) until certified,
+    at most `options.repair_iterations` iterations; (PlanResult, proxy duration) if
+    TOPP-RA finds it faster than traj's `duration` by `min_gain`, else None. Nothing is
+    optimized where the shrunk candidate itself does not promise that gain."""
+    if not options.repair_iterations or problem.goal_set or not traj.support_size:
+        return None
+    if deadline is not None and time.perf_counter() > deadline:
+        return None
+    seed = meet_ends(traj.scaled(REFINE_REPAIR_SHRINK), ends_pinv(traj.kernel))
+    if optimal_duration(seed, *_limits(problem.robot)) >= duration * (1.0 - options.min_gain):
+        return None
+    return _optimized(problem, seed, False, options.repair_iterations, duration, options,
+                      checker, deadline, cleared_only=True)  # fmt: skip
+
+
+def _optimized(problem, seed, anchored: bool, iterations: int, duration: float, options,
+               checker, deadline, cleared_only: bool = False):  # fmt: skip
+    """A run of the optimizer from `seed`, at most `iterations`, and its certificate:
+    (PlanResult, proxy duration) where certified and faster than `duration` by the
+    options' `min_gain`, else None. `cleared_only`: a run that has not passed the check on
+    its way (its spheres still penetrate) is given up without a last check."""
+    from .optimizer import Planner
+
+    try:
         planner = Planner(problem, None, checker)
         planner.deadline = deadline
-        seed = kernel_seed(problem, shortened(problem, Q, checker, spheres=True), traj.kernel)
-        run = planner.advance(planner.start(seed, anchored=True), options.shortcut_iterations)
+        run = planner.advance(planner.start(seed, anchored=anchored), iterations)
     except PlanningInputError:
+        return None
+    if cleared_only and run.status != "success":
         return None
     found = planner.finish(run)
     if not found.success:
@@ -276,6 +328,10 @@ def shorten(
             deadline,
         )  # fmt: skip
         checks += more
+    repair = None if cut else repaired(problem, refined, duration, options, checker, deadline)
+    if repair is not None:
+        found, duration = repair
+        refined, report = found.trajectory, found.validation
     spent = time.perf_counter() - t0
     out = dataclasses.replace(
         result, trajectory=refined, validation=report, timings=dict(result.timings)
@@ -285,6 +341,7 @@ def shorten(
     out.timings["refine"] = spent
     out.planning_time = result.planning_time + spent
     out.refinement = Refinement(
-        factor, before, duration, checks, cut, original, original_report, shortcut is not None
-    )
+        factor, before, duration, checks, cut, original, original_report,
+        shortcut is not None, repair is not None,
+    )  # fmt: skip
     return out

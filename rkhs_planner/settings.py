@@ -228,6 +228,10 @@ SHRINK_RESOLUTION = 1.0 / 16.0
 # the shrink alone 1.70-3.60 s); nothing records a sweep of the two values.
 DETOUR = 1.3
 SHORTCUT_ITERATIONS = 30
+# share of the expansion kept by the repair (`refine.repaired`, off unless
+# RefineOptions.repair_iterations asks for it): the refined plan's deformation halved, past
+# the obstacle that stopped the shrink, then optimized until certified. Not swept.
+REFINE_REPAIR_SHRINK = 0.5
 # count: TOPP-RA grid of `optimal_duration`, the refinement's proxy (a comparison, not the
 # timing). Finer is a closer comparison at more cost (0.5 ms a call at 100).
 PROXY_GRIDPOINTS = 100

@@ -1,6 +1,7 @@
 """What each motion-time lever gives, side by side on the same first plans.
 
     python scripts/bench_refine.py scenes/mbm_panda [--every 3] [--min-gains 0.001,0.01]
+        [--repair 4]
 
 For every `--every`-th problem of each class, in one warm process: the multi-start's first
 certified plan (no refinement), then each lever applied to that same plan, every result
@@ -8,6 +9,9 @@ timed by `timing.certified_timing` (TOPP-RA, jerk smoothing, certificate of the 
 samples as written; a lever's result that does not certify counts as no gain):
 
 - refined: `refine.shorten`, the product's refinement (both levers below as it applies them);
+- refined, repaired: the same with `--repair` iterations of the repair (`refine.repaired`:
+  the deformation halved past the obstacle that stopped the shrink, optimized back out),
+  off in the product by default;
 - shrink: the kernel expansion scaled toward the line while the certificate holds, alone;
 - shortcut: OMPL's vertex reduction of the plan's 100 samples (`sampling.shortened`), the
   polyline then timed with its corners cut within the timing's deviation budget;
@@ -18,7 +22,8 @@ samples as written; a lever's result that does not certify counts as no gain):
   could at most give back).
 
 Prints median motion times, mean ratios to the first plan and the median costs of the
-refinement and of OMPL's shortcut, for the tuning classes, the checking classes and all.
+refinement (with and without the repair) and of OMPL's shortcut, for the tuning classes,
+the checking classes and all.
 """
 
 from __future__ import annotations
@@ -50,6 +55,7 @@ from rkhs_planner.validation import CollisionChecker
 COLUMNS = (
     "first plan",
     "refined",
+    "refined, repaired",
     "shrink",
     "shortcut",
     "shortcut, refitted",
@@ -65,9 +71,10 @@ def _timed(problem, result, checker) -> float:
         return float("inf")
 
 
-def measure(problem, min_gains: tuple[float, ...] = ()) -> dict | None:
+def measure(problem, min_gains: tuple[float, ...] = (), repair: int = 4) -> dict | None:
     """Motion times (s) and costs (s) of the levers on one problem, and of the refinement
-    with each of `min_gains`; None if it failed."""
+    with each of `min_gains` and with `repair` iterations of the repair; None if it
+    failed."""
     first = plan(problem, refine=False)
     if not first.success:
         return None
@@ -76,6 +83,9 @@ def measure(problem, min_gains: tuple[float, ...] = ()) -> dict | None:
     t0 = time.perf_counter()
     refined = shorten(problem, first, checker=checker)
     refine_cost = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    repaired = shorten(problem, first, RefineOptions(repair_iterations=repair), checker=checker)
+    repair_cost = time.perf_counter() - t0
     shrunk = shorten(problem, first, RefineOptions(shortcut_iterations=0), checker=checker)
     robot = problem.robot
     duration = optimal_duration(first.trajectory, robot.velocity_limit, robot.acceleration_limit)
@@ -100,12 +110,14 @@ def measure(problem, min_gains: tuple[float, ...] = ()) -> dict | None:
     return gated | {
         "first plan": base,
         "refined": refined_timed.duration,
+        "refined, repaired": min(refined_timed.duration, _timed(problem, repaired, checker)),
         "shrink": min(base, _timed(problem, shrunk, checker)),
         "shortcut": min(base, _timed(problem, polyline, checker)),
         "shortcut, refitted": min(base, _timed(problem, refit[0], checker)) if refit else base,
         "straight line": time_parameterize(line, *limits).duration,
         "refined, v/a optimum": refined_timed.optimal_duration,
         "refine cost": refine_cost,
+        "repaired cost": repair_cost,
         "shortcut cost": shortcut_cost,
     }
 
@@ -115,10 +127,10 @@ def table(rows: list[tuple[str, dict]]) -> str:
     head = (
         "| classes | problems | "
         + " | ".join(f"{c} (s)" for c in COLUMNS)
-        + " | refined / first | shrink / first | refitted shortcut / first | refine cost (ms)"
-        + " | shortcut cost (ms) |"
+        + " | refined / first | repaired / first | shrink / first | refitted shortcut / first"
+        + " | refine cost (ms) | repaired cost (ms) | shortcut cost (ms) |"
     )
-    lines = [head, "|---" * (len(COLUMNS) + 7) + "|"]
+    lines = [head, "|---" * (len(COLUMNS) + 9) + "|"]
     groups = {
         "tuning": lambda c: c in TUNING_CLASSES,
         "checking": lambda c: c not in TUNING_CLASSES,
@@ -136,8 +148,10 @@ def table(rows: list[tuple[str, dict]]) -> str:
             return float(np.mean([m[key] / m["first plan"] for m in got]))
 
         cells = [label, str(len(got))] + [f"{med(c):.3f}" for c in COLUMNS]
-        cells += [f"{ratio(k):.3f}" for k in ("refined", "shrink", "shortcut, refitted")]
-        cells += [f"{med('refine cost', 1e3):.1f}", f"{med('shortcut cost', 1e3):.1f}"]
+        levers = ("refined", "refined, repaired", "shrink", "shortcut, refitted")
+        cells += [f"{ratio(k):.4f}" for k in levers]
+        costs = ("refine cost", "repaired cost", "shortcut cost")
+        cells += [f"{med(k, 1e3):.1f}" for k in costs]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -173,6 +187,9 @@ def main(argv: list[str] | None = None) -> int:
         default="",
         help="comma-separated RefineOptions.min_gain values to compare (motion and cost)",
     )
+    p.add_argument(
+        "--repair", type=int, default=4, help="iterations of the repair in 'refined, repaired'"
+    )
     args = p.parse_args(argv)
     gains = tuple(float(g) for g in args.min_gains.split(",") if g)
     problems = find_problems(args.folders)
@@ -188,7 +205,7 @@ def main(argv: list[str] | None = None) -> int:
         except PlanningInputError as exc:  # a rejected request (out-of-limit goal)
             print(f"{klass}/{request.name}: skipped ({exc})", file=sys.stderr)
             continue
-        m = measure(problem, gains)
+        m = measure(problem, gains, args.repair)
         if m is not None:
             rows.append((klass, m))
     print(table(rows))

@@ -76,6 +76,26 @@ def test_a_shrink_the_velocity_limits_alone_call_no_gain_is_kept(mbm_dir):
     )
 
 
+def test_the_repair_shrinks_past_the_obstacle_that_stopped_the_shrink(mbm_dir):
+    """box 14's shrink stops at the box: the repair halves the deformation and optimizes the
+    parts that then collide back out, and the timed motion is shorter than the shrink's,
+    still certified; without repair iterations (the default) the refinement is the
+    shrink's."""
+    problem = _problem(mbm_dir, "box", 14)
+    first = plan(problem, refine=False)
+    shrunk = shorten(problem, first)
+    repaired = shorten(problem, first, RefineOptions(repair_iterations=8))
+    assert not shrunk.refinement.repaired and repaired.refinement.repaired
+    assert repaired.refinement.proxy_duration_s < shrunk.refinement.proxy_duration_s
+    again = CollisionChecker(problem.robot, problem.scene).check(
+        repaired.trajectory, ends=(problem.start, problem.goal)
+    )
+    assert again.ok
+    timed = certified_timing(problem, repaired)
+    assert timed.certificate.ok and max(timed.timed.peak_ratios()) <= 1.0 + 1e-4
+    assert timed.timed.duration < 0.95 * certified_timing(problem, shrunk).timed.duration
+
+
 def test_refinement_is_deterministic(mbm_dir):
     problem = _problem(mbm_dir, "bookshelf_small", 50)
     a, b = plan(problem), plan(problem)
@@ -93,7 +113,8 @@ def test_refinement_leaves_failed_plans_and_sampled_paths_alone():
 
 def test_zero_candidates_keep_the_plan_and_a_past_deadline_cuts_the_search(planned):
     problem, first, _ = planned
-    kept = shorten(problem, first, RefineOptions(candidates=0, shortcut_iterations=0))
+    nothing = RefineOptions(candidates=0, shortcut_iterations=0, repair_iterations=0)
+    kept = shorten(problem, first, nothing)
     assert kept.refinement.factor == 1.0 and kept.trajectory is first.trajectory
     cut = shorten(problem, first, deadline=0.0)
     assert cut.refinement.cut_by_time_limit and cut.trajectory is first.trajectory
@@ -108,10 +129,12 @@ def test_zero_candidates_keep_the_plan_and_a_past_deadline_cuts_the_search(plann
         {"min_gain": -0.1},
         {"detour": 0.5},
         {"shortcut_iterations": -1},
+        {"repair_iterations": -1},
+        {"repair_iterations": 2.5},
     ],
 )
 def test_impossible_refine_settings_are_refused(kwargs):
-    with pytest.raises(PlanningInputError, match="candidates|min_gain|shortcut_iterations"):
+    with pytest.raises(PlanningInputError, match="candidates|min_gain|_iterations"):
         RefineOptions(**kwargs)
 
 
