@@ -64,11 +64,12 @@ WITNESS_DECIMALS = 5
 
 # --- optimizer: kernels, trajectories, constraints, goal sets -----------------------------
 
-# count: kernel products (rows x support) from which the Gaussian applies through numpy
-# instead of its compiled loop. Speed only (the two agree to rounding): a compiled call
-# costs about 1 us, numpy's vectorized exp is twice as fast on large products. How 2048
-# was found is not recorded.
-VECTOR_APPLY = 2048
+# count: kernel products (rows x support) from which the Gaussian applies (and a kernel
+# trajectory evaluates) through numpy's vectorized exp and a matrix product instead of its
+# compiled loop. Speed only (the two agree to rounding): a compiled call costs about 1 us,
+# numpy's several; on this machine the two cost the same at about 1000 products (40 x 50:
+# compiled 50 us, numpy 34; 24 x 20: 15 against 22; 400 x 100: 1060 against 300).
+VECTOR_APPLY = 1024
 # normalized time: support times closer than this merge into one support point. Larger
 # merges nearly coincident terms. Not measured: a floating-point tolerance far below any
 # sample spacing.
