@@ -288,8 +288,13 @@ class CollisionChecker:
                 float(t[k]),
             )
         placements = robot.joint_placements(Q)  # for the motion bounds and the spheres
-        move = self.model.segment_motion(Q, placements)
-        bound = self._vertex_bounds(Q, move, reference, placements)
+        move = None
+        if reference is None:  # the vertices first: one that collides needs no motion bound
+            reach = np.abs(np.diff(Q, axis=0)) @ self.motion_weights.T  # global: >= local
+            bound = self.lower_bounds(Q, max(self.exact_below, reach.max(initial=0.0)), placements)
+        else:
+            move = self.model.segment_motion(Q, placements)
+            bound = self._vertex_bounds(Q, move, reference, placements)
         queries = 0
         hits: list[tuple[int, int]] = []  # (state, pair) opening each run of colliding states
         last_hit, going = -2, -1  # the last colliding state, and its pair
@@ -330,6 +335,8 @@ class CollisionChecker:
                 tuple((float(t[i]), j) for i, j in hits),
                 measured=self._bounded(bound[:k]),
             )
+        if move is None:
+            move = self.model.segment_motion(Q, placements)
         cert = certify(self, t, Q, bound, move, deadline, max_splits)
         queries += cert.exact_queries
         if cert.timed_out:
@@ -368,10 +375,10 @@ class CollisionChecker:
         )
 
     def _vertex_bounds(
-        self, Q: np.ndarray, move: np.ndarray, reference: ValidationReport | None, placements
+        self, Q: np.ndarray, move: np.ndarray, reference: ValidationReport, placements
     ) -> np.ndarray:
-        """Lower bounds (S, P) at the vertices Q: the spheres' (`lower_bounds`), or those
-        inherited from `reference` where it lends them, and the spheres' at the states
+        """Lower bounds (S, P) at the vertices Q: those inherited from `reference` where it
+        lends them (else the spheres', `lower_bounds`), and the spheres' at the states
         where those do not do: a pair not clear, or a segment not certified. (Inherited
         bounds pay where they spare exact queries: on a timed path, within a millimetre of
         its plan, a check took 0.8 of the time at the median of six sample problems; on a
@@ -379,7 +386,7 @@ class CollisionChecker:
         spheres again, and inheriting cost more than it spared.) `placements`: the joint
         placements at Q."""
         near = max(self.exact_below, float(move.max(initial=0.0)))
-        if reference is None or not reference.inheritable_by(self.model):
+        if not reference.inheritable_by(self.model):
             return self.lower_bounds(Q, near, placements)
         bound = inherited_bounds(
             reference.path_states, reference.vertex_bounds, Q, self.motion_weights, move
