@@ -10,6 +10,7 @@ from rkhs_planner import PlanningInputError, load_problem
 from rkhs_planner.multistart import (
     MultiStartOptions,
     approach_path_seeds,
+    last_resort_seeds,
     plan_multistart,
     random_seeds,
     seed_order,
@@ -188,6 +189,30 @@ def test_tight_shelf_goal_is_entered_through_its_backed_off_pose(mbm_dir):
     pre = problem.robot.retreat(problem.goal, 0.06)
     _, q = seed.sample(400)
     assert np.abs(q - pre).max(axis=1).min() < 0.05  # it does pass the backed-off pose
+
+
+def test_a_backed_off_pose_the_own_seeds_miss_is_reached_through_the_sphere_sampler(
+    mbm_dir, monkeypatch
+):
+    """bookshelf_small/request0052: no own seed of the plan to the backed-off pose reaches
+    it; that plan's own last resort, the covering sphere sampler, does, and the approach
+    path through it solves the problem (before, the approach was given up after its whole
+    iteration budget)."""
+    from rkhs_planner.multistart import last_resorts
+
+    cls = mbm_dir / "bookshelf_small"
+    problem = load_problem(cls / "scene0052.yaml", cls / "request0052.yaml", finger=0.065)
+    plans = []
+    original = last_resorts.plan_multistart
+
+    def recorded(*args, **kwargs):
+        plans.append(original(*args, **kwargs))
+        return plans[-1]
+
+    monkeypatch.setattr(last_resorts, "plan_multistart", recorded)
+    result = plan_multistart(problem, extra_seeds=last_resort_seeds)
+    assert result.success and result.seed_kind == "approach path"
+    assert [p.seed_kind for p in plans] == ["sphere RRT path"] and plans[0].success
 
 
 DEFAULT_CASES = [  # two problems of every class, a few tens of ms each

@@ -33,6 +33,10 @@ from ..validation import CollisionChecker
 from .options import MultiStartOptions
 from .schedule import LATER_ROUNDS, plan_multistart
 
+# (RNG seed, radius shrink (m), samples) of the sphere sampler's two attempts (SPHERE_SAMPLES)
+COVERING_ATTEMPT = (1, 0.0, SPHERE_SAMPLES[0])
+RELAXED_ATTEMPT = (2, RELAXED_SHRINK, SPHERE_SAMPLES[1])
+
 
 def waypoint_seeds(
     planner: Planner, iterations: int = CHOMP_ITERATIONS
@@ -69,9 +73,10 @@ def approach_path_seeds(
     """Seeds for a tight goal entered along the hand's axis: for each distance, the
     configuration with the hand backed off the goal by that much (`Robot.retreat`); if the
     joint path from it to the goal passes the dense check, a multi-start plans from the
-    start to it (within `iteration_budget` iterations and the planner's deadline), and
-    that plan joined to the approach, refitted in
-    this planner's kernel, is the seed. Reaching a pose in front of a shelf slot is far
+    start to it (within `iteration_budget` iterations and the planner's deadline, with the
+    covering sphere sampler as its last resort, as the plan's own comes after its first
+    seeds), and that plan joined to the approach, refitted in this planner's kernel, is
+    the seed. Reaching a pose in front of a shelf slot is far
     easier than threading the slot; the optimizer then only smooths the join. A generator:
     each distance is tried only if the seed before did not solve, and none after a plan to
     a backed-off pose fails (a farther one is not easier to reach)."""
@@ -92,6 +97,7 @@ def approach_path_seeds(
                 replace(problem, goal=pre),
                 planner.options,
                 MultiStartOptions(iteration_budget=iteration_budget),
+                extra_seeds=lambda other: sphere_path_seeds(other, (COVERING_ATTEMPT,)),
                 time_limit=planner.remaining(),
             )
         except PlanningInputError:  # the backed-off pose is in collision
@@ -117,8 +123,7 @@ def sphere_path_seeds(
     from ..sphere_rrt import sphere_model, sphere_rrt_connect
 
     if attempts is None:
-        covering, relaxed = SPHERE_SAMPLES
-        attempts = ((1, 0.0, covering), (2, RELAXED_SHRINK, relaxed))
+        attempts = (COVERING_ATTEMPT, RELAXED_ATTEMPT)
     for seed, shrink, samples in attempts:
         if planner.late():
             return
