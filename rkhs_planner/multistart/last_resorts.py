@@ -2,8 +2,12 @@
 
 Each is a generator of (kind, trajectory) pairs in the planner's kernel, computed only if
 the one before did not solve: a path through a backed-off goal, the sphere sampler's
-paths, CHOMP's path, then (after the multi-start's later rounds) more draws of the sphere
-sampler and OMPL's RRT-Connect's path.
+paths, then (after the multi-start's later rounds) CHOMP's path, more draws of the sphere
+sampler and OMPL's RRT-Connect's path. CHOMP comes after the later rounds because it
+seldom pays where it is reached: on the 54 sample problems a sweep needed eight seeds or
+more for, it ran on 16 (those whose sphere paths had failed), failed on 15 at 0.2-0.7 s
+each and won one (table_pick 32, which the later rounds solve too: 1.49 s of motion
+against 1.60); moved after them, those 54 took 0.86 of the planning time in all.
 All stop at the planner's deadline.
 """
 
@@ -142,7 +146,7 @@ def last_resort_seeds(
     """(kind, trajectory) seeds for when the planner's own have failed: a path through a
     backed-off goal (`approach_path_seeds`) if the goal is the tight end (the start's body
     spheres are at least `roomier` m farther from the scene), the sphere sampler's paths
-    (`sphere_path_seeds`), CHOMP's path, then, after the later rounds (LATER_ROUNDS),
+    (`sphere_path_seeds`), then, after the later rounds (LATER_ROUNDS), CHOMP's path,
     SPHERE_RETRIES more relaxed sphere paths, each a fresh draw, and RRT-Connect's (its
     exact mesh checks cost seconds; searched for up to `rrt_states` state checks, none if
     0). All stop at the planner's deadline. A generator, so each is only
@@ -155,8 +159,8 @@ def last_resort_seeds(
     if start >= goal + roomier:
         yield from approach_path_seeds(planner)
     yield from sphere_path_seeds(planner)
-    yield from waypoint_seeds(planner)
     yield LATER_ROUNDS
+    yield from waypoint_seeds(planner)
     relaxed = SPHERE_SAMPLES[1]
     retries = [(3 + k, RELAXED_SHRINK, relaxed) for k in range(SPHERE_RETRIES)]
     yield from sphere_path_seeds(planner, retries)
