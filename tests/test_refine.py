@@ -77,11 +77,11 @@ def test_a_shrink_the_velocity_limits_alone_call_no_gain_is_kept(mbm_dir):
 
 
 def test_the_repair_shrinks_past_the_obstacle_that_stopped_the_shrink(mbm_dir):
-    """box 14's shrink stops at the box: the repair halves the deformation and optimizes the
-    parts that then collide back out, and the timed motion is shorter than the shrink's,
-    still certified; without repair iterations (the default) the refinement is the
-    shrink's."""
-    problem = _problem(mbm_dir, "box", 14)
+    """table_pick 46's shrink stops at the table: the repair halves the deformation and
+    optimizes the parts that then collide back out, and the timed motion is shorter than
+    the shrink's, still certified; without repair iterations (the default) the refinement
+    is the shrink's."""
+    problem = _problem(mbm_dir, "table_pick", 46)
     first = plan(problem, refine=False)
     shrunk = shorten(problem, first)
     repaired = shorten(problem, first, RefineOptions(repair_iterations=8))

@@ -37,9 +37,9 @@ from ..validation import CollisionChecker
 from .options import MultiStartOptions
 from .schedule import LATER_ROUNDS, plan_multistart
 
-# (RNG seed, radius shrink (m), samples) of the sphere sampler's two attempts (SPHERE_SAMPLES)
-COVERING_ATTEMPT = (1, 0.0, SPHERE_SAMPLES[0])
-RELAXED_ATTEMPT = (2, RELAXED_SHRINK, SPHERE_SAMPLES[1])
+# (RNG seed, radius shrink (m), samples) of the sphere sampler's two attempts
+_COVERING = (1, 0.0, SPHERE_SAMPLES[0])
+_RELAXED = (2, RELAXED_SHRINK, SPHERE_SAMPLES[1])
 
 
 def waypoint_seeds(
@@ -101,7 +101,7 @@ def approach_path_seeds(
                 replace(problem, goal=pre),
                 planner.options,
                 MultiStartOptions(iteration_budget=iteration_budget),
-                extra_seeds=lambda other: sphere_path_seeds(other, (COVERING_ATTEMPT,)),
+                extra_seeds=lambda other: sphere_path_seeds(other, (_COVERING,)),
                 time_limit=planner.remaining(),
             )
         except PlanningInputError:  # the backed-off pose is in collision
@@ -127,7 +127,7 @@ def sphere_path_seeds(
     from ..sphere_rrt import sphere_model, sphere_rrt_connect
 
     if attempts is None:
-        attempts = (COVERING_ATTEMPT, RELAXED_ATTEMPT)
+        attempts = (_COVERING, _RELAXED)
     for seed, shrink, samples in attempts:
         if planner.late():
             return
