@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import collision
-from .certificate import MAX_SPLITS, certify, inherited_bounds, uncertified
+from .certificate import MAX_SPLITS, certify, inherited_bounds, segment_motion, uncertified
 from .collision import EXACT_BELOW
 from .robot import Robot
 from .scene import Scene
@@ -289,12 +289,14 @@ class CollisionChecker:
             )
         placements = robot.joint_placements(Q)  # for the motion bounds and the spheres
         move = None
-        if reference is None:  # the vertices first: one that collides needs no motion bound
-            reach = np.abs(np.diff(Q, axis=0)) @ self.motion_weights.T  # global: >= local
-            bound = self.lower_bounds(Q, max(self.exact_below, reach.max(initial=0.0)), placements)
+        if reference is None or not reference.inheritable_by(self.model):
+            # the vertices first: one that collides needs no local motion bound, and the
+            # spheres are measured below the global one, which is at least the local one
+            reach = segment_motion(Q, self.motion_weights).max(initial=0.0)
+            bound = self.lower_bounds(Q, max(self.exact_below, reach), placements)
         else:
             move = self.model.segment_motion(Q, placements)
-            bound = self._vertex_bounds(Q, move, reference, placements)
+            bound = self._inherited_bounds(Q, move, reference, placements)
         queries = 0
         hits: list[tuple[int, int]] = []  # (state, pair) opening each run of colliding states
         last_hit, going = -2, -1  # the last colliding state, and its pair
@@ -374,11 +376,11 @@ class CollisionChecker:
             measured=measure,
         )
 
-    def _vertex_bounds(
+    def _inherited_bounds(
         self, Q: np.ndarray, move: np.ndarray, reference: ValidationReport, placements
     ) -> np.ndarray:
-        """Lower bounds (S, P) at the vertices Q: those inherited from `reference` where it
-        lends them (else the spheres', `lower_bounds`), and the spheres' at the states
+        """Lower bounds (S, P) at the vertices Q: those inherited from `reference`, which
+        lends them (`ValidationReport.inheritable_by`), and the spheres' at the states
         where those do not do: a pair not clear, or a segment not certified. (Inherited
         bounds pay where they spare exact queries: on a timed path, within a millimetre of
         its plan, a check took 0.8 of the time at the median of six sample problems; on a
@@ -386,8 +388,6 @@ class CollisionChecker:
         spheres again, and inheriting cost more than it spared.) `placements`: the joint
         placements at Q."""
         near = max(self.exact_below, float(move.max(initial=0.0)))
-        if not reference.inheritable_by(self.model):
-            return self.lower_bounds(Q, near, placements)
         bound = inherited_bounds(
             reference.path_states, reference.vertex_bounds, Q, self.motion_weights, move
         )
