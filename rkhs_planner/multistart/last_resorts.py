@@ -161,8 +161,7 @@ def last_resort_seeds(
     yield from sphere_path_seeds(planner)
     yield LATER_ROUNDS
     yield from waypoint_seeds(planner)
-    relaxed = SPHERE_SAMPLES[1]
-    retries = [(3 + k, RELAXED_SHRINK, relaxed) for k in range(SPHERE_RETRIES)]
+    retries = [(3 + k, *_RELAXED[1:]) for k in range(SPHERE_RETRIES)]  # fresh RNG seeds
     yield from sphere_path_seeds(planner, retries)
     goal_free = not planner.problem.goal_set or planner.checker.state_is_free(goal_q)[0]
     if rrt_states > 0 and not planner.late() and goal_free:  # (a goal set's may collide)
