@@ -142,17 +142,18 @@ ROOMIER_START = 0.05
 # checking ones (whose four covering paths between 672 and 1500 samples had not won).
 SPHERE_SAMPLES = (768, 12000)
 # count: more relaxed sphere-sampler draws, each with a fresh RNG seed (3, 4, ...) and the
-# relaxed attempt's samples, once the later rounds have failed, before RRT-Connect. A
-# problem that reaches them has failed everything else, so they cost only plans that would
-# otherwise take RRT-Connect's seconds or fail. Whether one draw finds a way, and whether
-# the kernel certifies what it found, is luck of that draw: on the hard problems whose
-# covering attempt fails, each had a relaxed path within 20000 samples for some seed but
-# not for every seed (stop 22's run-length distribution). Set by cost: about 2.4 s a failed
-# draw here, so four of them cost what RRT_STATES does. Not swept. Full sample
-# (scripts/bench_mbm.py, against none): tuning classes 294/297 -> 297/297 (bookshelf_tall 2
-# and 44, bookshelf_small 44: 9-14 s instead of failing after 20-22), checking 120/120 both
-# (cage 13 and 15, RRT-Connect's before, 8.5 and 10.6 s instead of 11.3 and 18.2; cage 13's
-# motion 3.94 s instead of 1.93); every other plan unchanged.
+# relaxed attempt's samples, right after the first relaxed draw, before the later rounds.
+# Whether one draw finds a way, and whether the kernel certifies what it found, is luck of
+# that draw: on the hard problems whose covering attempt fails, each had a relaxed path
+# within 20000 samples for some seed but not for every seed (stop 22's run-length
+# distribution). Set by cost: about 2.4 s a failed draw when they came after the later
+# rounds, so four of them cost what RRT_STATES does; at RANGE_SHARE 0.1 a draw costs a
+# third to a half of that, less than the later rounds (1-2 s) it now comes before. Not
+# swept. Full sample (scripts/bench_mbm.py, against none, after the later rounds): tuning
+# classes 294/297 -> 297/297 (bookshelf_tall 2 and 44, bookshelf_small 44: 9-14 s instead
+# of failing after 20-22), checking 120/120 both (cage 13 and 15, RRT-Connect's before,
+# 8.5 and 10.6 s instead of 11.3 and 18.2). Moved before the later rounds with RANGE_SHARE
+# 0.1: see RANGE_SHARE.
 SPHERE_RETRIES = 4
 # states at which a found path is sampled before it is shortened and refitted as a seed,
 # and of the straight approach joined to it. More follows the path more closely, costs a
@@ -364,8 +365,21 @@ WORKSPACE_STEP = 0.01
 # rad (max-norm): within this of the start or goal a sphere may penetrate as deep as it does
 # there, fading to zero. Larger tolerates more overlap near a tight grasp. Not measured.
 RELAX = 0.3
-# share of the joint box's diagonal: the sphere sampler's extension range. OMPL's default.
-RANGE_SHARE = 0.2
+# share of the joint box's diagonal (about 7.5 rad for the Panda): the sphere sampler's
+# extension range. Longer edges explore open space in fewer samples; in a narrow passage
+# nearly every long edge is blocked after costing many state checks (on cage 20, 28 a random
+# extension at 0.2: 97% of the search). Was 0.2, OMPL's default. The sampler alone, on the
+# 63 sample problems whose plans used its paths (covering attempt, then the relaxed one if
+# that failed; time until a path, one warm process): tuning classes (40), 0.2 / 0.1 / 0.05
+# / 0.025: sum 4.16 / 2.45 / 0.86 / 0.84 s, no path 2 / 2 / 0 / 0; checking classes (23):
+# 5.18 / 2.47 / 1.33 / 1.30 s. Planned, side by side on the 136 problems needing five seeds
+# or more (scripts/compare_checkouts.py --records docs/mbm/records.csv --min-seeds 5), with
+# the relaxed retries (SPHERE_RETRIES) before the later rounds: at 0.05 two tuning
+# problems failed (bookshelf_tall 2, bookshelf_small 44: the shorter range's draws found
+# ways the kernel could not certify), at 0.1 none did; tuning 0.982 and 0.956 of the time
+# per problem at the median in two runs, checking 0.958 and 0.923. Shorter than 0.1 finds
+# ways sooner but not ones the optimizer certifies more often.
+RANGE_SHARE = 0.1
 # count: random samples before the sphere sampler gives up, when not given
 # (SPHERE_SAMPLES are the last resorts'). Not measured.
 SPHERE_RRT_MAX_SAMPLES = 20000

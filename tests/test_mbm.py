@@ -249,9 +249,9 @@ def test_plain_rkhs_plan_solves_a_problem_of_every_class(mbm_dir, tmp_path, caps
 
 
 def test_a_problem_every_first_draw_fails_is_solved_by_a_fresh_draw_of_the_sampler(mbm_dir):
-    """bookshelf_tall/request0002: the own seeds, the sampler's covering and relaxed draws,
-    CHOMP and the later rounds all fail; a fresh draw of the relaxed sampler after them
-    finds a way that the kernel refits and certifies, before RRT-Connect's seconds."""
+    """bookshelf_tall/request0002: the own seeds and the sampler's covering and first
+    relaxed draws fail; a fresh draw of the relaxed sampler finds a way that the kernel
+    refits and certifies, before the later rounds and RRT-Connect's seconds."""
     from rkhs_planner import plan
 
     folder = mbm_dir / "bookshelf_tall"

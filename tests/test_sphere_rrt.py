@@ -38,7 +38,9 @@ def test_sphere_paths_collide_with_the_meshes_only_where_their_spheres_do(mbm_di
 
 def test_corner_cuts_shorten_the_sampler_paths(mbm_dir, monkeypatch):
     """The same search with and without the partial shortcuts: cutting corners never
-    lengthens a path, and on these problems shortens them by a tenth at least in all."""
+    lengthens a path, and on these problems shortens them by a twentieth at least in all
+    (0.92 of the length at RANGE_SHARE 0.1, whose shorter edges leave fewer long detours
+    to the vertex shortcuts than 0.2 did, where it was 0.88)."""
 
     def length(W):
         return float(np.linalg.norm(np.diff(W, axis=0), axis=1).sum())
@@ -53,7 +55,7 @@ def test_corner_cuts_shorten_the_sampler_paths(mbm_dir, monkeypatch):
         assert with_cuts.samples == without.samples  # the same search before the cuts
         assert length(with_cuts.waypoints) <= length(without.waypoints) + 1e-12
         cut, kept = cut + length(with_cuts.waypoints), kept + length(without.waypoints)
-    assert cut < 0.9 * kept
+    assert cut < 0.95 * kept
 
 
 def test_sphere_search_is_deterministic_and_stops_at_its_budget(mbm_dir):
@@ -66,16 +68,17 @@ def test_sphere_search_is_deterministic_and_stops_at_its_budget(mbm_dir):
 
 
 def test_the_relaxed_model_opens_a_way_the_covering_spheres_close(mbm_dir):
-    """cage 6: the covering spheres close the way into the cage within the sampler's
-    budget; spheres RELAXED_SHRINK smaller find it, and the plan refined from that path
-    against the meshes is certified."""
+    """cage 6: the covering spheres close the way into the cage within the last resorts'
+    budget for them; spheres RELAXED_SHRINK smaller find it within theirs, and the plan
+    refined from that path against the meshes is certified."""
     from rkhs_planner import plan
+    from rkhs_planner.settings import SPHERE_SAMPLES
     from rkhs_planner.sphere_rrt import RELAXED_SHRINK
 
     problem = _problem(mbm_dir, "cage", 6)
-    covering = sphere_rrt_connect(problem, seed=2, max_samples=3000)
+    covering = sphere_rrt_connect(problem, seed=1, max_samples=SPHERE_SAMPLES[0])
     relaxed = sphere_rrt_connect(
-        problem, seed=2, max_samples=3000, model=SphereModel(problem, RELAXED_SHRINK)
+        problem, seed=2, max_samples=SPHERE_SAMPLES[1], model=SphereModel(problem, RELAXED_SHRINK)
     )
     assert not covering.found and relaxed.found
     result = plan(problem)

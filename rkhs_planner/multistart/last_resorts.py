@@ -2,13 +2,16 @@
 
 Each is a generator of (kind, trajectory) pairs in the planner's kernel, computed only if
 the one before did not solve: a path through a backed-off goal, the sphere sampler's
-paths, then (after the multi-start's later rounds) CHOMP's path, more draws of the sphere
-sampler and OMPL's RRT-Connect's path. CHOMP comes after the later rounds because it
-seldom pays where it is reached: on the 54 sample problems a sweep needed eight seeds or
-more for, it ran on 16 (those whose sphere paths had failed), failed on 15 at 0.2-0.7 s
-each and won one (table_pick 32, which the later rounds solve too: 1.49 s of motion
-against 1.60); moved after them, those 54 took 0.86 of the planning time in all.
-All stop at the planner's deadline.
+paths (its covering attempt, its relaxed one and SPHERE_RETRIES fresh relaxed draws), then
+(after the multi-start's later rounds) CHOMP's path and OMPL's RRT-Connect's path. The
+fresh draws come before the later rounds: at RANGE_SHARE 0.1 a draw takes tens to a few
+hundred milliseconds where the later rounds take one or two seconds (see RANGE_SHARE for
+the figures). CHOMP comes after the later rounds because it seldom pays where it is
+reached: on the 54 sample problems a sweep needed eight seeds or more for, it ran on 16
+(those whose sphere paths had failed), failed on 15 at 0.2-0.7 s each and won one
+(table_pick 32, which the later rounds solve too: 1.49 s of motion against 1.60); moved
+after them, those 54 took 0.86 of the planning time in all. All stop at the planner's
+deadline.
 """
 
 from __future__ import annotations
@@ -146,12 +149,11 @@ def last_resort_seeds(
     """(kind, trajectory) seeds for when the planner's own have failed: a path through a
     backed-off goal (`approach_path_seeds`) if the goal is the tight end (the start's body
     spheres are at least `roomier` m farther from the scene), the sphere sampler's paths
-    (`sphere_path_seeds`), then, after the later rounds (LATER_ROUNDS), CHOMP's path,
-    SPHERE_RETRIES more relaxed sphere paths, each a fresh draw, and RRT-Connect's (its
-    exact mesh checks cost seconds; searched for up to `rrt_states` state checks, none if
-    0). All stop at the planner's deadline. A generator, so each is only
-    computed if the one before did not solve. Pass as
-    `plan_multistart(..., extra_seeds=last_resort_seeds)`."""
+    (`sphere_path_seeds`) and SPHERE_RETRIES more relaxed ones, each a fresh draw, then,
+    after the later rounds (LATER_ROUNDS), CHOMP's path and RRT-Connect's (its exact mesh
+    checks cost seconds; searched for up to `rrt_states` state checks, none if 0). All
+    stop at the planner's deadline. A generator, so each is only computed if the one
+    before did not solve. Pass as `plan_multistart(..., extra_seeds=last_resort_seeds)`."""
     from ..sampling import kernel_seed, rrt_connect
 
     start, goal = planner.workspace.end_clearance
@@ -159,10 +161,10 @@ def last_resort_seeds(
     if start >= goal + roomier:
         yield from approach_path_seeds(planner)
     yield from sphere_path_seeds(planner)
-    yield LATER_ROUNDS
-    yield from waypoint_seeds(planner)
     retries = [(3 + k, *_RELAXED[1:]) for k in range(SPHERE_RETRIES)]  # fresh RNG seeds
     yield from sphere_path_seeds(planner, retries)
+    yield LATER_ROUNDS
+    yield from waypoint_seeds(planner)
     goal_free = not planner.problem.goal_set or planner.checker.state_is_free(goal_q)[0]
     if rrt_states > 0 and not planner.late() and goal_free:  # (a goal set's may collide)
         found = rrt_connect(
