@@ -107,8 +107,7 @@ def test_impossible_bold_settings_are_refused(changes):
 
 def test_a_stalled_seed_pauses_and_resumes_where_it_stopped(mbm_dir):
     """bookshelf_tall 2, whose own seeds all fail: a first-round run that pauses after
-    `stall_after` iterations stays alive, the later rounds resume it first, and resumed it
-    is the run that never paused."""
+    `stall_after` iterations stays alive, and resumed it is the run that never paused."""
     from rkhs_planner.multistart.schedule import Schedule
 
     folder = mbm_dir / "bookshelf_tall"
@@ -120,10 +119,10 @@ def test_a_stalled_seed_pauses_and_resumes_where_it_stopped(mbm_dir):
     assert not paused.first_quantum(k) and not whole.first_quantum(k)
     stopped, full = paused.runs[k], whole.runs[k]
     assert stopped.status == "running" and stopped.nit == ms.stall_after
-    assert full.nit == ms.quantum and paused.stalled == [k] and not whole.stalled
-    paused.later_rounds()  # the paused run's quantum comes first
-    assert stopped.nit > ms.quantum
-    assert stopped.history["obstacle"][: ms.quantum] == full.history["obstacle"]
+    assert full.nit == ms.quantum
+    paused.attempt_seed(k, ms.quantum - ms.stall_after)
+    assert stopped.history["obstacle"] == full.history["obstacle"]
+    assert np.array_equal(stopped.traj(np.linspace(0, 1, 50)), full.traj(np.linspace(0, 1, 50)))
 
 
 def test_chomp_path_becomes_a_seed_in_the_planners_kernel(mbm_dir):

@@ -50,13 +50,6 @@ class MultiStartOptions:
     # the 20 winners not done by then pauses, and 55% of the 620 losers, 10 iterations
     # each; at 4 and 0.7, 3 of 23 and 61%; at 5 and 0.8, 1 and 43%. On the checking
     # classes (300 runs, 28 winners) 5 and 0.7 pause 5 of 21 winners and 42% of the losers.
-    # The later rounds first give the paused runs the rest of their quanta (a paused run's
-    # cost is not comparable with a run's that had its whole quantum): without that,
-    # bookshelf_small 9 as a pose goal lost its winning run and went to its third IK
-    # solution (1.3 to 14.9 s). Side by side on the 192 problems needing two seeds or more
-    # (against the code without the pause): tuning 0.895 of the time per problem at the
-    # median (sum 69.0 to 60.1 s on a slow hour), checking 0.926 (40.3 to 37.8 s), 186
-    # motions the same and 6 longer.
     stall_after: int = 5
     stall_ratio: float = 0.7
     # runs carried into later rounds, lowest obstacle cost first: more hedge against a

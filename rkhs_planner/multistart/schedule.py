@@ -59,7 +59,6 @@ class Schedule:
         self._extra_seeds = extra_seeds
         self._last_resorts: Iterator[tuple[str, KernelTrajectory | None]] | None = None
         self._paused = False  # drawn up to LATER_ROUNDS: the rest wait for `final`
-        self.stalled: list[int] = []  # own seeds whose first quantum paused (`first_quantum`)
 
     @cached_property
     def own(self) -> SeedFamily:
@@ -112,10 +111,7 @@ class Schedule:
             return self.runs[k].status == "success"
         run = self.runs[k]
         costs = run.history["obstacle"]
-        if run.status != "running":
-            return False
-        if costs[-1] > ms.stall_ratio * costs[0]:
-            self.stalled.append(k)
+        if run.status != "running" or costs[-1] > ms.stall_ratio * costs[0]:
             return False
         return self.attempt_seed(k, ms.quantum - cut)
 
@@ -190,15 +186,9 @@ class Schedule:
         return done or self.last_resort()
 
     def later_rounds(self) -> bool:
-        """The paused runs' quanta (`first_quantum`), then the `keep` live runs of lowest
-        obstacle cost, their iterations doubled each round, until the budget is spent."""
+        """The `keep` live runs of lowest obstacle cost, their iterations doubled each round,
+        until the budget is spent."""
         ms = self.options
-        for k in self.stalled:  # their quanta first: a paused run's cost is not yet comparable
-            run = self.runs[k]
-            if run.status == "running" and self.attempt_seed(k, ms.quantum - run.nit):
-                return True
-            if self.spent():
-                return False
         done = False
         quantum = 2 * ms.quantum
         while not done and not self.spent():
