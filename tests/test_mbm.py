@@ -2,7 +2,6 @@
 rejected with the reason, and multi-start is deterministic."""
 
 import re
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -91,38 +90,11 @@ def test_an_arm_under_the_table_is_planned_by_a_bold_run_first(mbm_dir):
 
 
 @pytest.mark.parametrize(
-    "changes",
-    [
-        {"bold_steps": (0.0,)},
-        {"bold_steps": (-1.0, 1.0)},
-        {"bold_quantum": 0},
-        {"stall_after": 0},
-        {"stall_ratio": -0.1},
-    ],
+    "changes", [{"bold_steps": (0.0,)}, {"bold_steps": (-1.0, 1.0)}, {"bold_quantum": 0}]
 )
 def test_impossible_bold_settings_are_refused(changes):
     with pytest.raises(PlanningInputError, match="impossible multi-start settings"):
         MultiStartOptions(**changes)
-
-
-def test_a_stalled_seed_pauses_and_resumes_where_it_stopped(mbm_dir):
-    """bookshelf_tall 2, whose own seeds all fail: a first-round run that pauses after
-    `stall_after` iterations stays alive, and resumed it is the run that never paused."""
-    from rkhs_planner.multistart.schedule import Schedule
-
-    folder = mbm_dir / "bookshelf_tall"
-    problem = load_problem(folder / "scene0002.yaml", folder / "request0002.yaml")
-    ms = MultiStartOptions()
-    paused = Schedule(Planner(problem), replace(ms, stall_ratio=0.0), None)
-    whole = Schedule(Planner(problem), replace(ms, stall_ratio=1e9), None)
-    k = 1  # the first via-point seed
-    assert not paused.first_quantum(k) and not whole.first_quantum(k)
-    stopped, full = paused.runs[k], whole.runs[k]
-    assert stopped.status == "running" and stopped.nit == ms.stall_after
-    assert full.nit == ms.quantum
-    paused.attempt_seed(k, ms.quantum - ms.stall_after)
-    assert stopped.history["obstacle"] == full.history["obstacle"]
-    assert np.array_equal(stopped.traj(np.linspace(0, 1, 50)), full.traj(np.linspace(0, 1, 50)))
 
 
 def test_chomp_path_becomes_a_seed_in_the_planners_kernel(mbm_dir):

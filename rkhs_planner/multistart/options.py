@@ -42,16 +42,6 @@ class MultiStartOptions:
     length_weight: float = 16.0
     quantum: int = 15  # iterations a seed gets in the first round: a seed that clears at
     # all cleared within about 10 on the tuning classes; more wastes time on stuck ones
-    # a new own seed's first-round run pauses after `stall_after` iterations if the
-    # obstacle cost its last step descended (m-samples of hinge cost, after stall_after - 1
-    # steps) is above `stall_ratio` of its seed's: it is stuck, and stays alive for the
-    # later rounds. Set on the tuning classes' first-round runs of own seeds (660 on the
-    # sample problems needing two seeds or more, 40 of them winners): at 5 and 0.7, 1 of
-    # the 20 winners not done by then pauses, and 55% of the 620 losers, 10 iterations
-    # each; at 4 and 0.7, 3 of 23 and 61%; at 5 and 0.8, 1 and 43%. On the checking
-    # classes (300 runs, 28 winners) 5 and 0.7 pause 5 of 21 winners and 42% of the losers.
-    stall_after: int = 5
-    stall_ratio: float = 0.7
     # runs carried into later rounds, lowest obstacle cost first: more hedge against a
     # misleading cost, each gets fewer of the later iterations
     keep: int = 4
@@ -88,8 +78,6 @@ class MultiStartOptions:
             "n_seeds": self.n_seeds >= 0,
             "spread": self.spread >= 0,
             "quantum": self.quantum >= 1,
-            "stall_after": self.stall_after >= 1,
-            "stall_ratio": self.stall_ratio >= 0,
             "n_bends": self.n_bends >= 0,
             "bend_spreads": len(self.bend_spreads) >= 1 and min(self.bend_spreads) >= 0,
             "length_weight": self.length_weight >= 0,

@@ -101,20 +101,6 @@ class Schedule:
             self.runs[k] = self.planner.start(None if seed is self.line else seed, step=step)
         return self.attempt(label, self.runs[k], iterations)
 
-    def first_quantum(self, k: int) -> bool:
-        """A new own seed's quantum, cut short where the run stalls: after `stall_after`
-        iterations, one whose last evaluated obstacle cost is still above `stall_ratio` of
-        its seed's pauses (it stays alive for the later rounds)."""
-        ms = self.options
-        cut = min(ms.stall_after, ms.quantum)
-        if self.attempt_seed(k, cut) or cut == ms.quantum:
-            return self.runs[k].status == "success"
-        run = self.runs[k]
-        costs = run.history["obstacle"]
-        if run.status != "running" or costs[-1] > ms.stall_ratio * costs[0]:
-            return False
-        return self.attempt_seed(k, ms.quantum - cut)
-
     def last_resort(self, final: bool = False) -> bool:
         """Try the extra seeds, made lazily: each only if the one before failed, a quantum
         each, up to LATER_ROUNDS. `final` (after the later rounds): the seeds after it,
@@ -169,7 +155,7 @@ class Schedule:
             if done or planner.late() or (n and self.spent(ms.explore_share)):
                 break
             if k not in self.runs:
-                done = self.attempt_seed(k, ms.bold_quantum) if bold else self.first_quantum(k)
+                done = self.attempt_seed(k, ms.bold_quantum if bold else ms.quantum)
                 tried_own += not bold
                 if done:
                     break
@@ -235,20 +221,18 @@ def plan_multistart(
 
     First round: the straight line and the random via-point seeds in `seed_order` (least
     penetrating first, length-weighted), `quantum` iterations each while `explore_share`
-    of the iteration budget lasts; a run whose obstacle cost has not fallen below
-    `stall_ratio` of its seed's after `stall_after` iterations pauses there. Right after
-    the straight line come *bold* runs of it, `bold_quantum` iterations each with the
-    larger steps 1/lambda of `bold_steps`, outside the count of `last_resort_after`: an
-    arm that starts deep under a table top gets out in a few large steps where the
-    default step, tuned for shallow contacts, stalls; which step escapes varies from
-    problem to problem, so several are tried. `extra_seeds(planner)`, (kind, trajectory)
-    pairs of paths found otherwise (`last_resort_seeds`), each anchored, come after the
-    first `last_resort_after` seeds, up to where they yield LATER_ROUNDS: those after it
-    (a sampler that checks exact meshes state by state, seconds where the rest take
-    milliseconds) wait for the later rounds. When even the best seed's key exceeds
-    `hopeless_key` (every seed starts deep in collision), the bold runs go first of all,
-    the one of lowest obstacle cost then gets a second quantum, and then come the extra
-    seeds.
+    of the iteration budget lasts. Right after the straight line come *bold* runs of it,
+    `bold_quantum` iterations each with the larger steps 1/lambda of `bold_steps`, outside
+    the count of `last_resort_after`: an arm that starts deep under a table top gets out
+    in a few large steps where the default step, tuned for shallow contacts, stalls; which
+    step escapes varies from problem to problem, so several are tried.
+    `extra_seeds(planner)`, (kind, trajectory) pairs of paths found otherwise
+    (`last_resort_seeds`), each anchored, come after the first `last_resort_after` seeds,
+    up to where they yield LATER_ROUNDS: those after it (a sampler that checks exact meshes
+    state by state, seconds where the rest take milliseconds) wait for the later rounds.
+    When even the best seed's key exceeds `hopeless_key` (every seed starts deep in
+    collision), the bold runs go first of all, the one of lowest obstacle cost then
+    gets a second quantum, and then come the extra seeds.
 
     A seed that clears at all clears within a few iterations; one that does not is usually
     stuck in a local minimum, so later rounds continue only the `keep` runs of lowest
