@@ -13,8 +13,9 @@ import numpy as np
 from .arrays import merge_support
 from .errors import PlanningInputError
 from .kernels import MatrixKernel
-from .kernels.radial import line_plus_gaussian
+from .kernels.radial import gaussian_products, line_plus_gaussian
 from .settings import SUPPORT_MERGE_TOL as MERGE_TOL
+from .settings import VECTOR_APPLY
 
 
 @runtime_checkable
@@ -85,8 +86,12 @@ class KernelTrajectory:
     def __call__(self, t, order: int = 0) -> np.ndarray:
         """xi(t) (order 0), velocity (1) or acceleration (2) for an array of times, (len(t), D)."""
         width = getattr(self.kernel, "gaussian_width", None)  # (a bare line may have none)
-        if width is not None and 0 <= order <= 2:  # the optimizer's hot path, compiled
+        if width is not None and 0 <= order <= 2:  # the optimizer's hot path
             t = np.ascontiguousarray(np.atleast_1d(t), dtype=float)
+            if t.size * self.times.size >= VECTOR_APPLY:  # numpy's exp pays from there
+                return self.seed(t, order) + gaussian_products(
+                    t, self.times, self._coupled, width, order
+                )
             return line_plus_gaussian(t, self.start, self.goal, self.times, self._coupled,
                                       width, order)  # fmt: skip
         return self.seed(t, order) + self.deformation(t, order)

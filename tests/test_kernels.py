@@ -57,6 +57,19 @@ def test_apply_is_the_kernel_times_the_coefficients(kernel, rows, ds):
     assert np.allclose(kernel.apply(s, t, A, ds), kernel(s, t, ds) @ A, rtol=1e-10, atol=1e-10)
 
 
+@pytest.mark.parametrize("rows", [3, kernels.VECTOR_APPLY])  # compiled and numpy
+@pytest.mark.parametrize("order", [0, 1, 2])
+def test_a_gaussian_trajectory_is_its_line_plus_its_deformation(coupled, rows, order):
+    """The fast evaluation of a Gaussian kernel trajectory (one compiled pass, or numpy
+    for large products) is the straight line plus the kernel expansion, term by term."""
+    start, goal = RNG.uniform(-1, 1, 7), RNG.uniform(-1, 1, 7)
+    times, coeffs = RNG.uniform(0, 1, 9), RNG.normal(size=(9, 7))
+    traj = KernelTrajectory(start, goal, coupled, times, coeffs)
+    t = RNG.uniform(0, 1, rows)
+    expected = traj.seed(t, order) + traj.deformation(t, order)
+    assert np.allclose(traj(t, order), expected, rtol=1e-10, atol=1e-10)
+
+
 def test_matrix_kernel_gram_is_symmetric_psd(coupled):
     t = RNG.uniform(0, 1, 12)
     G = coupled(t)

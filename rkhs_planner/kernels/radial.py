@@ -52,11 +52,11 @@ class GaussianRBF(_Radial):
         if s.size * t.size < VECTOR_APPLY:
             out = _gaussian_apply(s, t, A, float(self.width), int(n))
         else:
-            out = _gaussian_products(s, t, A, float(self.width), n)
+            out = gaussian_products(s, t, A, float(self.width), n)
         return -out if dt % 2 else out
 
 
-def _gaussian_products(s, t, A, width: float, ds: int) -> np.ndarray:
+def gaussian_products(s, t, A, width: float, ds: int) -> np.ndarray:
     """`_gaussian_apply` through numpy's vectorized exp and a matrix product: faster from
     VECTOR_APPLY products on."""
     x = np.subtract.outer(s, t) / width
@@ -74,23 +74,13 @@ def _gaussian_apply(s, t, A, width, ds):
     return out
 
 
-def line_plus_gaussian(t, start, goal, times, coupled, width: float, order: int) -> np.ndarray:
+@njit(cache=True)
+def line_plus_gaussian(t, start, goal, times, coupled, width, order):
     """The straight line start -> goal plus sum_j k(t_i, times_j) coupled_j, or their
     order-th time derivative (order <= 2), for a Gaussian k of `width`: a kernel trajectory
-    in K = k B with coupled = coeffs @ B, (len(t), D). In one compiled pass below
-    VECTOR_APPLY kernel products, through numpy's vectorized exp from there on."""
-    if t.size * times.size < VECTOR_APPLY:
-        return _line_plus_gaussian(t, start, goal, times, coupled, width, order)
-    if order == 0:
-        line = start + t[:, None] * (goal - start)
-    else:
-        line = (goal - start if order == 1 else np.zeros_like(start))[None]
-    return line + _gaussian_products(t, times, coupled, width, order)
-
-
-@njit(cache=True)
-def _line_plus_gaussian(t, start, goal, times, coupled, width, order):
-    """`line_plus_gaussian` in one compiled pass."""
+    in K = k B with coupled = coeffs @ B, (len(t), D), in one compiled pass (below
+    VECTOR_APPLY kernel products; `KernelTrajectory.__call__` takes `gaussian_products`
+    from there on)."""
     out = np.empty((t.size, start.size))
     for i in range(t.size):
         for d in range(start.size):
