@@ -14,6 +14,7 @@ from .errors import PlanningInputError, PlanningWarning
 from .problem import DEFAULT_REQUEST, DEFAULT_SCENE, Problem, load_request
 from .robot import DEFAULT_FINGER, load_panda
 from .scene import load_scene
+from .threads import one_blas_thread
 
 
 def load_problem(
@@ -159,6 +160,7 @@ def plan_to_pose(
 METHODS = ("multistart", "single", "chomp", "rrtconnect")
 
 
+@one_blas_thread
 def plan(
     problem: Problem,
     options=None,

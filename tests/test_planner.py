@@ -279,3 +279,23 @@ def test_a_verdict_only_check_refuses_what_the_time_ordered_one_does(robot, coun
         assert not checker.state_is_free(line(np.array([deepest.collision_time]))[0])[0]
     certified = plan(load_problem(), method="single").trajectory
     assert checker.check(certified, deepest_first=True).ok
+
+
+def test_a_plan_runs_on_one_blas_thread_and_gives_the_callers_count_back():
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    def blas_threads() -> set[int]:
+        return {lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"}
+
+    seen: list[set[int]] = []
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = blas_threads()
+        result = plan(
+            load_problem(request=REQUESTS[0]),
+            method="single",
+            callback=lambda *_: seen.append(blas_threads()),
+        )
+        after = blas_threads()
+    assert result.success and seen
+    assert all(s == {1} for s in seen)
+    assert before == after == {2}

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..settings import TIMED_DEVIATIONS
+from ..threads import one_blas_thread
 from .parameterize import time_parameterize
 from .timed import TimedTrajectory
 
@@ -28,6 +29,7 @@ class CertifiedTiming:
     result: PlanResult | None = None
 
 
+@one_blas_thread
 def certified_timing(problem, result: PlanResult, checker=None) -> CertifiedTiming:
     """Time a successful plan under its robot's limits (`Robot.timing_limits`) and certify
     what is written: the timed samples, as a polyline, by the same certificate as the plan.
