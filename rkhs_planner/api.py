@@ -76,6 +76,7 @@ def _scene_held(scene: str | Path, start: np.ndarray) -> tuple:
     )
 
 
+@one_blas_thread
 def pose_goal_configuration(robot, scene, start, goal, goal_set: bool = False) -> np.ndarray:
     """The collision-free IK solution of a pose goal nearest the start (`ik_solutions`),
     or PlanningInputError when there is none (an unreachable or blocked pose). For a goal
