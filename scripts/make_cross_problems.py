@@ -1,0 +1,59 @@
+"""Problems nobody has planned: each class's scene k with the start and goal of its problem
+k + shift (cyclically), written as a folder of classes that `bench_mbm.py` reads.
+
+    python scripts/make_cross_problems.py scenes/mbm_panda /tmp/cross --shift 1
+    python scripts/bench_mbm.py /tmp/cross --planners rkhs,rrtconnect --workers 1
+
+A MotionBenchMaker class places the same kinds of objects differently in every scene, so
+a goal made for one scene is a new problem in another: often free, sometimes pressed
+against an object where its own scene had room (the sweep rejects a start or goal in
+collision, with the reason). Nothing was tuned on these. The files are copied unchanged.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+from pathlib import Path
+
+from rkhs_planner.benchmark import find_problems
+from rkhs_planner.errors import PlanningInputError
+
+
+def write_cross(folder: Path, out: Path, shift: int) -> int:
+    """Write the crossed problems of every class in `folder` into `out`; how many."""
+    by_class: dict[str, list[tuple[Path, Path]]] = {}
+    for klass, scene, request in find_problems([folder]):
+        by_class.setdefault(klass, []).append((scene, request))
+    written = 0
+    for klass, pairs in by_class.items():
+        target = out / klass
+        target.mkdir(parents=True, exist_ok=True)
+        for k, (scene, _) in enumerate(pairs):
+            request = pairs[(k + shift) % len(pairs)][1]
+            shutil.copyfile(scene, target / f"scene{k + 1:04d}.yaml")
+            shutil.copyfile(request, target / f"request{k + 1:04d}.yaml")
+            written += 1
+    return written
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("folder", type=Path, help="folder of problem classes (sceneNNNN, requestNNNN)")
+    p.add_argument("out", type=Path, help="where to write the crossed classes")
+    p.add_argument("--shift", type=int, default=1, help="request k + shift goes with scene k")
+    args = p.parse_args(argv)
+    if args.shift == 0:
+        p.error("--shift 0 gives the problems themselves")
+    try:
+        n = write_cross(args.folder, args.out, args.shift)
+    except (PlanningInputError, OSError) as exc:
+        print(f"make_cross_problems: {exc}", file=sys.stderr)
+        return 2
+    print(f"{n} problems written to {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
