@@ -319,6 +319,7 @@ class _Bounds:
         Q: np.ndarray,
         bound: np.ndarray,
         deadline: float | None = None,
+        hulled: np.ndarray | None = None,
     ):
         self.checker = checker
         self.deadline = deadline  # time.perf_counter() value; past it, nothing is tightened
@@ -326,6 +327,8 @@ class _Bounds:
         self.Q = _Rows(Q)
         self.grid_value = bound.copy()  # the polyline's own states; rows shared with `value`
         self.grid_level = np.zeros(bound.shape, np.int8)  # 0 spheres, 1 hull, 2 mesh
+        if hulled is not None:  # the bounds that are the hulls' distance already
+            self.grid_level[hulled] = 1
         self.value, self.level = _Rows(self.grid_value), _Rows(self.grid_level)
         self.queries = 0
 
@@ -434,6 +437,7 @@ def certify(
     move: np.ndarray,
     deadline: float | None = None,
     max_splits: int = MAX_SPLITS,
+    hulled: np.ndarray | None = None,
 ) -> Certificate:
     """Certify the polyline through states Q (S, D) at times t, whose states are already
     known to be collision-free, given sphere lower bounds `bound` (S, P) at them, measured
@@ -441,9 +445,10 @@ def certify(
     The bisection runs breadth first, one level of midpoints at a time (their sphere
     bounds in one call). A `deadline` (time.perf_counter() value) passed during it ends
     it undecided; more than `max_splits` bisections fail it (a work bound, deterministic
-    unlike the deadline)."""
+    unlike the deadline). `hulled` (S, P) marks the bounds that are the convex hulls'
+    distance already (the dense check measured them), which are not measured again."""
     W = checker.motion_weights
-    store = _Bounds(checker, Q, bound, deadline)
+    store = _Bounds(checker, Q, bound, deadline, hulled)
     scene = np.arange(W.shape[0]) < checker.scene_pairs.stop
     leaves = {True: np.inf, False: np.inf}  # smallest clearance of bisected parts
 

@@ -301,6 +301,7 @@ class CollisionChecker:
         hits: list[tuple[int, int]] = []  # (state, pair) opening each run of colliding states
         last_hit, going = -2, -1  # the last colliding state, and its pair
         order = np.flatnonzero((bound <= 0.0).any(axis=1))
+        hulled = np.zeros(bound.shape, bool)
         if deepest_first:
             order = order[np.argsort(bound[order].min(axis=1), kind="stable")]
             collect = 1
@@ -314,7 +315,7 @@ class CollisionChecker:
                 queries += 1
                 hull = self.hull_distance(p)  # hulls hold the meshes: apart if positive
                 if hull > 0.0:
-                    bound[k, p] = hull
+                    bound[k, p], hulled[k, p] = hull, True
                 elif self.pair_hits(p):
                     hit = p
                     break
@@ -339,7 +340,7 @@ class CollisionChecker:
             )
         if move is None:
             move = self.model.segment_motion(Q, placements)
-        cert = certify(self, t, Q, bound, move, deadline, max_splits)
+        cert = certify(self, t, Q, bound, move, deadline, max_splits, hulled)
         queries += cert.exact_queries
         if cert.timed_out:
             return ValidationReport(False, cert.reason, len(Q), queries, timed_out=True)
