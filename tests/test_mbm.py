@@ -174,6 +174,30 @@ def test_seed_order_scores_lazily_but_orders_as_if_all_were_scored(mbm_dir):
     assert key[order[0]] < key[0]  # here a bent seed beats the straight line
 
 
+def test_a_clear_line_leads_the_order_before_the_other_seeds_are_made(mbm_dir):
+    """bookshelf_small/request0042's straight line is clear on the score grid: the
+    multi-start tries it and its bold runs without making the via-point seeds, and the
+    whole order is the one every seed's score gives, the line's key included."""
+    from rkhs_planner.multistart.schedule import Schedule
+
+    cls = mbm_dir / "bookshelf_small"
+    problem = load_problem(cls / "scene0042.yaml", cls / "request0042.yaml", finger=0.065)
+    ms = MultiStartOptions()
+    schedule = Schedule(Planner(problem), ms, None)
+    order = schedule.order()
+    head = [next(order) for _ in range(1 + len(ms.bold_steps))]
+    assert "own" not in vars(schedule)  # no via-point seed made yet
+    assert [k for k, _ in head] == [0, *schedule.bolds]
+    full = []
+    for k, key in seed_order(schedule.planner, schedule.own, ms):
+        full.append((k, key))
+        if k == 0:
+            full += [(b, key) for b in schedule.bolds]
+    assert head + list(order) == full
+    result = plan_multistart(problem)
+    assert result.success and result.seed_kind == "straight"
+
+
 def test_tight_shelf_goal_is_entered_through_its_backed_off_pose(mbm_dir):
     """bookshelf_small/request0006: no via-point seed and no CHOMP run reaches this grasp;
     planning to the pose 6 cm back along the hand's axis and joining the straight approach

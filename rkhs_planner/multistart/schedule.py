@@ -24,7 +24,7 @@ from ..problem import Problem
 from ..result import PlanResult
 from ..trajectory import KernelTrajectory
 from .options import MultiStartOptions
-from .seeds import SeedFamily, random_seeds, seed_order
+from .seeds import SeedFamily, clear_line_key, random_seeds, seed_order
 
 WARM_START = "warm start"  # the seed kind of a previous plan tried first
 # yielded by extra seeds: the later rounds come here, the extra seeds after it only if
@@ -63,22 +63,32 @@ class Schedule:
     @cached_property
     def own(self) -> SeedFamily:
         """The line and the random via-point seeds (`random_seeds`), made on first use: a
-        warm start that passes needs none of them."""
-        return random_seeds(self.planner, self.options).led(self.line)
+        warm start that passes, or a clear line that passes in its first quantum, needs
+        none of them."""
+        own = random_seeds(self.planner, self.options).led(self.line)
+        assert len(own) == self.n_own
+        return own
 
-    @cached_property
-    def seeds(self) -> list[tuple[str, KernelTrajectory, float | None]]:
-        """(label, seed, step): the own seeds, then the bold runs of the line."""
-        line = self.line
-        out: list[tuple[str, KernelTrajectory, float | None]] = [("straight", line, None)]
-        out += [(f"via-points #{k}", seed, None) for k, seed in enumerate(self.own[1:])]
-        out += [(f"straight (step {step:g})", line, step) for step in self.options.bold_steps]
-        return out
+    @property
+    def n_own(self) -> int:
+        """How many own seeds there are (the line and the via-point seeds), known before
+        they are made."""
+        return 1 + self.options.n_seeds + self.options.n_bends
 
     @property
     def bolds(self) -> range:
-        """The bold runs' indices into `seeds`."""
-        return range(len(self.own), len(self.seeds))
+        """The bold runs' indices, after the own seeds'."""
+        return range(self.n_own, self.n_own + len(self.options.bold_steps))
+
+    def seed(self, k: int) -> tuple[str, KernelTrajectory, float | None]:
+        """(label, seed, step) of index k: the line (0), a via-point seed, or a bold run of
+        the line; only a via-point seed needs the own seeds made."""
+        if k == 0:
+            return "straight", self.line, None
+        if k in self.bolds:
+            step = self.options.bold_steps[k - self.n_own]
+            return f"straight (step {step:g})", self.line, step
+        return f"via-points #{k - 1}", self.own[k], None
 
     def attempt(self, label: str, run: Run, iterations: int) -> bool:
         """Advance `run` by up to `iterations` (within its `run_iterations`); True if it
@@ -96,7 +106,7 @@ class Schedule:
 
     def attempt_seed(self, k: int, iterations: int) -> bool:
         """`attempt` on the run of seed k, started on first use."""
-        label, seed, step = self.seeds[k]
+        label, seed, step = self.seed(k)
         if k not in self.runs:
             self.runs[k] = self.planner.start(None if seed is self.line else seed, step=step)
         return self.attempt(label, self.runs[k], iterations)
@@ -122,8 +132,16 @@ class Schedule:
         return False
 
     def order(self) -> Iterator[tuple[int, float]]:
-        """`seed_order` of the own seeds, the bold runs (the line's key) after the line."""
+        """`seed_order` of the own seeds, the bold runs (the line's key) after the line. A
+        line that its score grid finds clear leads that order whatever the other seeds
+        score (`clear_line_key`), so it comes first before they are made."""
+        lead = clear_line_key(self.planner, self.line, self.options)
+        if lead is not None:
+            yield 0, lead
+            yield from ((b, lead) for b in self.bolds)
         for k, key in seed_order(self.planner, self.own, self.options):
+            if lead is not None and k == 0:
+                continue
             yield k, key
             if k == 0:
                 yield from ((b, key) for b in self.bolds)

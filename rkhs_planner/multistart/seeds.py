@@ -120,9 +120,7 @@ def seed_order(
     t = np.linspace(0.0, 1.0, options.score_samples)
     # (seeds, samples, D), for lengths and scores
     Q = seeds.values(t) if isinstance(seeds, SeedFamily) else np.stack([s(t) for s in seeds])
-    length = np.linalg.norm(np.diff(Q, axis=1), axis=2).sum(axis=1)
-    line = max(float(np.linalg.norm(planner.problem.goal - planner.problem.start)), 1e-9)
-    bound = options.length_weight * np.maximum(length / line - 1.0, 0.0)
+    bound = _length_keys(planner, Q, options)
     key = np.full(len(seeds), np.inf)
     unscored = list(np.argsort(bound, kind="stable"))
     ready: list[int] = []
@@ -134,3 +132,24 @@ def seed_order(
             continue
         k = ready.pop(0)
         yield k, float(key[k])
+
+
+def _length_keys(planner: Planner, Q: np.ndarray, options: MultiStartOptions) -> np.ndarray:
+    """The length part of each seed's key from its configurations Q (seeds, n, D):
+    length_weight times its relative excess length over the line, a lower bound on its
+    key."""
+    length = np.linalg.norm(np.diff(Q, axis=1), axis=2).sum(axis=1)
+    line = max(float(np.linalg.norm(planner.problem.goal - planner.problem.start)), 1e-9)
+    return options.length_weight * np.maximum(length / line - 1.0, 0.0)
+
+
+def clear_line_key(
+    planner: Planner, line: KernelTrajectory, options: MultiStartOptions
+) -> float | None:
+    """The straight line's key in `seed_order` where its score is 0 (no penetration on the
+    score grid), else None. A clear line leads the order: its key is then its length part
+    alone, the least there is (every other seed is longer), and its index 0 wins ties."""
+    Q = line(np.linspace(0.0, 1.0, options.score_samples))[None]
+    if seed_scores(planner, Q)[0] != 0.0:
+        return None
+    return float(_length_keys(planner, Q, options)[0])
