@@ -438,6 +438,7 @@ def certify(
     deadline: float | None = None,
     max_splits: int = MAX_SPLITS,
     hulled: np.ndarray | None = None,
+    report_move: Callable[[], np.ndarray] | None = None,
 ) -> Certificate:
     """Certify the polyline through states Q (S, D) at times t, whose states are already
     known to be collision-free, given sphere lower bounds `bound` (S, P) at them, measured
@@ -446,7 +447,10 @@ def certify(
     bounds in one call). A `deadline` (time.perf_counter() value) passed during it ends
     it undecided; more than `max_splits` bisections fail it (a work bound, deterministic
     unlike the deadline). `hulled` (S, P) marks the bounds that are the convex hulls'
-    distance already (the dense check measured them), which are not measured again."""
+    distance already (the dense check measured them), which are not measured again.
+    `report_move`, if given, makes the tighter motion bounds that the clearance report
+    uses where `move` (then the global bound, `segment_motion`) certified every segment
+    alone."""
     W = checker.motion_weights
     store = _Bounds(checker, Q, bound, deadline, hulled)
     scene = np.arange(W.shape[0]) < checker.scene_pairs.stop
@@ -516,7 +520,7 @@ def certify(
         return undecided()
 
     def measure() -> tuple[float, float, np.ndarray, np.ndarray]:
-        c = _tightened(store, move)
+        c = _tightened(store, move if report_move is None else report_move())
         out = []
         for kind in (True, False):
             cols = scene if kind else ~scene

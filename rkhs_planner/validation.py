@@ -288,12 +288,12 @@ class CollisionChecker:
                 float(t[k]),
             )
         placements = robot.joint_placements(Q)  # for the motion bounds and the spheres
-        move = None
+        move = reach = None
         if reference is None or not reference.inheritable_by(self.model):
             # the vertices first: one that collides needs no local motion bound, and the
             # spheres are measured below the global one, which is at least the local one
-            reach = segment_motion(Q, self.motion_weights).max(initial=0.0)
-            bound = self.lower_bounds(Q, max(self.exact_below, reach), placements)
+            reach = segment_motion(Q, self.motion_weights)
+            bound = self.lower_bounds(Q, max(self.exact_below, reach.max(initial=0.0)), placements)
         else:
             move = self.model.segment_motion(Q, placements)
             bound = self._inherited_bounds(Q, move, reference, placements)
@@ -338,9 +338,18 @@ class CollisionChecker:
                 tuple((float(t[i]), j) for i, j in hits),
                 measured=self._bounded(bound[:k]),
             )
+        report_move = None
         if move is None:
-            move = self.model.segment_motion(Q, placements)
-        cert = certify(self, t, Q, bound, move, deadline, max_splits, hulled)
+            low = bound.min(axis=0)
+
+            def report_move() -> np.ndarray:
+                return self.model.segment_motion(Q, placements)
+
+            if uncertified(low, low, reach.max(axis=0, initial=0.0)).any():
+                move, report_move = report_move(), None
+            else:  # the global bound certifies every segment: the local one is for the report
+                move = reach
+        cert = certify(self, t, Q, bound, move, deadline, max_splits, hulled, report_move)
         queries += cert.exact_queries
         if cert.timed_out:
             return ValidationReport(False, cert.reason, len(Q), queries, timed_out=True)

@@ -209,3 +209,28 @@ def test_the_local_motion_bound_holds_on_the_meshes_and_beats_the_global_one():
                 rel = (now[b] - frames[a].translation) @ frames[a].rotation
                 assert np.linalg.norm(rel - was, axis=1).max() <= local[k] + 1e-12
     assert np.median(ratios) < 0.9
+
+
+def test_a_far_path_is_certified_by_the_global_bound_and_reported_by_the_local_one():
+    """A motion that stays far from the counter and from itself needs no local motion
+    bound to be certified; its report still gives the clearance that the local bound
+    certifies, which is the larger."""
+    from rkhs_planner.certificate import certify, uncertified
+    from rkhs_planner.trajectory import KernelTrajectory
+
+    problem = load_problem()
+    checker = CollisionChecker(problem.robot, problem.scene)
+    start = problem.start
+    goal = start + np.array([0.0, -0.3, 0.0, 0.0, 0.0, 0.0, 0.0])  # the shoulder lifts the arm
+    line = KernelTrajectory.straight(start, goal, plan_multistart(problem).trajectory.kernel)
+    report = checker.check(line, ends=(start, goal))
+    assert report.ok
+    t, Q = checker.dense_grid(line)
+    wide = segment_motion(Q, checker.motion_weights)
+    bound = checker.lower_bounds(Q, max(checker.exact_below, wide.max()))
+    low = bound.min(axis=0)
+    assert not uncertified(low, low, wide.max(axis=0)).any()  # the global bound does
+    local = certify(checker, t, Q, bound, checker.model.segment_motion(Q))
+    globally = certify(checker, t, Q, bound, wide)
+    assert local.ok and globally.ok
+    assert report.certified_clearance == local.measure()[0] > globally.measure()[0]
