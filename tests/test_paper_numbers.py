@@ -6,7 +6,10 @@ digits), everything else exactly, except the runs that differ from machine to ma
 maze amplify the last bits in which numpy's and OpenBLAS's kernels, chosen by processor,
 round apart (on two machines of the same kind, with the same code, CHOMP's smoothness after 10
 iterations is 894.24 on one and 881.10 on the other; the waypoints at lambda = 4 clear the
-maze after 149 iterations on one and not within 200 on the other). Those are compared in
+maze after 149 iterations on one and not within 200 on the other), and any maze run of the
+step sweep longer than LONG_RUN iterations, whose fixed steps accumulate those bits (the
+Gaussian at lambda = 3 clears the maze after 171 iterations on an AMD EPYC machine of the
+same kind and not within 200 on the one that committed the numbers). Those are compared in
 their keys only."""
 
 from __future__ import annotations
@@ -26,18 +29,19 @@ DOCS = ROOT / "docs" / "paper"
 REGENERATE = "python scripts/reproduce_paper.py"
 REL_TOL, ABS_TOL = 2e-5, 1e-9
 SHOWN = 40  # differences listed in the failure message
+LONG_RUN = 100  # iterations: a maze run longer than this may end either way by rounding
 
 
 def machine_dependent(where: str, committed) -> bool:
     """Whether the committed value at `where` comes from a run that rounds differently on
-    different processors (see the module): CHOMP's counter-top runs, and the waypoint
-    kernel's runs in the maze."""
+    different processors (see the module): CHOMP's counter-top runs, the waypoint
+    kernel's runs in the maze, and the step sweep's runs longer than LONG_RUN."""
     if where.startswith(("countertop/results/chomp_", "large_steps/maze/waypoints_")):
         return True
     return bool(
         re.fullmatch(r"large_steps/sweep\[\d+\]", where)
         and isinstance(committed, dict)
-        and committed.get("kernel") == "waypoints"
+        and (committed.get("kernel") == "waypoints" or committed.get("iterations", 0) > LONG_RUN)
     )
 
 
