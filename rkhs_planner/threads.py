@@ -3,10 +3,12 @@
 
 The planner's matrices are small (hundreds of states by a few hundred pairs). BLAS's
 second thread gains nothing on them, and on a core that another process holds it only
-waits. On 66 sample problems, one warm process with a busy loop on the other core, one
-BLAS thread took 74 and 94 ms a plan on average against 102 and 108 ms with two, 90th
-percentile 173 and 215 ms against 273 and 277 ms; on an idle machine the two were within
-the noise (`OPENBLAS_NUM_THREADS`=1 against 2, alternating)."""
+waits: a 337 x 401 product of the certificate took 11.7 ms with two threads and 0.13 ms
+with one while the other core was busy. Side by side with the code before
+(`scripts/compare_checkouts.py`, every 4th sample problem), a busy loop on the other core:
+0.821 (tuning classes) and 0.610 (checking) of the time per problem at the median, 18.7
+to 12.1 s in all; idle, 1.008 and 0.992. A plan also no longer depends on how many cores
+the machine has (BLAS splits a product by its thread count, and rounds accordingly)."""
 
 from __future__ import annotations
 
