@@ -3,7 +3,7 @@
 
 The planner's matrices are small (hundreds of states by a few hundred pairs). BLAS's
 second thread gains nothing on them, and on a core that another process holds it only
-waits: a 337 x 401 product of the certificate took 11.7 ms with two threads and 0.13 ms
+waits: a (337 x 7) by (7 x 401) product of the certificate took 11.7 ms with two threads and 0.13 ms
 with one while the other core was busy. Side by side with the code before
 (`scripts/compare_checkouts.py`, every 4th sample problem), a busy loop on the other core:
 0.821 (tuning classes) and 0.610 (checking) of the time per problem at the median, 18.7
