@@ -22,6 +22,7 @@ from ..collision import CollisionModel
 from ..optimizer import Planner, PlannerOptions, Run, deadline_after
 from ..problem import Problem
 from ..result import PlanResult
+from ..threads import one_blas_thread
 from ..trajectory import KernelTrajectory
 from .options import MultiStartOptions
 from .seeds import SeedFamily, clear_line_key, random_seeds, seed_order
@@ -218,6 +219,7 @@ class Schedule:
         return "straight", self.planner.start()
 
 
+@one_blas_thread
 def plan_multistart(
     problem: Problem,
     options: PlannerOptions | None = None,

@@ -21,6 +21,7 @@ from ..errors import PlanningInputError
 from ..problem import Problem
 from ..result import PlanResult
 from ..settings import WITNESS_RUNS
+from ..threads import one_blas_thread
 from ..trajectory import KernelTrajectory, waypoint_smoothness
 from ..validation import CollisionChecker, ValidationReport
 from .clock import deadline_after, is_past, seconds_left
@@ -349,6 +350,7 @@ class Planner:
         run.clock.lap("update")
 
 
+@one_blas_thread
 def plan(
     problem: Problem,
     options: PlannerOptions | None = None,
