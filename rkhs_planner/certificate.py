@@ -146,6 +146,15 @@ def uncertified(a: np.ndarray, b: np.ndarray, m: np.ndarray) -> np.ndarray:
     return a + b - m <= 2.0 * TOLERANCE
 
 
+def short_pairs(bound: np.ndarray, move: np.ndarray) -> np.ndarray:
+    """The pairs (columns of bounds (S, P) at a polyline's states and motions (S-1, P) of
+    its segments) that some segment may leave uncertified: those whose smallest bound,
+    twice, less their largest motion is within the rounding tolerance. Every segment is
+    certified for the other pairs."""
+    low = bound.min(axis=0)
+    return np.flatnonzero(uncertified(low, low, move.max(axis=0, initial=0.0)))
+
+
 @njit(cache=True)
 def local_segment_motion(Q, C, R, p, kind, axis, radius, radii, pair_a, pair_b, n_robot):
     """(S-1, P) bounds on each pair's relative motion over each segment of the polyline Q
@@ -340,8 +349,7 @@ class _Bounds:
         each state is placed once per level. Only the pairs whose smallest bound is within
         half the largest motion can be short, and only those columns are looked at."""
         value, level = self.grid_value, self.grid_level
-        low = value.min(axis=0)
-        cols = np.flatnonzero(uncertified(low, low, move.max(axis=0)))
+        cols = short_pairs(value, move)
         if not cols.size:
             return []
         v, m = value[:, cols], move[:, cols]

@@ -16,7 +16,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import collision
-from .certificate import MAX_SPLITS, certify, inherited_bounds, segment_motion, uncertified
+from .certificate import (
+    MAX_SPLITS,
+    certify,
+    inherited_bounds,
+    segment_motion,
+    short_pairs,
+    uncertified,
+)
 from .collision import EXACT_BELOW
 from .robot import Robot
 from .scene import Scene
@@ -340,15 +347,14 @@ class CollisionChecker:
             )
         report_move = None
         if move is None:
-            low = bound.min(axis=0)
 
-            def report_move() -> np.ndarray:
+            def local() -> np.ndarray:
                 return self.model.segment_motion(Q, placements)
 
-            if uncertified(low, low, reach.max(axis=0, initial=0.0)).any():
-                move, report_move = report_move(), None
+            if short_pairs(bound, reach).size:
+                move = local()
             else:  # the global bound certifies every segment: the local one is for the report
-                move = reach
+                move, report_move = reach, local
         cert = certify(self, t, Q, bound, move, deadline, max_splits, hulled, report_move)
         queries += cert.exact_queries
         if cert.timed_out:
