@@ -13,6 +13,7 @@ the machine has (BLAS splits a product by its thread count, and rounds according
 from __future__ import annotations
 
 import functools
+import threading
 from collections.abc import Callable
 from typing import TypeVar
 
@@ -28,13 +29,42 @@ def _controller() -> ThreadpoolController:
     return ThreadpoolController()
 
 
+class _Limit:
+    """The one-thread limit, held while any limited call runs: set by the first to enter,
+    restored by the last to leave. The limit is the process's, so calls nested in one
+    another (a plan's IK, `api.plan` around `plan_multistart`) or running in other
+    threads share it instead of setting it again, and none restores the caller's count
+    while another still runs."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.holders = 0
+        self.limiter = None
+
+    def __enter__(self) -> None:
+        with self.lock:
+            if not self.holders:
+                self.limiter = _controller().limit(limits=1, user_api="blas")
+            self.holders += 1
+
+    def __exit__(self, *exc) -> None:
+        with self.lock:
+            self.holders -= 1
+            if not self.holders:
+                self.limiter.restore_original_limits()
+                self.limiter = None
+
+
+_LIMIT = _Limit()
+
+
 def one_blas_thread(f: F) -> F:
     """f, run with the BLAS libraries limited to one thread; the caller's count is restored
-    after it."""
+    when the last limited call returns."""
 
     @functools.wraps(f)
     def limited(*args, **kwargs):
-        with _controller().limit(limits=1, user_api="blas"):
+        with _LIMIT:
             return f(*args, **kwargs)
 
     return limited  # type: ignore[return-value]

@@ -296,6 +296,9 @@ def test_a_plan_runs_on_one_blas_thread_and_gives_the_callers_count_back():
             callback=lambda *_: seen.append(blas_threads()),
         )
         after = blas_threads()
+        with pytest.raises(PlanningInputError):
+            plan(load_problem(request=REQUESTS[0]), method="no such method")
+        after_error = blas_threads()
     assert result.success and seen
     assert all(s == {1} for s in seen)
-    assert before == after == {2}
+    assert before == after == after_error == {2}
