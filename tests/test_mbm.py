@@ -97,6 +97,34 @@ def test_impossible_bold_settings_are_refused(changes):
         MultiStartOptions(**changes)
 
 
+def test_a_stalled_first_quantum_yields_its_rest_and_stays_alive(mbm_dir):
+    """table_pick/request0027's straight line hovers at its seed's obstacle cost: its
+    first quantum stops after `stall_after` iterations, not `quantum`, and the run stays
+    alive for the later rounds; with the stall test off it gets the whole quantum."""
+    from rkhs_planner.multistart.schedule import Schedule
+
+    cls = mbm_dir / "table_pick"
+    problem = load_problem(cls / "scene0027.yaml", cls / "request0027.yaml", finger=0.065)
+    runs = {}
+    for stall_after in (MultiStartOptions().stall_after, 0):
+        ms = MultiStartOptions(stall_after=stall_after)
+        schedule = Schedule(Planner(problem), ms, None)
+        assert not schedule.attempt_seed(0, ms.quantum)
+        runs[stall_after] = run = schedule.runs[0]
+        assert run.status == "running" and run.nit < ms.run_iterations
+    stalled, full = runs[MultiStartOptions().stall_after], runs[0]
+    assert stalled.nit == MultiStartOptions().stall_after
+    costs = stalled.history["obstacle"]
+    assert min(costs) > MultiStartOptions().stall_ratio * costs[0]
+    assert full.nit == MultiStartOptions().quantum
+
+
+@pytest.mark.parametrize("changes", [{"stall_after": -1}, {"stall_ratio": 1.5}])
+def test_impossible_stall_settings_are_refused(changes):
+    with pytest.raises(PlanningInputError, match="impossible multi-start settings"):
+        MultiStartOptions(**changes)
+
+
 def test_chomp_path_becomes_a_seed_in_the_planners_kernel(mbm_dir):
     """The waypoint (CHOMP) optimization's verified path, shortened and as it is, refitted
     in the Gaussian kernel: both start and end where the problem does, the shortened one

@@ -69,6 +69,15 @@ class MultiStartOptions:
     # iterations each bold run gets in the first round: more lets a slow escape finish,
     # delays the own seeds
     bold_quantum: int = 12
+    # iterations after which a run in its first quantum must have brought its obstacle
+    # cost to at most `stall_ratio` of its seed's, else it yields the rest of the quantum
+    # (it stays alive for the later rounds). Runs that clear mostly halve their cost within
+    # a few iterations; stuck ones hover. Set on the tuning classes' first-round runs
+    # (every 2nd problem, one process): 2 of their 126 first-round winners would have
+    # yielded, and 23% of the first-round iterations were saved; on the checking classes
+    # (cage, bookshelf_thin) 2 of 41 and 22%. 0 turns it off.
+    stall_after: int = 6
+    stall_ratio: float = 0.6  # of the seed's obstacle cost, see stall_after
     rng_seed: int = 0  # of the random seeds: not tuned, the search is deterministic given it
 
     def __post_init__(self):
@@ -91,6 +100,8 @@ class MultiStartOptions:
             "hopeless_key": self.hopeless_key >= 0,
             "bold_steps": all(np.isfinite(b) and b > 0 for b in self.bold_steps),
             "bold_quantum": self.bold_quantum >= 1,
+            "stall_after": self.stall_after >= 0,
+            "stall_ratio": 0.0 <= self.stall_ratio <= 1.0,
             "via_times": all(0 < t < 1 for t in self.via_times),
         }
         bad = [k for k, ok in checks.items() if not ok]

@@ -106,11 +106,24 @@ class Schedule:
         return self.used > share * self.options.iteration_budget or self.planner.late()
 
     def attempt_seed(self, k: int, iterations: int) -> bool:
-        """`attempt` on the run of seed k, started on first use."""
+        """`attempt` on the run of seed k, started on first use. A new run that has not
+        brought its obstacle cost down by its `stall_after`-th iteration (`stalled`) yields
+        the rest of `iterations`; it stays alive for the later rounds."""
         label, seed, step = self.seed(k)
         if k not in self.runs:
             self.runs[k] = self.planner.start(None if seed is self.line else seed, step=step)
-        return self.attempt(label, self.runs[k], iterations)
+        run, first = self.runs[k], self.options.stall_after
+        if run.nit or not 0 < first < iterations:
+            return self.attempt(label, run, iterations)
+        if self.attempt(label, run, first) or run.status != "running" or self.stalled(run):
+            return run.status == "success"
+        return self.attempt(label, run, iterations - first)
+
+    def stalled(self, run: Run) -> bool:
+        """Whether no evaluation of `run` so far has brought the obstacle cost to
+        `stall_ratio` of its seed's (a seed of zero cost never stalls)."""
+        costs = run.history["obstacle"]
+        return bool(costs) and costs[0] > 0 and min(costs) > self.options.stall_ratio * costs[0]
 
     def last_resort(self, final: bool = False) -> bool:
         """Try the extra seeds, made lazily: each only if the one before failed, a quantum
