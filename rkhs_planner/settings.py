@@ -386,6 +386,16 @@ SPHERE_RRT_MAX_SAMPLES = 20000
 # count: samples per compiled call between time-limit checks (about 5 ms). Larger overruns
 # a deadline by more. Lowered from 256 when the last resorts came to stop at the deadline.
 SPHERE_RRT_CHUNK = 32
+# count: samples per compiled call of a sphere-sampler draw in the background
+# (multistart.SphereDraws): between calls it takes the GIL back, and waits for it up to
+# the interpreter's switch interval (5 ms) while the optimizer runs; larger calls wait
+# less often. The planner's deadline is checked between calls, and the caller that waits
+# for a draw halts it at the deadline within a sample.
+BACKGROUND_CHUNK = 256
+# count: background threads drawing the sphere sampler's paths ahead (SphereDraws, when
+# MultiStartOptions.background_draws asks for them). Two let a failing draw (seconds)
+# and the next one run side by side; see background_draws for both counts' figures.
+SPHERE_DRAW_THREADS = 2
 # count: random shortcut attempts on a found path. More gives shorter paths at more time.
 # Not measured.
 SPHERE_RRT_SHORTCUTS = 200

@@ -3,6 +3,7 @@ identities, is kept for the next caller that asks with the same ones."""
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from collections.abc import Callable, Hashable
 from typing import Generic, TypeVar
@@ -19,13 +20,15 @@ class Recent(Generic[T]):
     def __init__(self, size: int = SHARED_MODELS):
         self.size = size
         self._kept: OrderedDict[Hashable, T] = OrderedDict()
+        self._lock = threading.RLock()  # a background sampler builds models too
 
     def get(self, key: Hashable, build: Callable[[], T]) -> T:
         """The value kept for `key`, else `build()`, kept (dropping the least recent)."""
-        value = self._kept.get(key)
-        if value is None:
-            value = self._kept[key] = build()
-            while len(self._kept) > self.size:
-                self._kept.popitem(last=False)
-        self._kept.move_to_end(key)
-        return value
+        with self._lock:
+            value = self._kept.get(key)
+            if value is None:
+                value = self._kept[key] = build()
+                while len(self._kept) > self.size:
+                    self._kept.popitem(last=False)
+            self._kept.move_to_end(key)
+            return value

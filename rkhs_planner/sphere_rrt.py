@@ -139,7 +139,8 @@ _models: Recent[SphereModel] = Recent()
 
 def sphere_model(problem: Problem, shrink: float = 0.0, allow_ends: bool = True) -> SphereModel:
     """The SphereModel of `problem` with `shrink` and `allow_ends`, built once and shared
-    (about 10 ms to build): the last resorts draw several paths on one problem, and each
+    (0.1 ms to build once the robot's arrays are made): the last resorts draw several
+    paths on one problem, and each
     found path's corner cuts are judged on the grown spheres (the model holds its problem,
     so the problem's identity stays its own while it is kept)."""
     return _models.get(
@@ -153,14 +154,20 @@ def sphere_rrt_connect(
     max_samples: int = MAX_SAMPLES,
     deadline: float | None = None,
     model: SphereModel | None = None,
+    halt: np.ndarray | None = None,
+    chunk: int = CHUNK,
 ) -> SpherePath:
     """RRT-Connect from start to goal over the body spheres, then random shortcuts: of
     vertices under `model`, then partial ones (`_cut_corners`) under the covering spheres
     grown by CUT_MARGIN: a relaxed path keeps the narrow ways it found, and no cut takes
     it nearer the meshes than that.
 
-    Deterministic for a given `seed`; `deadline` (time.perf_counter() value) may only cut
-    the search short between chunks of CHUNK samples."""
+    Deterministic for a given `seed` (numba's random state is the calling thread's, so a
+    draw in another thread finds the same path); `deadline` (time.perf_counter() value)
+    may only cut the search short between chunks of `chunk` samples, and `halt` (a
+    one-element bool array another thread may set) between two samples. The compiled
+    parts release the GIL: a draw in a background thread runs beside the caller's Python
+    on another core, taking the GIL back once a chunk."""
     t0 = time.perf_counter()
     model = model or sphere_model(problem)
     dof = problem.robot.dof
@@ -179,9 +186,12 @@ def sphere_rrt_connect(
         return SpherePath(True, path, 0, 2, time.perf_counter() - t0)
     done, link, turn = 0, np.full(2, -1, dtype=np.int64), np.zeros(1, dtype=np.int64)
     step = RANGE_SHARE * extent
-    while done < max_samples:
-        n = min(CHUNK, max_samples - done)
-        found = _search(trees, parents, sizes, link, turn, n, step, model.lower, model.upper, *args)
+    halt = np.zeros(1, dtype=np.bool_) if halt is None else halt
+    while done < max_samples and not halt[0]:
+        n = min(chunk, max_samples - done)
+        found = _search(
+            trees, parents, sizes, link, turn, n, step, model.lower, model.upper, halt, *args
+        )
         done += n
         if found:
             path = _shortcut(_join(trees, parents, link), SHORTCUTS, *args)
@@ -190,7 +200,9 @@ def sphere_rrt_connect(
             return SpherePath(True, path, done, int(sizes.sum()), time.perf_counter() - t0)
         if deadline is not None and time.perf_counter() > deadline:
             break
-    why = "time limit reached" if done < max_samples else f"no path in {max_samples} samples"
+    why = f"no path in {max_samples} samples"
+    if done < max_samples:
+        why = "halted" if halt[0] else "time limit reached"
     return SpherePath(
         False, np.empty((0, dof)), done, int(sizes.sum()), time.perf_counter() - t0, why
     )
@@ -249,7 +261,7 @@ def _work(*args):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _state_free(q, *args):
     return _free(q, _work(*args), *args)
 
@@ -327,7 +339,7 @@ def _centres(Rj, pj, sj, sc, start, count, C, have, k):
         have[k] = True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _edge_free(qa, qb, *args):
     return _edge(qa, qb, _work(*args), *args)
 
@@ -413,15 +425,18 @@ def _extend(tree, parents, sizes, side, target, step, work, *args):
     return size, reached
 
 
-@njit(cache=True)
-def _search(trees, parents, sizes, link, turn, samples, step, lower, upper, *args):
+@njit(cache=True, nogil=True)
+def _search(trees, parents, sizes, link, turn, samples, step, lower, upper, halt, *args):
     """`samples` iterations of RRT-Connect: extend one tree towards a uniform sample, then
     the other greedily towards the new node; the trees swap roles each iteration (`turn`
     holds whose it is). True once they connect, link[0] and link[1] the joined nodes of
-    the start and goal tree."""
+    the start and goal tree; False also once `halt[0]` is set (checked every sample,
+    counted as done)."""
     dof = lower.size
     work = _work(*args)
     for _ in range(samples):
+        if halt[0]:
+            return False
         a = turn[0]
         b = 1 - a
         turn[0] = b
@@ -440,7 +455,7 @@ def _search(trees, parents, sizes, link, turn, samples, step, lower, upper, *arg
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _shortcut(path, attempts, *args):
     """Drop the vertices between two whose straight edge is free: greedily from the start
     (each vertex to the farthest it sees), then `attempts` random pairs."""
@@ -477,7 +492,7 @@ def _along(pts, length, k, s):
     return pts[k] + (s - length[k]) / max(length[k + 1] - length[k], 1e-300) * (pts[k + 1] - pts[k])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _cut_corners(path, attempts, *args):
     """OMPL's partial shortcuts: two points drawn uniformly by arc length, on different
     segments, are joined straight where that edge is free, and the path between them is

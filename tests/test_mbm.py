@@ -125,6 +125,39 @@ def test_impossible_stall_settings_are_refused(changes):
         MultiStartOptions(**changes)
 
 
+def test_background_draws_give_the_same_plan(mbm_dir):
+    """cage/request0009 is won by a relaxed sphere path: drawn ahead in background threads
+    (`background_draws`) the draws are the same paths, so the plan is the same to the
+    bit."""
+    cls = mbm_dir / "cage"
+    problem = load_problem(cls / "scene0009.yaml", cls / "request0009.yaml", finger=0.065)
+    plans = [
+        plan_multistart(problem, None, MultiStartOptions(background_draws=b), last_resort_seeds)
+        for b in (False, True)
+    ]
+    assert all(p.success for p in plans)
+    assert plans[0].seed_kind == plans[1].seed_kind == "sphere RRT path (relaxed)"
+    assert np.array_equal(plans[0].trajectory.times, plans[1].trajectory.times)
+    assert np.array_equal(plans[0].trajectory.coeffs, plans[1].trajectory.coeffs)
+
+
+def test_closed_background_draws_halt_within_a_sample(mbm_dir):
+    """bookshelf_tall/request0002's first relaxed draw finds no way in its 12000 samples:
+    closed right after it starts in the background, it stops long before them."""
+    from rkhs_planner.multistart.last_resorts import _RELAXED, SphereDraws
+
+    cls = mbm_dir / "bookshelf_tall"
+    problem = load_problem(cls / "scene0002.yaml", cls / "request0002.yaml", finger=0.065)
+    full = SphereDraws(Planner(problem), [_RELAXED])[0]
+    assert not full.found and full.samples == _RELAXED[2]
+    draws = SphereDraws(Planner(problem), [_RELAXED])
+    draws.start()
+    draws.close()
+    halted = draws[0]
+    assert not halted.found and halted.message == "halted"
+    assert halted.samples < _RELAXED[2]
+
+
 def test_chomp_path_becomes_a_seed_in_the_planners_kernel(mbm_dir):
     """The waypoint (CHOMP) optimization's verified path, shortened and as it is, refitted
     in the Gaussian kernel: both start and end where the problem does, the shortened one

@@ -7,7 +7,7 @@ import yaml
 
 from rkhs_planner import PlanningInputError, load_problem
 from rkhs_planner.benchmark import warm_up
-from rkhs_planner.multistart import last_resort_seeds, plan_multistart
+from rkhs_planner.multistart import MultiStartOptions, last_resort_seeds, plan_multistart
 from rkhs_planner.optimizer import plan
 
 TOLERANCE = 0.02  # s past the limit a plan may end (the issue's target)
@@ -20,10 +20,13 @@ def _hard(mbm_dir):
 
 
 @pytest.mark.parametrize("limit", [0.05, 0.15])
-def test_a_hard_plan_stops_at_its_time_limit(mbm_dir, limit):
+@pytest.mark.parametrize("background", [False, True])
+def test_a_hard_plan_stops_at_its_time_limit(mbm_dir, limit, background):
+    """Also with the sphere sampler drawing in background threads, which the plan halts."""
     warm_up(0.065)  # numba's compilation and the robot's hulls are not this plan's time
     problem = load_problem(*_hard(mbm_dir), finger=0.065)
-    result = plan_multistart(problem, extra_seeds=last_resort_seeds, time_limit=limit)
+    ms = MultiStartOptions(background_draws=background)
+    result = plan_multistart(problem, None, ms, last_resort_seeds, time_limit=limit)
     assert not result.success and result.status == "time_limit"
     assert f"time limit of {limit:g} s reached" in result.message
     assert result.planning_time <= limit + TOLERANCE

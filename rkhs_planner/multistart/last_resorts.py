@@ -11,12 +11,15 @@ reached: on the 54 sample problems a sweep needed eight seeds or more for, it ra
 (those whose sphere paths had failed), failed on 15 at 0.2-0.7 s each and won one
 (table_pick 32, which the later rounds solve too: 1.49 s of motion against 1.60); moved
 after them, those 54 took 0.86 of the planning time in all. All stop at the planner's
-deadline.
+deadline. The sphere sampler's draws may run ahead in a background thread, on the other
+core, while the own seeds are still tried (`SphereDraws`, `LastResorts.prepare`): they
+are the same paths, there when the last resorts come.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
+from concurrent.futures import CancelledError, Future, ThreadPoolExecutor, TimeoutError
 from dataclasses import replace
 
 import numpy as np
@@ -27,12 +30,15 @@ from ..settings import (
     APPROACH_BUDGET,
     APPROACH_DISTANCES,
     APPROACH_SAMPLES,
+    BACKGROUND_CHUNK,
     CHOMP_ITERATIONS,
     PATH_SAMPLES,
     RELAXED_SHRINK,
     ROOMIER_START,
     RRT_STATES,
+    SPHERE_DRAW_THREADS,
     SPHERE_RETRIES,
+    SPHERE_RRT_CHUNK,
     SPHERE_SAMPLES,
 )
 from ..trajectory import KernelTrajectory
@@ -117,52 +123,138 @@ def approach_path_seeds(
         yield "approach path", kernel_seed(problem, path, planner.kernel)
 
 
+class SphereDraws:
+    """The sphere sampler's draws on one planner's problem, one per (RNG seed, radius
+    shrink (m), samples) of `attempts`, in order, each computed once: in the caller's
+    thread when first asked for, or, from `start()` on, ahead in SPHERE_DRAW_THREADS
+    background threads (the compiled search releases the GIL, so it runs beside the
+    optimizer on another core). A draw is the same path in any thread
+    (`sphere_rrt_connect`); each stops at the planner's deadline, and `close()` halts
+    them all."""
+
+    def __init__(self, planner: Planner, attempts: Sequence[tuple[int, float, int]]):
+        self.planner = planner
+        self.attempts = tuple(attempts)
+        self._halt = np.zeros(1, dtype=np.bool_)
+        self._found: dict[int, object] = {}  # drawn in the caller's thread
+        self._pool: ThreadPoolExecutor | None = None
+        self._ahead: dict[int, Future] = {}  # drawn in the background
+
+    def _draw(self, k: int, chunk: int = SPHERE_RRT_CHUNK):
+        from ..sphere_rrt import sphere_model, sphere_rrt_connect
+
+        seed, shrink, samples = self.attempts[k]
+        problem, deadline = self.planner.problem, self.planner.deadline
+        model = sphere_model(problem, shrink)
+        return sphere_rrt_connect(
+            problem, seed, samples, deadline, model, halt=self._halt, chunk=chunk
+        )
+
+    def start(self) -> None:
+        """Draw the rest in the background, in order (once; none after `close`)."""
+        if self._pool is not None or self._halt[0]:
+            return
+        self._pool = ThreadPoolExecutor(SPHERE_DRAW_THREADS, thread_name_prefix="sphere-draws")
+        rest = [k for k in range(len(self.attempts)) if k not in self._found]
+        self._ahead = {k: self._pool.submit(self._draw, k, BACKGROUND_CHUNK) for k in rest}
+
+    def __getitem__(self, k: int):
+        """The k-th draw's SpherePath, waiting for the background thread that draws it
+        (at most until the planner's deadline, then halting the draws)."""
+        from ..sphere_rrt import SpherePath
+
+        if k in self._ahead:
+            try:
+                return self._ahead[k].result(timeout=self.planner.remaining())
+            except (TimeoutError, CancelledError) as stopped:
+                self.close()
+                why = "time limit reached" if isinstance(stopped, TimeoutError) else "halted"
+                dof = self.planner.problem.robot.dof
+                return SpherePath(False, np.empty((0, dof)), 0, 0, 0.0, why)
+        if k not in self._found:
+            self._found[k] = self._draw(k)
+        return self._found[k]
+
+    def close(self) -> None:
+        """Halt the background draws: a running one at its next sample, the rest unstarted."""
+        self._halt[0] = True
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+
+
 def sphere_path_seeds(
-    planner: Planner, attempts: Sequence[tuple[int, float, int]] | None = None
+    planner: Planner,
+    attempts: Sequence[tuple[int, float, int]] | None = None,
+    draws: SphereDraws | None = None,
 ) -> Iterator[tuple[str, KernelTrajectory]]:
     """Paths of the compiled RRT-Connect over the body spheres (`sphere_rrt`), for each
     (RNG seed, radius shrink (m), samples) of `attempts`, each refitted in this planner's
     kernel; a search stops after its samples or at the planner's deadline. By default the
     covering spheres, then the relaxed ones (`RELAXED_SHRINK`, another seed; see
-    SPHERE_SAMPLES): a narrow way in that the covering spheres close. A generator:
-    each attempt only if the path before did not solve."""
+    SPHERE_SAMPLES): a narrow way in that the covering spheres close. `draws`, a
+    SphereDraws (then `attempts` are its own), may have drawn them ahead. A generator:
+    each attempt is asked for only if the path before did not solve."""
     from ..sampling import kernel_seed
-    from ..sphere_rrt import sphere_model, sphere_rrt_connect
 
-    if attempts is None:
-        attempts = (_COVERING, _RELAXED)
-    for seed, shrink, samples in attempts:
+    draws = draws or SphereDraws(planner, attempts or (_COVERING, _RELAXED))
+    for k, (_, shrink, _) in enumerate(draws.attempts):
         if planner.late():
             return
-        model = sphere_model(planner.problem, shrink)
-        found = sphere_rrt_connect(
-            planner.problem, seed, samples, deadline=planner.deadline, model=model
-        )
+        found = draws[k]
         if found.found:
             kind = "sphere RRT path" + (" (relaxed)" if shrink else "")
             yield kind, kernel_seed(planner.problem, found.waypoints, planner.kernel)
 
 
+class LastResorts(Iterator[tuple[str, KernelTrajectory | None]]):
+    """`last_resort_seeds`' seeds, computed lazily in order; `prepare()` (the multi-start
+    calls it once its first own seed has failed: `MultiStartOptions.background_draws`)
+    starts the sphere sampler's draws in a background thread (SphereDraws), and
+    `close()` (the multi-start's end) stops them."""
+
+    def __init__(self, planner: Planner, rrt_states: int, roomier: float):
+        retries = [(3 + k, *_RELAXED[1:]) for k in range(SPHERE_RETRIES)]  # fresh RNG seeds
+        self.draws = SphereDraws(planner, (_COVERING, _RELAXED, *retries))
+        self._seeds = _last_resorts(planner, self.draws, rrt_states, roomier)
+
+    def __next__(self) -> tuple[str, KernelTrajectory | None]:
+        return next(self._seeds)
+
+    def prepare(self) -> None:
+        self.draws.start()
+
+    def close(self) -> None:
+        self.draws.close()
+        self._seeds.close()
+
+
 def last_resort_seeds(
     planner: Planner, rrt_states: int = RRT_STATES, roomier: float = ROOMIER_START
-) -> Iterator[tuple[str, KernelTrajectory]]:
+) -> LastResorts:
     """(kind, trajectory) seeds for when the planner's own have failed: a path through a
     backed-off goal (`approach_path_seeds`) if the goal is the tight end (the start's body
     spheres are at least `roomier` m farther from the scene), the sphere sampler's paths
     (`sphere_path_seeds`) and SPHERE_RETRIES more relaxed ones, each a fresh draw, then,
     after the later rounds (LATER_ROUNDS), CHOMP's path and RRT-Connect's (its exact mesh
     checks cost seconds; searched for up to `rrt_states` state checks, none if 0). All
-    stop at the planner's deadline. A generator, so each is only computed if the one
-    before did not solve. Pass as `plan_multistart(..., extra_seeds=last_resort_seeds)`."""
+    stop at the planner's deadline. Lazy (LastResorts), so each is only computed if the
+    one before did not solve, except the sphere sampler's draws once the multi-start has
+    them drawn ahead in the background (`LastResorts.prepare`). Pass as
+    `plan_multistart(..., extra_seeds=last_resort_seeds)`."""
+    return LastResorts(planner, rrt_states, roomier)
+
+
+def _last_resorts(
+    planner: Planner, draws: SphereDraws, rrt_states: int, roomier: float
+) -> Iterator[tuple[str, KernelTrajectory | None]]:
+    """The generator behind LastResorts (see `last_resort_seeds`)."""
     from ..sampling import kernel_seed, rrt_connect
 
     start, goal = planner.workspace.end_clearance
     goal_q = planner.problem.goal
     if start >= goal + roomier:
         yield from approach_path_seeds(planner)
-    yield from sphere_path_seeds(planner)
-    retries = [(3 + k, *_RELAXED[1:]) for k in range(SPHERE_RETRIES)]  # fresh RNG seeds
-    yield from sphere_path_seeds(planner, retries)
+    yield from sphere_path_seeds(planner, draws=draws)
     yield LATER_ROUNDS
     yield from waypoint_seeds(planner)
     goal_free = not planner.problem.goal_set or planner.checker.state_is_free(goal_q)[0]

@@ -78,6 +78,15 @@ class MultiStartOptions:
     # (cage, bookshelf_thin) 2 of 41 and 22%. 0 turns it off.
     stall_after: int = 6
     stall_ratio: float = 0.6  # of the seed's obstacle cost, see stall_after
+    # True: once the first own seed has failed, the extra seeds start their long work
+    # ahead in background threads (`last_resorts.LastResorts.prepare`: the sphere
+    # sampler's draws, the same paths, on the other core). Off by default: side by side on
+    # the 137 sample problems that reach the last resorts, one process, two threads
+    # (SPHERE_DRAW_THREADS), the 73 won by a sphere path took 0.918 of the time per problem
+    # at the median, but the 64 won otherwise 1.161 (the draws they never use slow the
+    # optimizer's core by about a quarter, more than a compute-only thread does); sums
+    # 50.4 -> 44.3 s, p95 1.28 -> 1.08 s, every plan the same. One thread: 0.943 and 1.069.
+    background_draws: bool = False
     rng_seed: int = 0  # of the random seeds: not tuned, the search is deterministic given it
 
     def __post_init__(self):

@@ -32,7 +32,10 @@ WARM_START = "warm start"  # the seed kind of a previous plan tried first
 # they fail (`Schedule.last_resort`)
 LATER_ROUNDS = ("later rounds", None)
 
-# extra_seeds(planner): (kind, trajectory) pairs, drawn lazily (`last_resort_seeds`)
+# extra_seeds(planner): (kind, trajectory) pairs, drawn lazily (`last_resort_seeds`). An
+# iterable with a `prepare()` method is told when the first own seed has failed (it may
+# start long work ahead, in the background: MultiStartOptions.background_draws); one with
+# `close()` is closed when the plan ends.
 ExtraSeeds = Callable[[Planner], Iterable[tuple[str, KernelTrajectory]]]
 
 
@@ -131,10 +134,8 @@ class Schedule:
         each run to its `run_iterations`, as nothing else is left to share them with."""
         if self._extra_seeds is None or self._paused != final:
             return False
-        if self._last_resorts is None:
-            self._last_resorts = iter(self._extra_seeds(self.planner))
         ms = self.options
-        for kind, traj in self._last_resorts:
+        for kind, traj in self.extra():
             if traj is None:  # LATER_ROUNDS
                 self._paused = True
                 return False
@@ -144,6 +145,25 @@ class Schedule:
             if self.planner.late():
                 break
         return False
+
+    def extra(self) -> Iterator[tuple[str, KernelTrajectory | None]]:
+        """The extra seeds' iterator, made on first use (making it computes nothing)."""
+        if self._last_resorts is None:
+            self._last_resorts = iter(self._extra_seeds(self.planner))
+        return self._last_resorts
+
+    def prepare(self) -> None:
+        """Tell the extra seeds that they will likely be needed (see ExtraSeeds)."""
+        if self._extra_seeds is not None and self.options.background_draws:
+            prepare = getattr(self.extra(), "prepare", None)
+            if prepare is not None:
+                prepare()
+
+    def close(self) -> None:
+        """Close the extra seeds' iterator, if made (their background work stops)."""
+        close = getattr(self._last_resorts, "close", None)
+        if close is not None:
+            close()
 
     def order(self) -> Iterator[tuple[int, float]]:
         """`seed_order` of the own seeds, the bold runs (the line's key) after the line. A
@@ -186,6 +206,8 @@ class Schedule:
                 done = self.last_resort()
             if done or planner.late() or (n and self.spent(ms.explore_share)):
                 break
+            if tried_own == 1 and not bold:
+                self.prepare()
             if k not in self.runs:
                 done = self.attempt_seed(k, ms.bold_quantum if bold else ms.quantum)
                 tried_own += not bold
@@ -197,6 +219,7 @@ class Schedule:
         """Every seed starts deep in collision: the bold runs first, the closest to clear
         then gets a second quantum, then the last resorts."""
         ms, runs = self.options, self.runs
+        self.prepare()
         done = any(self.attempt_seed(b, ms.bold_quantum) for b in self.bolds)
         going = [b for b in self.bolds if b in runs and runs[b].status == "running"]
         if not done and going:
@@ -296,12 +319,15 @@ def plan_multistart(
     }
     spent: dict[str, float] = {}
     done = False
-    for name, phase in phases.items():
-        if done:
-            break
-        begun = time.perf_counter()
-        done = phase()
-        spent[name] = time.perf_counter() - begun
+    try:
+        for name, phase in phases.items():
+            if done:
+                break
+            begun = time.perf_counter()
+            done = phase()
+            spent[name] = time.perf_counter() - begun
+    finally:
+        schedule.close()
     label, run = schedule.chosen(done)
     result = planner.finish(run)
     tried = len(schedule.tried)
