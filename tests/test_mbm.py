@@ -158,6 +158,17 @@ def test_closed_background_draws_halt_within_a_sample(mbm_dir):
     assert halted.samples < _RELAXED[2]
 
 
+def test_a_found_path_clear_as_it_is_wins_before_its_first_step(mbm_dir):
+    """bookshelf_tall/request0060 (once the sample's slowest plan, seconds through OMPL's
+    RRT-Connect): the relaxed sphere sampler's path, refitted, already passes the meshes
+    and the certificate, so it is the plan as it is, without an optimizer step."""
+    cls = mbm_dir / "bookshelf_tall"
+    problem = load_problem(cls / "scene0060.yaml", cls / "request0060.yaml", finger=0.065)
+    result = plan_multistart(problem, extra_seeds=last_resort_seeds)
+    assert result.success and result.seed_kind == "sphere RRT path (relaxed)"
+    assert result.nit == 0 and result.validation.ok
+
+
 def test_chomp_path_becomes_a_seed_in_the_planners_kernel(mbm_dir):
     """The waypoint (CHOMP) optimization's verified path, shortened and as it is, refitted
     in the Gaussian kernel: both start and end where the problem does, the shortened one

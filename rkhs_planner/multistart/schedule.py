@@ -140,6 +140,8 @@ class Schedule:
                 self._paused = True
                 return False
             run = self.planner.start(traj, anchored=True)
+            run.judge_seed_above = -self.planner.options.validate_slack
+            run.seed_failure_counts = False
             if self.attempt(kind, run, ms.run_iterations if final else ms.quantum):
                 return True
             if self.planner.late():
@@ -283,7 +285,10 @@ def plan_multistart(
     in a few large steps where the default step, tuned for shallow contacts, stalls; which
     step escapes varies from problem to problem, so several are tried.
     `extra_seeds(planner)`, (kind, trajectory) pairs of paths found otherwise
-    (`last_resort_seeds`), each anchored, come after the first `last_resort_after` seeds,
+    (`last_resort_seeds`), each anchored and first tried as it is (where its spheres
+    penetrate less than `validate_slack`: a sphere path grazes the meshes by design, and
+    may already be clear of them; only a pass counts, `Run.seed_failure_counts`), come
+    after the first `last_resort_after` seeds,
     up to where they yield LATER_ROUNDS: those after it (a sampler that checks exact meshes
     state by state, seconds where the rest take milliseconds) wait for the later rounds.
     When even the best seed's key exceeds `hopeless_key` (every seed starts deep in

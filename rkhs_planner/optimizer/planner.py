@@ -20,7 +20,7 @@ from ..cost import (
 from ..errors import PlanningInputError
 from ..problem import Problem
 from ..result import PlanResult
-from ..settings import WITNESS_RUNS
+from ..settings import REFINE_MAX_SPLITS, WITNESS_RUNS
 from ..threads import one_blas_thread
 from ..trajectory import KernelTrajectory, waypoint_smoothness
 from ..validation import CollisionChecker, ValidationReport
@@ -200,13 +200,19 @@ class Planner:
             support_points=run.support_points,
         )
 
-    def _check(self, traj: KernelTrajectory, collect: int = 1) -> ValidationReport:
+    def _check(
+        self, traj: KernelTrajectory, collect: int = 1, verdict_only: bool = False
+    ) -> ValidationReport:
         """The dense check and certificate of traj against this problem's start and goal
-        (with a goal set: its own end, which must meet the pose)."""
+        (with a goal set: its own end, which must meet the pose); `verdict_only` (a trial):
+        a collision is refused at the deepest state first, none collected, and a path
+        the certificate cannot settle within REFINE_MAX_SPLITS bisections is refused."""
         problem = self.problem
+        splits = {"max_splits": REFINE_MAX_SPLITS} if verdict_only else {}
         report = self.checker.check(
-            traj, collect=collect, deadline=self.deadline, ends=problem.ends(traj)
-        )
+            traj, collect=collect, deadline=self.deadline, ends=problem.ends(traj),
+            deepest_first=verdict_only, **splits,
+        )  # fmt: skip
         if report.ok and not problem.goal_reached(traj.goal):
             return dataclasses.replace(
                 report, ok=False, reason="the trajectory's end has left the pose goal"
@@ -255,7 +261,8 @@ class Planner:
         due = due or (it == 0 and worst >= run.judge_seed_above)
         if not (witnesses_clear(evaluation.witnesses) and due):
             return True
-        run.report = report = self._check(run.traj, WITNESS_RUNS)
+        trial = it == 0 and not run.seed_failure_counts  # only its success counts
+        run.report = report = self._check(run.traj, WITNESS_RUNS, verdict_only=trial)
         run.clock.lap("validation")
         if report.timed_out:
             run.message = report.reason
@@ -263,6 +270,8 @@ class Planner:
         if report.ok:
             run.status, run.message = "success", ""
             return False
+        if trial:
+            return True
         run.message = report.reason
         if report.collision_pair is None:
             run.status = "invalid"

@@ -24,6 +24,10 @@ class Run:
     # Before the first step the meshes judge the seed (a previous certified plan) when its
     # spheres' least signed distance is at least this (m): inf never, -inf always.
     judge_seed_above: float = np.inf
+    # Whether that judgment's failure counts (its collisions become correction terms, an
+    # invalid seed ends the run); False: a path found by another planner is only tried as
+    # it is, and if it fails, its steps go on as if it had not been judged.
+    seed_failure_counts: bool = True
     nit: int = 0  # updates made
     status: str = "running"  # then success, collision or invalid
     message: str = ""
