@@ -45,7 +45,6 @@ from .settings import (
     DETOUR,
     PROXY_GRIDPOINTS,
     PROXY_SAMPLES,
-    REFINE_MAX_SPLITS,
     REFINE_REPAIR_SHRINK,
     SHORTCUT_ITERATIONS,
 )
@@ -172,13 +171,7 @@ def _shrunk(
         if deadline is not None and time.perf_counter() > deadline:
             cut = True
             break
-        verdict = checker.check(
-            candidate,
-            deadline=deadline,
-            ends=problem.ends(traj),
-            max_splits=REFINE_MAX_SPLITS,
-            deepest_first=True,  # only the verdict counts: a shrink into an obstacle is
-        )  # refused at its deepest state
+        verdict = checker.verdict(candidate, problem.ends(traj), deadline)
         if verdict.timed_out:
             cut = True
             break

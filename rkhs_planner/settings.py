@@ -214,8 +214,9 @@ CERTIFICATE_TIGHTEN = 64
 # rejected: it grazes an obstacle, and settling it could cost more than the whole
 # refinement. More accepts closer candidates at a higher cost. A work bound, so the outcome
 # does not depend on the machine's speed; not swept. The same bound holds for the trial of
-# a path found by another planner as it is, before its first step (`Run.seed_failure_counts`:
-# a grazing sphere path took 3 s to settle there, table_pick 22).
+# a path found by another planner as it is, before its first step (both through
+# `CollisionChecker.verdict`; `Run.seed_failure_counts`: a grazing sphere path took 3 s to
+# settle there, table_pick 22).
 REFINE_MAX_SPLITS = 200
 # share of the expansion: the search on the shrink factor r tries 1 - SHRINK_FIRST_STEP
 # first, then doubles the step toward the line while the certificate holds (0.75, 0.5, 0),

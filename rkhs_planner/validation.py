@@ -30,7 +30,7 @@ from .scene import Scene
 from .settings import CHECK_LIMIT_TOL as LIMIT_TOL
 from .settings import CHECK_MAX_STATES as MAX_STATES
 from .settings import CHECK_MAX_STEP as MAX_STEP
-from .settings import ENDPOINT_TOL
+from .settings import ENDPOINT_TOL, REFINE_MAX_SPLITS
 from .trajectory import Trajectory
 
 
@@ -239,6 +239,22 @@ class CollisionChecker:
         return self.check_path(
             t, Q, start, goal, collect, deadline, max_splits, reference, deepest_first
         )
+
+    def verdict(
+        self,
+        trajectory: Trajectory,
+        ends: tuple[np.ndarray, np.ndarray] | None = None,
+        deadline: float | None = None,
+    ) -> ValidationReport:
+        """`check` of a candidate that may simply be refused (a refinement's shrink, a path
+        found by another planner tried as it is): only the verdict counts, so a collision
+        is refused at the deepest state first, and a path the certificate cannot settle
+        within REFINE_MAX_SPLITS bisections (it grazes an obstacle) is refused rather than
+        settled at any cost."""
+        return self.check(
+            trajectory, deadline=deadline, ends=ends, max_splits=REFINE_MAX_SPLITS,
+            deepest_first=True,
+        )  # fmt: skip
 
     def check_path(
         self,

@@ -20,7 +20,7 @@ from ..cost import (
 from ..errors import PlanningInputError
 from ..problem import Problem
 from ..result import PlanResult
-from ..settings import REFINE_MAX_SPLITS, WITNESS_RUNS
+from ..settings import WITNESS_RUNS
 from ..threads import one_blas_thread
 from ..trajectory import KernelTrajectory, waypoint_smoothness
 from ..validation import CollisionChecker, ValidationReport
@@ -204,15 +204,13 @@ class Planner:
         self, traj: KernelTrajectory, collect: int = 1, verdict_only: bool = False
     ) -> ValidationReport:
         """The dense check and certificate of traj against this problem's start and goal
-        (with a goal set: its own end, which must meet the pose); `verdict_only` (a trial):
-        a collision is refused at the deepest state first, none collected, and a path
-        the certificate cannot settle within REFINE_MAX_SPLITS bisections is refused."""
-        problem = self.problem
-        splits = {"max_splits": REFINE_MAX_SPLITS} if verdict_only else {}
-        report = self.checker.check(
-            traj, collect=collect, deadline=self.deadline, ends=problem.ends(traj),
-            deepest_first=verdict_only, **splits,
-        )  # fmt: skip
+        (with a goal set: its own end, which must meet the pose); `verdict_only` (a trial
+        of a seed as it is): `CollisionChecker.verdict`, no collisions collected."""
+        problem, ends = self.problem, self.problem.ends(traj)
+        if verdict_only:
+            report = self.checker.verdict(traj, ends, self.deadline)
+        else:
+            report = self.checker.check(traj, collect=collect, deadline=self.deadline, ends=ends)
         if report.ok and not problem.goal_reached(traj.goal):
             return dataclasses.replace(
                 report, ok=False, reason="the trajectory's end has left the pose goal"
