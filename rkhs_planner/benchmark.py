@@ -1,9 +1,9 @@
 """Benchmark sweeps: several planners over folders of MoveIt problems, side by side.
 
-Every planner's output is judged by the same dense mesh check (0.01 rad) and timed by the
-same parameterization under the Panda's limits. Sweeps run in this process, over local
-worker processes, or on a Dask cluster; each task is a plain tuple, so records do not
-depend on where they ran.
+Every planner's output is judged by the same certified mesh check (of its polyline, 0.02
+rad fine) and timed by the same parameterization under the Panda's limits. Sweeps run in
+this process, over local worker processes, or on a Dask cluster; each task is a plain
+tuple, so records do not depend on where they ran.
 """
 
 from __future__ import annotations

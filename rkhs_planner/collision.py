@@ -148,19 +148,26 @@ class CollisionModel:
             per_link, self.scene_pair_cell, per_group, self.self_pair_group, spheres.padding
         )
 
-    def segment_motion(self, Q: np.ndarray, placements=None) -> np.ndarray:
+    def segment_motion(
+        self, Q: np.ndarray, placements=None, pairs: np.ndarray | None = None
+    ) -> np.ndarray:
         """(S-1, P) bounds on each pair's relative motion over each segment of the polyline
         Q (m): `certificate.local_segment_motion`, the geometries' distances from the
         axes where each segment starts, at most the global `motion_weights`' bounds.
-        `placements`: the joint placements at Q, if already computed."""
+        `placements`: the joint placements at Q, if already computed; `pairs`: only these
+        columns (the kernel's cost grows with the pairs, and a check needs the few that
+        the global bound leaves short)."""
         robot = self.robot
         R, p = placements if placements is not None else robot.joint_placements(Q)
         own, centre, radius = robot.geometry_balls
         C = robot.points((R, p), own, centre)
         kind, axis = robot._chain[4], robot._chain[5]
+        pair_a, pair_b = (self.pair_a, self.pair_b) if pairs is None else (
+            self.pair_a[pairs], self.pair_b[pairs]
+        )  # fmt: skip
         return local_segment_motion(
             np.ascontiguousarray(Q, dtype=float), C, R, p, kind, axis, radius,
-            robot.motion_radii, self.pair_a, self.pair_b, self.n_robot,
+            robot.motion_radii, pair_a, pair_b, self.n_robot,
         )  # fmt: skip
 
     def create_data(self) -> CollisionData:

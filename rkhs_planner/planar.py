@@ -32,6 +32,11 @@ POINT_RADIUS = 0.03
 MAZE_START = np.array([0.06, 0.5])
 MAZE_GOAL = np.array([0.94, 0.5])
 
+# rad or m: the check step of these robots (`Robot.check_step`), the first version's 0.01.
+# The maze's step sweep is sensitive to it: at the Panda's 0.02 the Gaussian at lambda = 4
+# cleared the maze after 89 iterations instead of 48 (fewer colliding states steer its
+# corrections), and these numbers reproduce the paper's, not a speed target.
+CHECK_STEP = 0.01
 OBSTACLE_HEIGHT = 1.0  # tall in z: the planar robot at z = 0 meets the obstacle's circle
 START_GOAL_CLEARANCE = 0.05  # random obstacles stay this far from the arm at start and goal
 
@@ -152,6 +157,7 @@ def planar_arm(
         joint_names=tuple(f"joint{i}" for i in range(1, n + 1)),
         self_pairs=self_pairs,
         name="planar_arm",
+        check_step=CHECK_STEP,
     )
 
 
@@ -183,6 +189,7 @@ def point_robot(
         spheres=spheres,
         joint_names=("x", "y"),
         name="point_robot",
+        check_step=CHECK_STEP,
     )
 
 

@@ -19,6 +19,7 @@ import pinocchio as pin
 from . import chain, sdf
 from .body_spheres import DEFAULT_SPHERES, BodySpheres, load_spheres
 from .errors import PlanningInputError
+from .settings import CHECK_MAX_STEP
 
 ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
 FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
@@ -46,7 +47,9 @@ class Robot:
     For the Panda those are the two fingers (MotionBenchMaker holds them at 0.065, beyond
     the URDF limit of 0.04, which pinocchio accepts). `acceleration_limit` (rad/s^2) and
     `jerk_limit` (rad/s^3) of the planned joints are what a motion is timed under; None for
-    a robot whose description has none.
+    a robot whose description has none. `check_step` (rad, m for a prismatic joint): the
+    largest joint step between neighbouring states of the checked polyline
+    (settings.CHECK_MAX_STEP).
     """
 
     model: pin.Model
@@ -59,6 +62,7 @@ class Robot:
     name: str = ""
     acceleration_limit: np.ndarray | None = None
     jerk_limit: np.ndarray | None = None
+    check_step: float = CHECK_MAX_STEP
 
     @property
     def finger(self) -> float:

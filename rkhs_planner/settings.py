@@ -4,7 +4,7 @@ A setting is a number somebody chose that trades something: a resolution, a tole
 margin, a budget, a sample count. Each comes with its units, what a larger (or smaller)
 value trades, and where it was measured or why it has this value; "not measured" says that
 nothing records how it was chosen. The modules import them from here (some under a
-shorter local name, e.g. `validation.MAX_STEP` is CHECK_MAX_STEP), so the value documented
+shorter local name, e.g. `refine.FIRST_STEP` is SHRINK_FIRST_STEP), so the value documented
 here is the value in force.
 
 The per-call settings are the option dataclasses, which keep their own field comments:
@@ -171,9 +171,14 @@ OUTPUT_SAMPLES = 100
 # --- validation and certificate -----------------------------------------------------------
 
 # rad: largest joint step between neighbouring states of the dense check, whose polyline is
-# what is certified and written. Larger checks fewer states along a polyline farther from
-# the smooth trajectory. Not measured: since the first version.
-CHECK_MAX_STEP = 0.01
+# what is certified and written. The certificate proves the motion between the states, so
+# the step trades cost, not safety: larger measures fewer states but bounds each segment's
+# motion more loosely (more bisection near obstacles), along a polyline farther from the
+# smooth trajectory (its chord error grows with the step squared). Side by side on every
+# 3rd sample problem (`scripts/compare_checkouts.py`), chosen on the tuning classes: 0.02
+# took 0.954 of 0.01's time per problem at the median (checking classes 0.950), with
+# 133/138 motions the same; 0.04 took 1.007 of 0.02's (checking 1.031).
+CHECK_MAX_STEP = 0.02
 # count: a trajectory that needs more dense states than this fails the check. Larger admits
 # faster-varying trajectories at a longer check. Not measured: a guard against runaways.
 CHECK_MAX_STATES = 20000
@@ -351,7 +356,7 @@ GRASP_DEPTH = 0.03
 # --- sampling: OMPL's RRT-Connect and the sphere sampler ----------------------------------
 
 # rad between the checked states of an RRT-Connect motion. Larger checks fewer states and
-# may step over a thin obstacle. Not measured: the same as the dense check's step.
+# may step over a thin obstacle. Not measured: the dense check's first step (0.01).
 MOTION_RESOLUTION = 0.01
 # states per batched sphere-bound call, and of a motion's first batch (its end and
 # coarsest midpoints, which catch most colliding motions). Larger batches cost less per

@@ -5,7 +5,8 @@ RRT-Connect side by side in one run.
 
 Writes records.csv (one row per planner and problem), summary.md (a table per class and
 planner) and times.png (success against planning time) into --out. Every planner's path
-is judged by the same dense mesh check (0.01 rad) and timed by the same parameterization.
+is judged by the same certified mesh check (of its polyline, 0.02 rad fine) and timed by
+the same parameterization.
 --workers N runs N local processes; --scheduler ADDRESS runs on a Dask cluster.
 """
 

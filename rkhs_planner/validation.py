@@ -29,7 +29,6 @@ from .robot import Robot
 from .scene import Scene
 from .settings import CHECK_LIMIT_TOL as LIMIT_TOL
 from .settings import CHECK_MAX_STATES as MAX_STATES
-from .settings import CHECK_MAX_STEP as MAX_STEP
 from .settings import ENDPOINT_TOL, REFINE_MAX_SPLITS
 from .trajectory import Trajectory
 
@@ -196,12 +195,14 @@ class CollisionChecker:
         hit = self.first_collision(np.asarray(q)[None], near=0.0)
         return (True, "") if hit is None else (False, self.pair_name(hit[1]))
 
-    @staticmethod
     def dense_grid(
-        trajectory: Trajectory, max_step: float = MAX_STEP
+        self, trajectory: Trajectory, max_step: float | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """Times on [0, 1] and the states of `trajectory` (callable t -> (len(t), dof))
-        there, with joint steps of at most max_step; OverflowError past MAX_STATES."""
+        there, with joint steps of at most max_step (default: the robot's `check_step`);
+        OverflowError past MAX_STATES."""
+        if max_step is None:
+            max_step = self.robot.check_step
         n = 256
         while True:
             t = np.linspace(0.0, 1.0, n)
@@ -218,7 +219,7 @@ class CollisionChecker:
     def check(
         self,
         trajectory: Trajectory,
-        max_step: float = MAX_STEP,
+        max_step: float | None = None,
         collect: int = 1,
         deadline: float | None = None,
         ends: tuple[np.ndarray, np.ndarray] | None = None,
@@ -227,9 +228,10 @@ class CollisionChecker:
         deepest_first: bool = False,
     ) -> ValidationReport:
         """Validate a trajectory on [0, 1]: `check_path` of its dense grid, the polyline
-        whose vertices are at most `max_step` rad apart (the path a user executes, written
-        to the trajectory file). The trajectory is a `Trajectory`: callable (t, order=0) ->
-        (len(t), dof), with `start` and `goal`. It must meet `ends`, the problem's start and
+        whose vertices are at most `max_step` rad apart (default: the robot's
+        `check_step`; the path a user executes, written to the trajectory file). The
+        trajectory is a `Trajectory`: callable (t, order=0) -> (len(t), dof), with `start`
+        and `goal`. It must meet `ends`, the problem's start and
         goal; without `ends`, its own `start` and `goal` are taken for them."""
         try:
             t, Q = self.dense_grid(trajectory, max_step)
@@ -367,10 +369,11 @@ class CollisionChecker:
             def local() -> np.ndarray:
                 return self.model.segment_motion(Q, placements)
 
-            if short_pairs(bound, reach).size:
-                move = local()
-            else:  # the global bound certifies every segment: the local one is for the report
-                move, report_move = reach, local
+            short = short_pairs(bound, reach)
+            move, report_move = reach, local  # the local bound in full is for the report
+            if short.size:  # the local bound where the global one leaves a pair short
+                move = reach.copy()
+                move[:, short] = self.model.segment_motion(Q, placements, short)
         cert = certify(self, t, Q, bound, move, deadline, max_splits, hulled, report_move)
         queries += cert.exact_queries
         if cert.timed_out:

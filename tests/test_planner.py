@@ -55,6 +55,21 @@ def test_reported_clearance_is_the_exact_minimum_over_the_dense_grid(robot, coun
     assert abs(result.min_clearance - brute) < 1e-9
 
 
+def test_the_written_path_is_the_certified_polyline_at_the_robots_check_step(robot):
+    """What a plan writes is the polyline the certificate proved: its vertices are the
+    trajectory's states, at most the robot's check step apart (the Panda's 0.02 rad; the
+    paper's planar robots keep 0.01)."""
+    from rkhs_planner.planar import point_robot
+
+    result = plan(load_problem(request=REQUESTS[0]))
+    assert result.success, result.message
+    t, Q = result.path()
+    assert robot.check_step == 0.02 and point_robot().check_step == 0.01
+    assert np.abs(np.diff(Q, axis=0)).max() <= robot.check_step
+    assert np.abs(Q - result.trajectory(t)).max() < 1e-6
+    assert result.certified_clearance > 0
+
+
 def test_same_input_same_trajectory():
     a, b = plan(load_problem()), plan(load_problem())
     assert np.array_equal(a.trajectory.coeffs, b.trajectory.coeffs)
