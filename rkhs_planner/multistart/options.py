@@ -56,8 +56,11 @@ class MultiStartOptions:
     # truly, costs more per scored seed
     score_samples: int = 24
     # seeds scored at a time, as the order needs them: larger batches cost less per seed
-    # but score seeds that may never run
-    score_batch: int = 12
+    # but score seeds that may never run. A cost only: the order is the same at any batch
+    # (`seed_order`). Side by side on every 3rd sample problem, chosen on the tuning
+    # classes: 4 took 0.936 of 12's time per problem at the median (checking classes
+    # 0.931), 1 took 1.050 of 4's (1.054); every plan the same
+    score_batch: int = 4
     # seeds tried before the last resorts: the own seeds' wins fall off after about 4
     last_resort_after: int = 4
     # ... or none if even the best seed's key is above this (m-samples of hinge cost: every
