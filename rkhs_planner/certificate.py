@@ -300,27 +300,11 @@ def _outline(shape) -> np.ndarray:
     return lo + corners * (hi - lo)
 
 
-class _Rows:
-    """The rows of an array, then rows appended: indexable like a list of rows without
-    making one (a grid row is a view, so writing into it writes into the array)."""
-
-    def __init__(self, grid: np.ndarray):
-        self.grid, self.more = grid, []
-
-    def __len__(self) -> int:
-        return len(self.grid) + len(self.more)
-
-    def __getitem__(self, k: int) -> np.ndarray:
-        return self.grid[k] if k < len(self.grid) else self.more[k - len(self.grid)]
-
-    def extend(self, rows) -> None:
-        self.more.extend(rows)
-
-
 class _Bounds:
     """Lower bounds on pair distances at states of the polyline, tightened on demand: the
     spheres' bound, then the convex hulls' (a few microseconds), then the meshes' exact
-    distance (about a hundred)."""
+    distance (about a hundred). The polyline's own states come first, then the states
+    bisection adds; the rows are one array, grown as states are added."""
 
     def __init__(
         self,
@@ -333,25 +317,36 @@ class _Bounds:
         self.checker = checker
         self.deadline = deadline  # time.perf_counter() value; past it, nothing is tightened
         self.timed_out = False
-        self.Q = _Rows(Q)
-        self.grid_value = bound.copy()  # the polyline's own states; rows shared with `value`
-        self.grid_level = np.zeros(bound.shape, np.int8)  # 0 spheres, 1 hull, 2 mesh
+        self.size = self.grid_size = len(Q)
+        self.Q = np.array(Q, dtype=float)
+        self.value = np.array(bound, dtype=float)
+        self.level = np.zeros(bound.shape, np.int8)  # 0 spheres, 1 hull, 2 mesh
         if hulled is not None:  # the bounds that are the hulls' distance already
-            self.grid_level[hulled] = 1
-        self.value, self.level = _Rows(self.grid_value), _Rows(self.grid_level)
+            self.level[hulled] = 1
         self.queries = 0
 
-    def tighten_grid(self, move: np.ndarray) -> list[tuple[int, np.ndarray]]:
+    @property
+    def grid_value(self) -> np.ndarray:
+        """The bounds at the polyline's own states (a view: tightening writes into it)."""
+        return self.value[: self.grid_size]
+
+    @property
+    def grid_level(self) -> np.ndarray:
+        """What each grid bound is: 0 spheres, 1 hulls, 2 meshes (a view)."""
+        return self.level[: self.grid_size]
+
+    def tighten_grid(self, move: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Tighten, a level at a time, both ends of every pair on a polyline segment that
         its bounds do not certify (hulls, then meshes where still short); returns the
-        segments still short, each with its pairs, which need bisection. The same
-        tightening as `certify`'s loop does per segment, batched over the whole grid:
-        each state is placed once per level. Only the pairs whose smallest bound is within
-        half the largest motion can be short, and only those columns are looked at."""
+        (segment, pair) entries still short, which need bisection, in segment then pair
+        order. The same tightening as `certify`'s loop does per segment, batched over the
+        whole grid: each state is placed once per level. Only the pairs whose smallest
+        bound is within half the largest motion can be short, and only those columns are
+        looked at."""
         value, level = self.grid_value, self.grid_level
         cols = short_pairs(value, move)
         if not cols.size:
-            return []
+            return np.empty(0, np.int64), np.empty(0, np.int64)
         v, m = value[:, cols], move[:, cols]
         short = uncertified(v[:-1], v[1:], m)
         for _ in range(2):
@@ -359,53 +354,71 @@ class _Bounds:
             need[:-1] |= short
             need[1:] |= short
             need &= level[:, cols] < 2
-            for state in np.flatnonzero(need.any(axis=1)).tolist():
-                self.tighten(state, cols[need[state]])
+            state, column = np.nonzero(need)
+            self.tighten(state, cols[column])
             v = value[:, cols]
             short = uncertified(v[:-1], v[1:], m)
-        return [(int(i), cols[short[i]]) for i in np.flatnonzero(short.any(axis=1))]
+        segment, column = np.nonzero(short)
+        return segment, cols[column]
 
-    def add(self, states: list[np.ndarray], near: float) -> list[int]:
+    def add(self, states: np.ndarray, near: float) -> np.ndarray:
         """Append states (their sphere bounds measured in one call); their indices."""
-        bounds = self.checker.lower_bounds(np.array(states), near=near)
-        first = len(self.Q)
-        self.Q.extend(states)
-        self.value.extend(bounds)
-        self.level.extend(np.zeros(bounds.shape, np.int8))
-        return list(range(first, len(self.Q)))
+        bounds = self.checker.lower_bounds(states, near=near)
+        first, self.size = self.size, self.size + len(states)
+        if self.size > len(self.Q):
+            grow = max(self.size, 2 * len(self.Q)) - len(self.Q)
+            self.Q = np.concatenate([self.Q, np.empty((grow, self.Q.shape[1]))])
+            self.value = np.concatenate([self.value, np.empty((grow, self.value.shape[1]))])
+            self.level = np.concatenate(
+                [self.level, np.empty((grow, self.level.shape[1]), np.int8)]
+            )
+        self.Q[first : self.size] = states
+        self.value[first : self.size] = bounds
+        self.level[first : self.size] = 0
+        return np.arange(first, self.size)
 
-    def tighten_segments(self, segments: list, W: np.ndarray, rounds: int) -> list[np.ndarray]:
-        """For segments (a, b, ta, tb, pairs): `rounds` times (hulls, then meshes), both
-        ends of each pair the segment's bounds do not certify are tightened a level, each
-        state placed once per round; returns each segment's pair motions."""
-        motions = [np.abs(self.Q[b] - self.Q[a]) @ W[pairs].T for a, b, _, _, pairs in segments]
+    def motions(self, a: np.ndarray, b: np.ndarray, pair: np.ndarray, W: np.ndarray):
+        """The relative motion bound of each entry's pair over its segment (a, b) (state
+        indices, one per entry), from the pair weights W."""
+        return np.einsum("ij,ij->i", np.abs(self.Q[b] - self.Q[a]), W[pair])
+
+    def tighten_entries(self, a, b, pair, m, rounds: int) -> None:
+        """`rounds` times (hulls, then meshes): both ends of each (segment a-b, pair) entry
+        whose bounds do not certify its motion m are tightened a level."""
+        P = self.value.shape[1]
         for _ in range(rounds):
-            need: dict[int, list[np.ndarray]] = {}
-            for (a, b, _, _, pairs), m in zip(segments, motions, strict=True):
-                short = pairs[uncertified(self.value[a][pairs], self.value[b][pairs], m)]
-                if short.size:
-                    need.setdefault(a, []).append(short)
-                    need.setdefault(b, []).append(short)
-            for state in sorted(need):
-                self.tighten(state, np.unique(np.concatenate(need[state])))
-        return motions
+            short = uncertified(self.value[a, pair], self.value[b, pair], m)
+            if not short.any():
+                return
+            pairs = np.concatenate([pair[short], pair[short]])
+            state, pairs = np.divmod(np.unique(np.concatenate([a[short], b[short]]) * P + pairs), P)
+            self.tighten(state, pairs)
 
-    def tighten(self, state: int, pairs: np.ndarray) -> None:
-        """One level tighter for each of `pairs` at `state` (hull, then mesh); nothing once
-        the deadline has passed (`timed_out`, checked state by state)."""
-        pairs = pairs[self.level[state][pairs] < 2]
-        if not pairs.size or self.late():
+    def tighten(self, state: np.ndarray, pair: np.ndarray) -> None:
+        """One level tighter for each (state, pair) entry, in state order, each entry once:
+        the hulls' bound for those at the spheres' (all in one compiled call,
+        `CollisionChecker.hull_bounds`), the meshes' exact distance for those at the hulls'
+        (state by state); nothing once the deadline has passed (`timed_out`)."""
+        level = self.level[state, pair]
+        open_ = level < 2
+        state, pair, level = state[open_], pair[open_], level[open_]
+        if not state.size or self.late():
             return
-        checker = self.checker
-        checker.place(self.Q[state])
-        value, level = self.value[state], self.level[state]
-        for p in pairs.tolist():
-            if level[p] == 0:
-                value[p] = max(value[p], checker.hull_distance(p))
-                level[p] = 1
-                self.queries += 1
-            else:
-                self._measure(state, p)
+        hull = level == 0
+        if hull.any():
+            s, p = state[hull], pair[hull]
+            bounds = self.checker.hull_bounds(self.Q, s, p)
+            self.value[s, p] = np.maximum(self.value[s, p], bounds)
+            self.level[s, p] = 1
+            self.queries += s.size
+        placed = -1
+        for s, p in zip(state[~hull].tolist(), pair[~hull].tolist(), strict=True):
+            if s != placed:
+                if self.late():
+                    return
+                self.checker.place(self.Q[s])
+                placed = s
+            self._measure(s, p)
 
     def late(self) -> bool:
         """Whether the deadline has passed (once past, it stays past)."""
@@ -415,23 +428,22 @@ class _Bounds:
 
     def exact(self, state: int, pair: int) -> None:
         """The mesh distance of one pair at `state`, skipping the hull's bound."""
-        if self.level[state][pair] < 2:
+        if self.level[state, pair] < 2:
             self.checker.place(self.Q[state])
             self._measure(state, pair)
 
     def _measure(self, state: int, pair: int) -> None:
         """The exact mesh distance where the last `place` put the robot (the max only
         guards against rounding below a bound already held)."""
-        value = self.value[state]
-        value[pair] = max(value[pair], self.checker.mesh_distance(pair))
-        self.level[state][pair] = 2
+        self.value[state, pair] = max(self.value[state, pair], self.checker.mesh_distance(pair))
+        self.level[state, pair] = 2
         self.queries += 1
 
     def collides(self, state: int, pair: int) -> bool:
         """Whether a pair collides at a state: not if the convex hulls' distance (a bound
         it keeps) is positive, else as the dense check decides it."""
-        self.tighten(state, np.array([pair]))
-        if self.value[state][pair] > 0.0 or self.timed_out:
+        self.tighten(np.array([state]), np.array([pair]))
+        if self.value[state, pair] > 0.0 or self.timed_out:
             return False  # (timed out: undecided, and `certify` says so)
         self.checker.place(self.Q[state])
         return self.checker.pair_hits(pair)
@@ -452,17 +464,18 @@ def certify(
     known to be collision-free, given sphere lower bounds `bound` (S, P) at them, measured
     on the spheres wherever below the largest segment motion in `move` (`segment_motion`).
     The bisection runs breadth first, one level of midpoints at a time (their sphere
-    bounds in one call). A `deadline` (time.perf_counter() value) passed during it ends
-    it undecided; more than `max_splits` bisections fail it (a work bound, deterministic
-    unlike the deadline). `hulled` (S, P) marks the bounds that are the convex hulls'
-    distance already (the dense check measured them), which are not measured again.
-    `report_move`, if given, makes the tighter motion bounds that the clearance report
-    uses where `move` (then the global bound, `segment_motion`) certified every segment
-    alone."""
+    bounds in one call), each level's (segment, pair) entries as arrays. A `deadline`
+    (time.perf_counter() value) passed during it ends it undecided; more than `max_splits`
+    bisections fail it (a work bound, deterministic unlike the deadline). `hulled` (S, P)
+    marks the bounds that are the convex hulls' distance already (the dense check measured
+    them), which are not measured again. `report_move`, if given, makes the tighter motion
+    bounds that the clearance report uses where `move` (then the global bound,
+    `segment_motion`) certified every segment alone."""
     W = checker.motion_weights
     store = _Bounds(checker, Q, bound, deadline, hulled)
     scene = np.arange(W.shape[0]) < checker.scene_pairs.stop
     leaves = {True: np.inf, False: np.inf}  # smallest clearance of bisected parts
+    t = np.asarray(t, dtype=float)
 
     def failure(reason: str, at: float, pair: int) -> Certificate:
         return Certificate(
@@ -481,48 +494,57 @@ def certify(
         )  # fmt: skip
 
     splits, depth = 0, 0
-    level = [(i, i + 1, float(t[i]), float(t[i + 1]), p) for i, p in store.tighten_grid(move)]
-    while level:  # breadth first: one level of bisection at a time, in time order
+    # a level: its segments (state indices a, b, times ta, tb) and its entries, each a
+    # segment (index into the level, ascending) and a pair not yet certified on it
+    grid_segment, pair = store.tighten_grid(move)
+    rows, entry = np.unique(grid_segment, return_inverse=True)
+    a, b, ta, tb = rows, rows + 1, t[rows], t[rows + 1]
+    while entry.size:  # breadth first: one level of bisection at a time, in time order
         if store.late():
             return undecided()
-        motions = store.tighten_segments(level, W, 0 if depth == 0 else 2)
+        ea, eb = a[entry], b[entry]
+        m = store.motions(ea, eb, pair, W)
+        store.tighten_entries(ea, eb, pair, m, 0 if depth == 0 else 2)
         if store.timed_out:  # a bound it needed was not tightened
             return undecided()
-        split = []
-        for (a, b, ta, tb, pairs), m in zip(level, motions, strict=True):
-            c = 0.5 * (store.value[a][pairs] + store.value[b][pairs] - m)
-            if depth:
-                for kind in (True, False):
-                    mine = (scene[pairs] == kind) & (c > TOLERANCE)
-                    if mine.any():
-                        leaves[kind] = min(leaves[kind], float(c[mine].min()))
-            if (c <= TOLERANCE).any():
-                split.append((a, b, ta, tb, pairs[c <= TOLERANCE], m[c <= TOLERANCE]))
-        if not split:
+        c = 0.5 * (store.value[ea, pair] + store.value[eb, pair] - m)
+        if depth:
+            clear = c > TOLERANCE
+            for kind in (True, False):
+                mine = clear & (scene[pair] == kind)
+                if mine.any():
+                    leaves[kind] = min(leaves[kind], float(c[mine].min()))
+        short = c <= TOLERANCE
+        if not short.any():
             break
-        if depth >= MAX_DEPTH or splits + len(split) > max_splits:
-            a, b, ta, tb, pairs, _ = split[0]
+        split, entry = np.unique(entry[short], return_inverse=True)  # ascending, as in time
+        pair, near = pair[short], float(m[short].max())
+        first = split[0]
+        if depth >= MAX_DEPTH or splits + split.size > max_splits:
             return failure(
-                f"motion between t={ta:.4f} and t={tb:.4f} could not be certified "
-                f"({checker.pair_name(int(pairs[0]))}, {depth} bisections)",
-                ta,
-                int(pairs[0]),
+                f"motion between t={ta[first]:.4f} and t={tb[first]:.4f} could not be "
+                f"certified ({checker.pair_name(int(pair[0]))}, {depth} bisections)",
+                float(ta[first]),
+                int(pair[0]),
             )
-        middles = store.add([0.5 * (store.Q[a] + store.Q[b]) for a, b, *_ in split],
-                            near=max(float(m.max()) for *_, m in split))  # fmt: skip
-        splits += len(split)
-        level = []
-        for (a, b, ta, tb, pairs, _), mid in zip(split, middles, strict=True):
-            tm = 0.5 * (ta + tb)
-            for p in pairs[store.value[mid][pairs] <= 0.0].tolist():
-                if store.collides(mid, p):
-                    return failure(
-                        f"collision at t={tm:.4f} ({checker.pair_name(p)}) between two "
-                        "checked states",
-                        tm,
-                        p,
-                    )
-            level += [(a, mid, ta, tm, pairs), (mid, b, tm, tb, pairs)]
+        a, b, ta, tb = a[split], b[split], ta[split], tb[split]
+        mid, tm = store.add(0.5 * (store.Q[a] + store.Q[b]), near=near), 0.5 * (ta + tb)
+        splits += split.size
+        for k in np.flatnonzero(store.value[mid[entry], pair] <= 0.0).tolist():
+            s, p = int(entry[k]), int(pair[k])
+            if store.collides(int(mid[s]), p):
+                return failure(
+                    f"collision at t={tm[s]:.4f} ({checker.pair_name(p)}) between two "
+                    "checked states",
+                    float(tm[s]),
+                    p,
+                )
+        # each split segment's halves, (a, mid) then (mid, b), with its pairs
+        a, b = np.stack([a, mid], axis=1).ravel(), np.stack([mid, b], axis=1).ravel()
+        ta, tb = np.stack([ta, tm], axis=1).ravel(), np.stack([tm, tb], axis=1).ravel()
+        order = np.argsort(np.concatenate([2 * entry, 2 * entry + 1]), kind="stable")
+        entry = np.concatenate([2 * entry, 2 * entry + 1])[order]
+        pair = np.concatenate([pair, pair])[order]
         depth += 1
     if store.timed_out:
         return undecided()

@@ -23,11 +23,17 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from . import sdf
+from . import hull_bounds, sdf
 from .certificate import local_segment_motion, pair_weights
 from .robot import Robot
 from .scene import Scene
-from .settings import EXACT_BELOW, WITNESS_DECIMALS
+from .settings import (
+    EXACT_BELOW,
+    HULL_ITERATIONS,
+    HULL_RELATIVE,
+    HULL_TOLERANCE,
+    WITNESS_DECIMALS,
+)
 from .shared import Recent
 
 
@@ -116,6 +122,24 @@ class CollisionModel:
         the mesh's distance from below."""
         hulls = self.robot.hulls + (None,) * len(self.scene)
         return tuple(s if h is None else h for s, h in zip(self.shapes, hulls, strict=True))
+
+    @cached_property
+    def hull_arrays(self) -> tuple:
+        """The convex stand-ins as `hull_bounds` takes them (`hull_bounds.shape_arrays`),
+        each robot geometry's parent joint and placement on it, and the scene objects'
+        rotations and translations."""
+        objects = self.geometry_model.geometryObjects
+        parent = np.array([g.parentJoint for g in objects], dtype=np.int64)
+        R = np.array([g.placement.rotation for g in objects]).reshape(-1, 3, 3)
+        p = np.array([g.placement.translation for g in objects]).reshape(-1, 3)
+        scene_R = np.array([o.rotation for o in self.scene.objects]).reshape(-1, 3, 3)
+        scene_p = np.array([o.translation for o in self.scene.objects]).reshape(-1, 3)
+        return hull_bounds.shape_arrays(self.hull_shapes), parent, R, p, scene_R, scene_p
+
+    @cached_property
+    def fixed_values(self) -> np.ndarray:
+        """The held joints' values as an array (`Robot.fixed_values`)."""
+        return np.array(self.robot.fixed_values, dtype=float)
 
     def pair_name(self, p: int) -> str:
         """The names of pair p's two geometries, "first - second"."""
@@ -246,6 +270,29 @@ def _hull_query(model: CollisionModel, data: CollisionData, pair: int):
     result.clear()
     placed = _placed(model, data, pair, hulls=True)
     return coal.distance(*placed, data.hull_request, result), result
+
+
+def hull_lower_bounds(
+    model: CollisionModel, data: CollisionData, Q: np.ndarray, state: np.ndarray, pair: np.ndarray
+) -> np.ndarray:
+    """Lower bounds (E,) on the convex stand-ins' distance of each entry's pair at arm
+    configuration Q[state] (`hull_bounds`: compiled, one call for every entry; a bound of
+    at most 0 bounds nothing). A shape it does not take is measured by coal, whose signed
+    distance of the hulls is the bound then; the last `place` is left where it was only
+    when none is (callers place before each exact query)."""
+    state, pair = np.asarray(state, dtype=np.int64), np.asarray(pair, dtype=np.int64)
+    if not state.size:
+        return np.empty(0)
+    shapes, joint, R0, p0, scene_R, scene_p = model.hull_arrays
+    out = hull_bounds.lower_bounds(
+        np.ascontiguousarray(Q, dtype=float), model.fixed_values, state, pair,
+        model.robot._chain, joint, R0, p0, scene_R, scene_p, model.pair_a, model.pair_b,
+        *shapes, (HULL_TOLERANCE, HULL_RELATIVE, HULL_ITERATIONS),
+    )  # fmt: skip
+    for e in np.flatnonzero(np.isnan(out)).tolist():
+        place(model, data, Q[state[e]])
+        out[e] = hull_distance(model, data, int(pair[e]))
+    return out
 
 
 def hull_distance(model: CollisionModel, data: CollisionData, pair: int) -> float:

@@ -199,6 +199,16 @@ EXACT_BELOW = 0.02
 # count: collision models kept for reuse, those of the most recent (robot, scene) pairs.
 # More holds more memory, fewer rebuilds for a caller that alternates scenes. Not measured.
 SHARED_MODELS = 8
+# m, ratio, count: the compiled convex-hull bounds' GJK (`hull_bounds`) stops once its lower
+# bound is within HULL_TOLERANCE or HULL_RELATIVE of its simplex's distance (an upper
+# bound), or after HULL_ITERATIONS. Tighter costs iterations for bounds that the
+# certificate adds against a far coarser motion bound; the bound is a lower bound at any
+# setting. On the pairs the spheres leave unclear in five plans' checks, 1e-3 took 0.5-0.8
+# of the time of 1e-7 m alone; 64 iterations only cap near-parallel faces' slow
+# convergence. Not swept further.
+HULL_TOLERANCE = 1e-7
+HULL_RELATIVE = 1e-3
+HULL_ITERATIONS = 64
 # m: a certified clearance exceeds this. Larger refuses closer grazes (more bisection).
 # Ten times coal's GJK tolerance; not swept.
 CERTIFICATE_TOLERANCE = 1e-5

@@ -168,6 +168,12 @@ class CollisionChecker:
         a lower bound on the meshes' distance."""
         return collision.hull_distance(self.model, self.data, pair)
 
+    def hull_bounds(self, Q: np.ndarray, state: np.ndarray, pair: np.ndarray) -> np.ndarray:
+        """Lower bounds on the convex hulls' distance of entries (state, pair) at arm
+        configurations Q[state], in one compiled call (`collision.hull_lower_bounds`;
+        entries in state order are fastest). A positive one bounds the meshes' distance."""
+        return collision.hull_lower_bounds(self.model, self.data, Q, state, pair)
+
     def pair_collides(self, pair: int) -> bool:
         """coal's exact collision test of one pair where the last `place` put the robot."""
         return collision.collides(self.model, self.data, pair)
@@ -330,18 +336,27 @@ class CollisionChecker:
         if deepest_first:
             order = order[np.argsort(bound[order].min(axis=1), kind="stable")]
             collect = 1
+        row, pair = np.nonzero(bound[order] <= 0.0)  # hulls hold the meshes: apart if positive
+        state = order[row]
+        hull = self.hull_bounds(Q, state, pair)
+        queries += state.size
+        apart = hull > 0.0
+        bound[state[apart], pair[apart]] = hull[apart]
+        hulled[state[apart], pair[apart]] = True
         for k in order:
-            self.place(Q[k])
-            if k == last_hit + 1 and bound[k, going] <= 0.0 and self.pair_collides(going):
-                last_hit = k  # the run goes on (only its first state needs confirming)
-                continue
+            placed = False
+            if k == last_hit + 1 and bound[k, going] <= 0.0:
+                self.place(Q[k])
+                placed = True
+                if self.pair_collides(going):
+                    last_hit = k  # the run goes on (only its first state needs confirming)
+                    continue
             hit = None
             for p in np.flatnonzero(bound[k] <= 0.0).tolist():
-                queries += 1
-                hull = self.hull_distance(p)  # hulls hold the meshes: apart if positive
-                if hull > 0.0:
-                    bound[k, p], hulled[k, p] = hull, True
-                elif self.pair_hits(p):
+                if not placed:
+                    self.place(Q[k])
+                    placed = True
+                if self.pair_hits(p):
                     hit = p
                     break
             if hit is not None:

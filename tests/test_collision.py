@@ -58,3 +58,55 @@ def test_a_built_model_checks_as_the_shared_one(problem):
     assert collision.first_collision(built, data, Q[:1]) is None
     collision.place(built, data, Q[0])
     assert not any(collision.collides(built, data, p) for p in range(len(built.pair_a)))
+
+
+def _hull_bounds_against_coal(robot, scene, Q):
+    """(compiled bounds, coal's hull distances) of every pair at every state of Q."""
+    checker = CollisionChecker(robot, scene)
+    n_pairs = len(checker.model.pair_a)
+    state = np.repeat(np.arange(len(Q)), n_pairs)
+    pair = np.tile(np.arange(n_pairs), len(Q))
+    bounds = checker.hull_bounds(Q, state, pair)
+    coal_hulls = np.empty(len(state))
+    for k, q in enumerate(Q):
+        checker.place(q)
+        coal_hulls[k * n_pairs : (k + 1) * n_pairs] = [
+            checker.hull_distance(p) for p in range(n_pairs)
+        ]
+    return bounds, coal_hulls
+
+
+@pytest.mark.parametrize("klass", ["bookshelf_thin", "table_under_pick", "cage"])
+def test_compiled_hull_bounds_are_coals_hull_distance_from_below(mbm_dir, klass):
+    """The certificate's middle level: for the Panda's mesh hulls and finger boxes against
+    the benchmark's boxes and cylinders, and against themselves, the compiled bound never
+    exceeds coal's distance of the same convex shapes (beyond coal's own rounding) and is
+    within 0.1% of it (hull_bounds.RELATIVE), at random configurations and near start and
+    goal."""
+    problem = load_problem(
+        mbm_dir / klass / "scene0007.yaml", mbm_dir / klass / "request0007.yaml", finger=0.065
+    )
+    robot, rng = problem.robot, np.random.default_rng(7)
+    Q = robot.lower + (robot.upper - robot.lower) * rng.random((30, robot.dof))
+    near = np.concatenate([problem.start, problem.goal]).reshape(2, 1, -1)
+    near = near + 0.05 * rng.standard_normal((2, 15, robot.dof))
+    Q = np.clip(np.concatenate([Q, near.reshape(-1, robot.dof)]), robot.lower, robot.upper)
+    bounds, coal_hulls = _hull_bounds_against_coal(robot, problem.scene, Q)
+    apart = coal_hulls > 0.0
+    assert apart.sum() > 1000 and (~apart).sum() > 0
+    assert np.all(bounds <= coal_hulls + 1e-9)
+    assert np.all(bounds[apart] >= (1.0 - 1e-3) * coal_hulls[apart] - 1e-6)
+    assert np.all(bounds[~apart] <= 0.0)
+
+
+def test_compiled_hull_bounds_take_capsules_and_cylinders():
+    """The planar arm's capsule links among the random scenes' upright cylinders."""
+    from rkhs_planner.planar import planar_arm, random_scene
+
+    robot, rng = planar_arm(), np.random.default_rng(3)
+    Q = robot.lower + (robot.upper - robot.lower) * rng.random((200, robot.dof))
+    bounds, coal_hulls = _hull_bounds_against_coal(robot, random_scene(5), Q)
+    apart = coal_hulls > 0.0
+    assert apart.sum() > 100 and (~apart).sum() > 0
+    assert np.all(bounds <= coal_hulls + 1e-9)
+    assert np.all(bounds[apart] >= (1.0 - 1e-3) * coal_hulls[apart] - 1e-6)
