@@ -110,3 +110,28 @@ def test_compiled_hull_bounds_take_capsules_and_cylinders():
     assert apart.sum() > 100 and (~apart).sum() > 0
     assert np.all(bounds <= coal_hulls + 1e-9)
     assert np.all(bounds[apart] >= (1.0 - 1e-3) * coal_hulls[apart] - 1e-6)
+
+
+def test_hull_bounds_ask_coal_for_shapes_the_compiled_gjk_does_not_take(problem):
+    """A geometry marked as a shape the compiled GJK does not take gets coal's signed hull
+    distance, the others the compiled bound."""
+    from rkhs_planner import hull_bounds
+
+    checker = CollisionChecker(problem.robot, problem.scene)
+    model = checker.model
+    (kind, *shape), *rest = model.hull_arrays
+    other = kind.copy()
+    other[0] = hull_bounds.OTHER  # the base link's hull
+    marked = CollisionModel(**{f: getattr(model, f) for f in model.__dataclass_fields__})
+    object.__setattr__(marked, "hull_arrays", ((other, *shape), *rest))
+    marked_checker = CollisionChecker(problem.robot, problem.scene)
+    q = problem.start
+    pairs = np.arange(len(model.pair_a))
+    state = np.zeros(len(pairs), np.int64)
+    compiled = checker.hull_bounds(q[None], state, pairs)
+    mixed = collision.hull_lower_bounds(marked, marked_checker.data, q[None], state, pairs)
+    checker.place(q)
+    coal_hulls = np.array([checker.hull_distance(p) for p in pairs])
+    base = model.pair_a == 0
+    assert base.any() and np.array_equal(mixed[base], coal_hulls[base])
+    assert np.array_equal(mixed[~base], compiled[~base])
