@@ -128,25 +128,26 @@ def _triangle(W, v):
     acx, acy, acz = cx - ax, cy - ay, cz - az
     d1 = -(abx * ax + aby * ay + abz * az)
     d2 = -(acx * ax + acy * ay + acz * az)
-    if d1 <= 0.0 and d2 <= 0.0:
-        return _segment(W, 0, 0, v)
     d3 = -(abx * bx + aby * by + abz * bz)
     d4 = -(acx * bx + acy * by + acz * bz)
-    if d3 >= 0.0 and d4 <= d3:
-        return _segment(W, 1, 1, v)
-    vc = d1 * d4 - d3 * d2
-    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
-        return _segment(W, 0, 1, v)
     d5 = -(abx * cx + aby * cy + abz * cz)
     d6 = -(acx * cx + acy * cy + acz * cz)
-    if d6 >= 0.0 and d5 <= d6:
-        return _segment(W, 2, 2, v)
-    vb = d5 * d2 - d1 * d6
-    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
-        return _segment(W, 0, 2, v)
-    va = d3 * d6 - d5 * d4
-    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
-        return _segment(W, 1, 2, v)
+    va, vb, vc = d3 * d6 - d5 * d4, d5 * d2 - d1 * d6, d1 * d4 - d3 * d2
+    i = j = -1  # the vertex or edge region holding the point, if not the face
+    if d1 <= 0.0 and d2 <= 0.0:
+        i = j = 0
+    elif d3 >= 0.0 and d4 <= d3:
+        i = j = 1
+    elif vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        i, j = 0, 1
+    elif d6 >= 0.0 and d5 <= d6:
+        i = j = 2
+    elif vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        i, j = 0, 2
+    elif va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+        i, j = 1, 2
+    if i >= 0:
+        return _segment(W, i, j, v)
     den = va + vb + vc
     if not den > 0.0:
         return -1
@@ -193,14 +194,22 @@ def _closest(W, n, v, face, keep, point):
             d = point[0] * point[0] + point[1] * point[1] + point[2] * point[2]
             if d < best:
                 best, size = d, m
-                keep[:m] = face[:m]
-                v[:] = point
+                _copy_rows(face, keep, m)
+                v[0], v[1], v[2] = point[0], point[1], point[2]
     if inside:
         return 0
     if size <= 0:
         return -1
-    W[:size] = keep[:size]
+    _copy_rows(keep, W, size)
     return size
+
+
+@njit(cache=True)
+def _copy_rows(source, target, rows):
+    """target[:rows] = source[:rows] for (k, 3) arrays, as a plain loop (cheaper to compile
+    than a slice assignment)."""
+    for r in range(rows):
+        target[r, 0], target[r, 1], target[r, 2] = source[r, 0], source[r, 1], source[r, 2]
 
 
 @njit(cache=True)
@@ -268,7 +277,9 @@ def lower_bounds(
         if b < n_robot:
             _on_joint(R, p, geometry_joint[b], geometry_R[b], geometry_p[b], Rb, tb)
         else:
-            Rb[:], tb[:] = scene_R[b - n_robot], scene_p[b - n_robot]
+            o = b - n_robot
+            _copy_rows(scene_R[o], Rb, 3)
+            tb[0], tb[1], tb[2] = scene_p[o, 0], scene_p[o, 1], scene_p[o, 2]
         out[e] = pair_lower_bound(
             kind[a], param[a], span[a], Ra, ta, kind[b], param[b], span[b], Rb, tb, vertices,
             scratch, stop,
