@@ -272,3 +272,25 @@ def test_the_compiled_reachability_pass_finds_toppras_profile(planned, limits):
         assert np.abs(ours - reference).max() < 1e-5 * reference.max()
         expected = rest_to_rest_duration(grid, reference)
         assert rest_to_rest_duration(grid, ours) == pytest.approx(expected, rel=1e-6)
+
+
+def test_a_plan_and_its_timing_leave_toppra_and_pyplot_unimported():
+    """A fresh process plans and times without importing toppra, whose import brings
+    matplotlib's pyplot (about a second of every command line run); toppra's own solver is
+    imported only where the compiled pass finds no profile."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from rkhs_planner import load_problem, plan\n"
+        "from rkhs_planner.timing import certified_timing\n"
+        "problem = load_problem()\n"
+        "result = plan(problem)\n"
+        "assert result.success, result.message\n"
+        "assert certified_timing(problem, result).certificate.ok\n"
+        "print(sorted(m for m in ('toppra', 'matplotlib.pyplot') if m in sys.modules))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "[]"

@@ -26,9 +26,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import toppra
-import toppra.algorithm
-import toppra.constraint
 
 from ..settings import JERK_WINDOWS as WINDOWS
 from ..settings import TIMING_CHECK_REFINE as CHECK_REFINE
@@ -110,7 +107,11 @@ class _Scaling:
 
 
 def _toppra_velocities(path: SplinePath, grid, vlim, alim) -> np.ndarray:
-    """toppra's own solution of the problem `reachability.path_velocities` solves."""
+    """toppra's own solution of the problem `reachability.path_velocities` solves (imported
+    here: importing toppra costs a fresh process about 1.3 s, see `SplinePath`)."""
+    import toppra.algorithm
+    import toppra.constraint
+
     instance = toppra.algorithm.TOPPRA(
         [
             toppra.constraint.JointVelocityConstraint(vlim),

@@ -14,7 +14,6 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-import toppra
 from numba import njit
 from scipy.interpolate import BSpline
 
@@ -25,8 +24,16 @@ from ..settings import FIT_SMOOTH_GAIN as SMOOTH_GAIN
 DEGREE = 5  # quintic splines: p''' is continuous, so jerk is smooth between its steps
 
 
-class SplinePath(toppra.interpolator.AbstractGeometricPath):
-    """A vector-valued scipy BSpline on [0, 1] as a toppra geometric path, with p''' too."""
+class SplinePath:
+    """A vector-valued scipy BSpline on [0, 1] as a toppra geometric path, with its third
+    derivative too.
+
+    It keeps toppra's geometric-path protocol (`AbstractGeometricPath`: a call with an
+    order, `dof`, `path_interval`, `waypoints`, `eval`, `evald`, `evaldd`) without deriving
+    from it: importing toppra imports matplotlib's pyplot, about 1.3 s of every fresh
+    process, and toppra itself runs only where the compiled pass finds no profile."""
+
+    waypoints = None  # toppra's protocol: not a waypoint path
 
     def __init__(self, spline: BSpline):
         self._d = [spline] + [spline.derivative(k) for k in range(1, 4)]
@@ -34,6 +41,18 @@ class SplinePath(toppra.interpolator.AbstractGeometricPath):
     def __call__(self, path_positions, order: int = 0) -> np.ndarray:
         s = np.clip(np.asarray(path_positions, dtype=float), 0.0, 1.0)
         return self._d[order](s)
+
+    def eval(self, path_positions) -> np.ndarray:
+        """Positions p(s) (toppra's protocol)."""
+        return self(path_positions, 0)
+
+    def evald(self, path_positions) -> np.ndarray:
+        """First derivatives p'(s) (toppra's protocol)."""
+        return self(path_positions, 1)
+
+    def evaldd(self, path_positions) -> np.ndarray:
+        """Second derivatives p''(s) (toppra's protocol)."""
+        return self(path_positions, 2)
 
     @property
     def dof(self) -> int:
