@@ -277,9 +277,9 @@ def hull_lower_bounds(
 ) -> np.ndarray:
     """Lower bounds (E,) on the convex stand-ins' distance of each entry's pair at arm
     configuration Q[state] (`hull_bounds`: compiled, one call for every entry; a bound of
-    at most 0 bounds nothing). A shape it does not take is measured by coal, whose signed
-    distance of the hulls is the bound then; the last `place` is left where it was only
-    when none is (callers place before each exact query)."""
+    at most 0 bounds nothing). A shape it does not take is measured by coal (the robot
+    placed once per state), whose signed distance of the hulls is the bound then; callers
+    place the robot again before an exact query."""
     state, pair = np.asarray(state, dtype=np.int64), np.asarray(pair, dtype=np.int64)
     if not state.size:
         return np.empty(0)
@@ -289,8 +289,11 @@ def hull_lower_bounds(
         model.robot._chain, joint, R0, p0, scene_R, scene_p, model.pair_a, model.pair_b,
         *shapes, (HULL_TOLERANCE, HULL_RELATIVE, HULL_ITERATIONS),
     )  # fmt: skip
+    placed = -1
     for e in np.flatnonzero(np.isnan(out)).tolist():
-        place(model, data, Q[state[e]])
+        if state[e] != placed:
+            placed = int(state[e])
+            place(model, data, Q[placed])
         out[e] = hull_distance(model, data, int(pair[e]))
     return out
 

@@ -237,8 +237,8 @@ class CollisionChecker:
         whose vertices are at most `max_step` rad apart (default: the robot's
         `check_step`; the path a user executes, written to the trajectory file). The
         trajectory is a `Trajectory`: callable (t, order=0) -> (len(t), dof), with `start`
-        and `goal`. It must meet `ends`, the problem's start and
-        goal; without `ends`, its own `start` and `goal` are taken for them."""
+        and `goal`. It must meet `ends`, the problem's start and goal; without `ends`, its
+        own `start` and `goal` are taken for them."""
         try:
             t, Q = self.dense_grid(trajectory, max_step)
         except OverflowError as exc:
@@ -344,21 +344,14 @@ class CollisionChecker:
         bound[state[apart], pair[apart]] = hull[apart]
         hulled[state[apart], pair[apart]] = True
         for k in order:
-            placed = False
-            if k == last_hit + 1 and bound[k, going] <= 0.0:
-                self.place(Q[k])
-                placed = True
-                if self.pair_collides(going):
-                    last_hit = k  # the run goes on (only its first state needs confirming)
-                    continue
-            hit = None
-            for p in np.flatnonzero(bound[k] <= 0.0).tolist():
-                if not placed:
-                    self.place(Q[k])
-                    placed = True
-                if self.pair_hits(p):
-                    hit = p
-                    break
+            unclear = np.flatnonzero(bound[k] <= 0.0)  # pairs the hulls did not clear
+            if not unclear.size:
+                continue
+            self.place(Q[k])
+            if k == last_hit + 1 and bound[k, going] <= 0.0 and self.pair_collides(going):
+                last_hit = k  # the run goes on (only its first state needs confirming)
+                continue
+            hit = next((p for p in unclear.tolist() if self.pair_hits(p)), None)
             if hit is not None:
                 if k > last_hit + 1:
                     hits.append((int(k), int(hit)))
