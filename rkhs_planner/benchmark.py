@@ -57,6 +57,12 @@ class Record:
 
 
 TUNING_CLASSES = ("bookshelf_small", "bookshelf_tall", "box", "table_pick", "table_under_pick")
+# the groups the benchmark scripts report apart: name -> whether a class belongs to it
+CLASS_GROUPS = {
+    "tuning": lambda c: c in TUNING_CLASSES,
+    "checking": lambda c: c not in TUNING_CLASSES,
+    "all": lambda c: True,
+}
 OVERRUN = 0.02  # s past its time limit that a plan may end (the robustness issue's target)
 
 

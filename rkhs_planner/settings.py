@@ -153,7 +153,15 @@ SPHERE_SAMPLES = (768, 12000)
 # classes 294/297 -> 297/297 (bookshelf_tall 2 and 44, bookshelf_small 44: 9-14 s instead
 # of failing after 20-22), checking 120/120 both (cage 13 and 15, RRT-Connect's before,
 # 8.5 and 10.6 s instead of 11.3 and 18.2). Moved before the later rounds with RANGE_SHARE
-# 0.1: see RANGE_SHARE.
+# 0.1: see RANGE_SHARE. Restarts measured instead (`scripts/sphere_run_lengths.py
+# scenes/mbm_panda --seeds 12`: samples until the first relaxed path on the problems whose
+# covering draw finds none, exact for any budgets within the same total): on the tuning
+# classes (19 problems) Luby's restarts with a unit of 512, 1024 or 2048 samples spent
+# 63072, 78240 and 64640 samples in all and doubling budgets from 2048 56096, against these
+# 12000-sample draws' 79424 (three problems' long runs: bookshelf_tall 2 and 44,
+# bookshelf_small 53); on the checking classes (38) every restart schedule spent more,
+# 44736 to 81728 against 41024, their first relaxed draws mostly finding a way within 2300
+# samples. Not adopted: no schedule is better on both.
 SPHERE_RETRIES = 4
 # states at which a found path is sampled before it is shortened and refitted as a seed,
 # and of the straight approach joined to it. More follows the path more closely, costs a

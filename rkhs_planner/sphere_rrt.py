@@ -4,7 +4,13 @@ The sampler sees the robot as its body spheres (which cover the collision meshes
 scene as its primitives: a state is free when no sphere enters an object and no two
 spheres of a self-collision pair overlap. A whole edge is checked in one compiled call,
 at states close enough that no sphere centre moves more than `WORKSPACE_STEP` between
-them (from the joints' motion radii), the idea of VAMP without its SIMD. The search
+them (from the joints' motion radii), the idea of VAMP without its SIMD. A checked state
+clears the states around it that its gaps cover: a link's gap to the scene against that
+link's motion, a self pair's gap against only the joints that move one of its links and
+not the other (`certificate.pair_weights`). Summing both links' whole motion instead, a
+free edge took about 60 state checks in place of about 20 (cage 48, bookshelf_tall 44),
+most of them held by a self pair that the joints along the edge hardly move, and a draw
+took twice the time for the same path. The search
 itself, its trees and its random numbers, runs compiled too, in chunks of iterations, so
 a time limit can stop it between chunks without changing what it finds before.
 
@@ -27,6 +33,7 @@ import numpy as np
 from numba import njit
 
 from . import chain, sdf
+from .certificate import pair_weights
 from .problem import Problem
 from .settings import RANGE_SHARE, RELAX, WORKSPACE_STEP
 from .settings import RELAXED_MIN_RADIUS as MIN_RADIUS
@@ -83,6 +90,10 @@ class SphereModel:
         self.lower, self.upper = robot.lower.copy(), robot.upper.copy()
         self.speed = robot.motion_radii.max(axis=1)  # (dof,) m per rad of any geometry
         self.link_speed = robot.link_motion_radii  # (dof, links) m per rad of a link's centres
+        # (self pairs, dof) m per rad that a joint moves a self pair's links apart: only the
+        # joints that move one link and not the other count (as for the meshes' pairs)
+        n_links = self.link_speed.shape[1]
+        self.pair_speed = np.ascontiguousarray(pair_weights(self.link_speed, a, b, n_links))
         self.start, self.goal = problem.start.copy(), problem.goal.copy()
         self.allow_start = self._allowance(self.start)
         self.allow_goal = self._allowance(self.goal)
@@ -122,6 +133,7 @@ class SphereModel:
             RELAX,
             self.speed,
             self.link_speed,
+            self.pair_speed,
             WORKSPACE_STEP,
         )
 
@@ -274,7 +286,7 @@ def _free(q, work, *args):
 @njit(cache=True)
 def _clearance(
     q, work, iq, parent, R0, p0, kind, axis, fixed, sj, sc, sr, bj, bc, br, rs, rn, R, tl, h,
-    code, la, lb, ia, ib, gs, qs, qg, allow_s, allow_g, relax, speed, lspeed, wstep,
+    code, la, lb, ia, ib, gs, qs, qg, allow_s, allow_g, relax, speed, lspeed, pspeed, wstep,
 ):  # fmt: skip
     """-1 where a sphere is inside an object (beyond what it is allowed near an end) or two
     spheres of a self pair overlap, else 0; the work's last two arrays get the clearances
@@ -351,9 +363,9 @@ def _edge(qa, qb, work, *args):
     checked state's clearances (`_clearance`) also clear the states within them, which are
     then skipped (conservative advancement: in open space a few checks cover an edge):
     each link's gap to the scene against how far that link's sphere centres move per
-    state, each self link pair's against both links' motion."""
-    speed, lspeed, wstep = args[-3], args[-2], args[-1]
-    la, lb = args[19], args[20]
+    state, each self link pair's against how far the joints between its links move them
+    apart (`certificate.pair_weights`: a joint that moves both links moves them as one)."""
+    speed, lspeed, pspeed, wstep = args[-4], args[-3], args[-2], args[-1]
     link_gap, pair_gap = work[6], work[7]
     reach = 0.0  # m: the most any sphere centre moves over the whole edge
     for j in range(qa.size):
@@ -364,6 +376,11 @@ def _edge(qa, qb, work, *args):
         for j in range(qa.size):
             move[k] += abs(qb[j] - qa[j]) * lspeed[j, k]
         move[k] /= n
+    apart = np.zeros(pspeed.shape[0])  # m per state, of each self link pair
+    for g in range(apart.size):
+        for j in range(qa.size):
+            apart[g] += abs(qb[j] - qa[j]) * pspeed[g, j]
+        apart[g] /= n
     levels = 0
     while (1 << levels) < n:
         levels += 1
@@ -386,10 +403,9 @@ def _edge(qa, qb, work, *args):
         for k in range(move.size):
             if move[k] > 0.0:
                 room = min(room, link_gap[k] / move[k])
-        for g in range(la.size):
-            both = move[la[g]] + move[lb[g]]
-            if both > 0.0:
-                room = min(room, pair_gap[g] / both)
+        for g in range(apart.size):
+            if apart[g] > 0.0:
+                room = min(room, pair_gap[g] / apart[g])
         span = int(room)
         cleared[max(1, i - span) : min(n, i + span) + 1] = True
     return True

@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from rkhs_planner import load_problem, plan
-from rkhs_planner.benchmark import TUNING_CLASSES, find_problems
+from rkhs_planner.benchmark import CLASS_GROUPS, find_problems
 from rkhs_planner.errors import PlanningInputError
 from rkhs_planner.optimizer import PlannerOptions, make_kernel
 from rkhs_planner.progress import progress
@@ -131,12 +131,7 @@ def table(rows: list[tuple[str, dict]]) -> str:
         + " | refine cost (ms) | repaired cost (ms) | shortcut cost (ms) |"
     )
     lines = [head, "|---" * (len(COLUMNS) + 9) + "|"]
-    groups = {
-        "tuning": lambda c: c in TUNING_CLASSES,
-        "checking": lambda c: c not in TUNING_CLASSES,
-        "all": lambda c: True,
-    }
-    for label, member in groups.items():
+    for label, member in CLASS_GROUPS.items():
         got = [m for c, m in rows if member(c)]
         if not got:
             continue
@@ -162,10 +157,8 @@ def gain_table(rows: list[tuple[str, dict]], min_gains: tuple[float, ...]) -> st
         "| classes | min_gain | median motion (s) | motion / first plan | refine cost (ms) |",
         "|---|---|---|---|---|",
     ]
-    for label, member in (
-        ("tuning", lambda c: c in TUNING_CLASSES),
-        ("checking", lambda c: c not in TUNING_CLASSES),
-    ):
+    for label in ("tuning", "checking"):
+        member = CLASS_GROUPS[label]
         got = [m for c, m in rows if member(c)]
         for gain in min_gains if got else ():
             key = f"min_gain {gain:g}"

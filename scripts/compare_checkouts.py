@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rkhs_planner.benchmark import TUNING_CLASSES, find_problems
+from rkhs_planner.benchmark import CLASS_GROUPS, find_problems
 from rkhs_planner.errors import PlanningInputError
 from rkhs_planner.progress import progress
 
@@ -98,12 +98,7 @@ def summary(pairs: list, names: tuple[str, str]) -> str:
         "| time ratio, median | same motion |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    groups = {
-        "tuning": lambda c: c in TUNING_CLASSES,
-        "checking": lambda c: c not in TUNING_CLASSES,
-        "all": lambda c: True,
-    }
-    for group, member in groups.items():
+    for group, member in CLASS_GROUPS.items():
         mine = [
             (a, b)
             for klass, a, b in pairs

@@ -107,6 +107,32 @@ def test_an_edge_is_judged_as_its_states_at_the_workspace_step_are(mbm_dir):
     assert 0 < sum(verdicts) < len(verdicts)  # both verdicts were tested
 
 
+def test_a_self_pairs_spheres_move_apart_no_faster_than_its_motion_bound(mbm_dir):
+    """The edge check's skip for a self pair counts only the joints that move one of its
+    links and not the other (`SphereModel.pair_speed`); over random small motions no two
+    of the pair's spheres come nearer or go farther by more than that bound, and the
+    bound is not loose by half (the old sum of both links' motions was, by up to 12x)."""
+    problem = _problem(mbm_dir, "cage", 57)
+    model, robot = SphereModel(problem), problem.robot
+    spheres, (start, size) = robot.spheres, robot.sphere_runs
+    rng = np.random.default_rng(0)
+    Q = rng.uniform(model.lower, model.upper, (300, model.lower.size))
+    dQ = rng.uniform(-0.05, 0.05, Q.shape)
+    before, after = (
+        robot.points(robot.joint_placements(X), spheres.joint, spheres.center) for X in (Q, Q + dQ)
+    )
+    tightest = 0.0
+    for g, (a, b) in enumerate(zip(*model.self_pairs[:2], strict=True)):
+        ia, ib = np.arange(start[a], start[a] + size[a]), np.arange(start[b], start[b] + size[b])
+        gap0 = np.linalg.norm(before[:, ia, None] - before[:, None, ib], axis=-1)
+        gap1 = np.linalg.norm(after[:, ia, None] - after[:, None, ib], axis=-1)
+        change = np.abs(gap1 - gap0).max(axis=(1, 2))
+        bound = np.abs(dQ) @ model.pair_speed[g]
+        assert np.all(change <= bound + 1e-12)
+        tightest = max(tightest, float((change / np.maximum(bound, 1e-300)).max()))
+    assert tightest > 0.5
+
+
 def test_the_strict_covering_spheres_call_free_only_mesh_free_states(mbm_dir):
     """With no penetration allowed anywhere, a state the covering spheres call free is free
     on the meshes (the spheres hold them), so the refinement's vertex reduction may take a
