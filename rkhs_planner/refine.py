@@ -60,20 +60,23 @@ class RefineOptions:
     FIRST_STEP); `min_gain`: a candidate is certified only if the proxy calls it at least
     this much faster (relative) than the best so far, and replaces the plan only then.
 
-    A certificate costs 10-15 ms of planning; 1% of a 1.5 s motion is 15 ms, so at 0.01 a
-    certificate is spent only where it promises at least about what it costs (planning and
-    motion both delay the user). Every 3rd problem, one warm process
-    (`scripts/bench_refine.py --min-gains 0.001,0.01,0.02`, docs/mbm/levers.md): on the
-    tuning classes 0.001 cost 29.0 ms at the median for motions 4.84% shorter on
-    average, 0.01 21.9 ms for 4.66%, 0.02 15.6 ms for 4.45%; on the checking classes 43.7
-    ms for 3.17%, 27.9 ms for 3.11%, 20.1 ms for 2.67%.
+    The rule: a millisecond of planning counts as one of motion (the user waits for
+    both). Set when a certificate cost 10-15 ms (1% of a 1.5 s motion is 15 ms); measured
+    again now that one costs 2-4 ms at the median, every 3rd problem, one warm process
+    (`scripts/bench_refine.py --min-gains 0.005,0.01,0.02,0.04`, docs/mbm/levers.md): on
+    the tuning classes 0.005 cost 8.9 ms at the median for motions 4.45% shorter on
+    average, 0.01 7.0 ms for 4.31%, 0.02 7.2 ms for 4.12%, 0.04 4.5 ms for 3.41%; on the
+    checking classes 10.0 ms for 4.12%, 8.8 ms for 4.10%, 7.6 ms for 3.61%, 6.6 ms for
+    2.66%. Against 0.01 on the tuning classes (1.5 s motions), 0.005 trades 1.9 ms more
+    planning for 2.1 ms less motion (a wash), 0.02 saves no planning for 2.9 ms more
+    motion, 0.04 2.5 ms for 13.5 ms: 0.01 stays (a promised gain is often not realized:
+    the candidate fails, or the timing gives back less than the proxy said).
 
     `repair_iterations` > 0 adds the repair (`repaired`). Every 3rd problem, one warm
-    process, TOPP-RA's v/a optimum of the refined path against the refinement without it:
-    2 iterations cost 5.8 ms more at the median for 0.14% shorter motions on average, 4
-    cost 9.0 ms for 0.51%, 8 cost 13.4 ms for 0.68% on the tuning classes (0.10%, 0.54%
-    and 0.54% for 6.1, 9.2 and 16.5 ms on the checking classes); by the rule above (1% of
-    the motion for about 15 ms) it does not pay for itself, so it is off by default.
+    process, the same command (4 iterations, its default): 5.0 ms more at the median for
+    motions 0.35% shorter on average on the tuning classes (5.2 ms of motion), 6.1 ms for
+    0.50% (7.4 ms) on the checking classes; a wash by the rule above, so it stays off by
+    default (when first measured, 4 iterations cost 9.0 ms for 0.51% on the tuning classes).
     `scripts/bench_refine.py --repair N` measures it."""
 
     candidates: int = 3  # certificates of the shrink search, at most (see above)
