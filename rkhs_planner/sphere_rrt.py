@@ -186,8 +186,10 @@ def sphere_rrt_connect(
     extent = float(np.linalg.norm(model.upper - model.lower))
     n_max = max_samples + 2
     trees = np.zeros((2, n_max, dof))
+    columns = np.zeros((2, dof, n_max))  # the trees' nodes by joint, for the nearest-node scan
     parents = np.full((2, n_max), -1, dtype=np.int64)
     trees[0, 0], trees[1, 0] = model.start, model.goal
+    columns[0, :, 0], columns[1, :, 0] = model.start, model.goal
     sizes = np.ones(2, dtype=np.int64)
     args = model.args()
     _seed(seed)
@@ -202,8 +204,9 @@ def sphere_rrt_connect(
     while done < max_samples and not halt[0]:
         n = min(chunk, max_samples - done)
         found = _search(
-            trees, parents, sizes, link, turn, n, step, model.lower, model.upper, halt, *args
-        )
+            trees, columns, parents, sizes, link, turn, n, step, model.lower, model.upper, halt,
+            *args,
+        )  # fmt: skip
         done += n
         if found:
             path = _shortcut(_join(trees, parents, link), SHORTCUTS, *args)
@@ -412,23 +415,30 @@ def _edge(qa, qb, work, *args):
 
 
 @njit(cache=True)
-def _nearest(tree, size, q):
+def _nearest(columns, size, q, dist):
+    """The first of the nodes 0 .. size - 1 nearest q (Euclidean), from the nodes by joint
+    (dof, n): each joint's squared gaps are added to all nodes' sums at once, contiguous,
+    which the compiler vectorizes (in the same order per node as a node-by-node sum, so
+    the same node)."""
+    d = dist[:size]
+    d[:] = 0.0
+    for j in range(q.size):
+        row, qj = columns[j], q[j]
+        for k in range(size):
+            d[k] += (row[k] - qj) ** 2
     best, arg = np.inf, 0
     for k in range(size):
-        d = 0.0
-        for j in range(q.size):
-            d += (tree[k, j] - q[j]) ** 2
-        if d < best:
-            best, arg = d, k
+        if d[k] < best:
+            best, arg = d[k], k
     return arg
 
 
 @njit(cache=True)
-def _extend(tree, parents, sizes, side, target, step, work, *args):
+def _extend(tree, columns, parents, sizes, side, target, step, dist, work, *args):
     """Grow tree `side` from its nearest node towards target by at most `step`: the new
     node's index, or -1 when the edge is blocked; `reached` when it is the target."""
     size = sizes[side]
-    near = _nearest(tree[side], size, target)
+    near = _nearest(columns[side], size, target, dist)
     q0 = tree[side, near]
     gap = math.sqrt(((target - q0) ** 2).sum())
     reached = gap <= step
@@ -436,13 +446,14 @@ def _extend(tree, parents, sizes, side, target, step, work, *args):
     if size >= tree.shape[1] or not _edge(q0, q, work, *args):
         return -1, False
     tree[side, size] = q
+    columns[side, :, size] = q
     parents[side, size] = near
     sizes[side] = size + 1
     return size, reached
 
 
 @njit(cache=True, nogil=True)
-def _search(trees, parents, sizes, link, turn, samples, step, lower, upper, halt, *args):
+def _search(trees, columns, parents, sizes, link, turn, samples, step, lower, upper, halt, *args):
     """`samples` iterations of RRT-Connect: extend one tree towards a uniform sample, then
     the other greedily towards the new node; the trees swap roles each iteration (`turn`
     holds whose it is). True once they connect, link[0] and link[1] the joined nodes of
@@ -450,6 +461,7 @@ def _search(trees, parents, sizes, link, turn, samples, step, lower, upper, halt
     counted as done)."""
     dof = lower.size
     work = _work(*args)
+    dist = np.empty(trees.shape[1])
     for _ in range(samples):
         if halt[0]:
             return False
@@ -457,12 +469,12 @@ def _search(trees, parents, sizes, link, turn, samples, step, lower, upper, halt
         b = 1 - a
         turn[0] = b
         target = lower + np.random.random(dof) * (upper - lower)  # noqa: NPY002
-        new, _ = _extend(trees, parents, sizes, a, target, step, work, *args)
+        new, _ = _extend(trees, columns, parents, sizes, a, target, step, dist, work, *args)
         if new < 0:
             continue
         q = trees[a, new].copy()
         while True:
-            other, reached = _extend(trees, parents, sizes, b, q, step, work, *args)
+            other, reached = _extend(trees, columns, parents, sizes, b, q, step, dist, work, *args)
             if other < 0:
                 break
             if reached:
