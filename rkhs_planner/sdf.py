@@ -80,13 +80,20 @@ def _unit_gradient(px, py, pz, q0, q1, q2, code):
 @njit(cache=True, inline="always")
 def _box_distance(P, k, R, t_local, half, o):
     """Distance from point P[k] to object o's bounding box."""
+    return math.sqrt(_box_distance2(P, k, R, t_local, half, o))
+
+
+@njit(cache=True, inline="always")
+def _box_distance2(P, k, R, t_local, half, o):
+    """The square of `_box_distance`, without its root (a comparison with a squared
+    radius decides most pairs)."""
     px, py, pz = _local(P, k, R, t_local, o)
     ex, ey, ez = (
         max(abs(px) - half[o, 0], 0.0),
         max(abs(py) - half[o, 1], 0.0),
         max(abs(pz) - half[o, 2], 0.0),
     )
-    return math.sqrt(ex * ex + ey * ey + ez * ez)
+    return ex * ex + ey * ey + ez * ez
 
 
 @njit(cache=True)

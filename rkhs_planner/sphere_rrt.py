@@ -312,8 +312,14 @@ def _clearance(
     ws, wg = max(0.0, 1.0 - ds / relax), max(0.0, 1.0 - dg / relax)
     for k in range(br.size):
         link_gap[k] = np.inf
+        apart = br[k] * br[k] * _SURELY  # squared distances past it: the ball clears the box
+        far = np.inf  # the least squared distance to a box the ball surely clears
         for o in range(R.shape[0]):
-            ball = sdf._box_distance(L, k, R, tl, h, o) - br[k]
+            s = sdf._box_distance2(L, k, R, tl, h, o)
+            if s > apart:
+                far = min(far, s)
+                continue
+            ball = math.sqrt(s) - br[k]
             if ball > 0.0:
                 link_gap[k] = min(link_gap[k], ball)
                 continue
@@ -325,6 +331,8 @@ def _clearance(
                 if d < min(ws * allow_s[m], wg * allow_g[m]):
                     return -1.0
                 link_gap[k] = min(link_gap[k], d)
+        if far < np.inf:  # the root taken once: it and the subtraction keep the order
+            link_gap[k] = min(link_gap[k], math.sqrt(far) - br[k])
         link_gap[k] = max(link_gap[k], 0.0)
     for g in range(la.size):
         ka, kb = la[g], lb[g]
@@ -339,11 +347,21 @@ def _clearance(
         for n in range(gs[g], stop):
             i, j = ia[n], ib[n]
             dx, dy, dz = C[i, 0] - C[j, 0], C[i, 1] - C[j, 1], C[i, 2] - C[j, 2]
-            d = math.sqrt(dx * dx + dy * dy + dz * dz) - sr[i] - sr[j]
+            s = dx * dx + dy * dy + dz * dz
+            reach = sr[i] + sr[j] + pair_gap[g]
+            if s > reach * reach * _SURELY:  # farther apart than the least gap so far
+                continue
+            d = math.sqrt(s) - sr[i] - sr[j]
             if d < 0.0:
                 return -1.0
             pair_gap[g] = min(pair_gap[g], d)
     return 0.0
+
+
+# a squared distance beyond this factor of a squared reach is beyond the reach after any
+# rounding of the root and the subtractions (relative errors near 1e-16): the pair is
+# decided, or shown not to be the nearest, without its root, as it would be with it
+_SURELY = 1.0 + 1e-12
 
 
 @njit(cache=True, inline="always")
