@@ -133,6 +133,22 @@ def test_a_self_pairs_spheres_move_apart_no_faster_than_its_motion_bound(mbm_dir
     assert tightest > 0.5
 
 
+def test_the_nearest_node_is_the_first_of_least_distance():
+    """The sampler's nearest-node scan (by joint, vectorized) picks the node a plain
+    node-by-node search picks, the first of equal distances included: the search, and so
+    every path, does not depend on how the scan is laid out."""
+    rng = np.random.default_rng(11)
+    nodes = rng.uniform(-3.0, 3.0, (500, 7))
+    nodes[300] = nodes[120]  # a tie: the earlier node wins
+    columns = np.ascontiguousarray(nodes.T)
+    dist = np.empty(len(nodes))
+    for q in [*rng.uniform(-3.0, 3.0, (200, 7)), nodes[120] + 1e-9]:
+        for size in (1, 37, 500):
+            expected = int(np.argmin(((nodes[:size] - q) ** 2).sum(axis=1)))
+            assert sphere_rrt._nearest(columns, size, q, dist) == expected
+    assert sphere_rrt._nearest(columns, 500, nodes[120] + 1e-9, dist) == 120
+
+
 def test_the_strict_covering_spheres_call_free_only_mesh_free_states(mbm_dir):
     """With no penetration allowed anywhere, a state the covering spheres call free is free
     on the meshes (the spheres hold them), so the refinement's vertex reduction may take a
