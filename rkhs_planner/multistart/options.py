@@ -89,6 +89,9 @@ class MultiStartOptions:
     # at the median, but the 64 won otherwise 1.161 (the draws they never use slow the
     # optimizer's core by about a quarter, more than a compute-only thread does); sums
     # 50.4 -> 44.3 s, p95 1.28 -> 1.08 s, every plan the same. One thread: 0.943 and 1.069.
+    # Again with the sampler twice as fast (stop 30), on the 139 problems that reach the last
+    # resorts: 1.095 (tuning) and 1.070 (checking) of the time per problem at the median,
+    # sums 12.5 -> 12.9 s and 10.4 -> 10.2 s, every plan the same: still off.
     background_draws: bool = False
     rng_seed: int = 0  # of the random seeds: not tuned, the search is deterministic given it
 
