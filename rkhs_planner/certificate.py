@@ -367,10 +367,9 @@ class _Bounds:
         first, self.size = self.size, self.size + len(states)
         if self.size > len(self.Q):
             grow = max(self.size, 2 * len(self.Q)) - len(self.Q)
-            self.Q = np.concatenate([self.Q, np.empty((grow, self.Q.shape[1]))])
-            self.value = np.concatenate([self.value, np.empty((grow, self.value.shape[1]))])
-            self.level = np.concatenate(
-                [self.level, np.empty((grow, self.level.shape[1]), np.int8)]
+            self.Q, self.value, self.level = (
+                np.concatenate([x, np.empty((grow, x.shape[1]), x.dtype)])
+                for x in (self.Q, self.value, self.level)
             )
         self.Q[first : self.size] = states
         self.value[first : self.size] = bounds
@@ -542,9 +541,9 @@ def certify(
         # each split segment's halves, (a, mid) then (mid, b), with its pairs
         a, b = np.stack([a, mid], axis=1).ravel(), np.stack([mid, b], axis=1).ravel()
         ta, tb = np.stack([ta, tm], axis=1).ravel(), np.stack([tm, tb], axis=1).ravel()
-        order = np.argsort(np.concatenate([2 * entry, 2 * entry + 1]), kind="stable")
-        entry = np.concatenate([2 * entry, 2 * entry + 1])[order]
-        pair = np.concatenate([pair, pair])[order]
+        halves = np.concatenate([2 * entry, 2 * entry + 1])
+        order = np.argsort(halves, kind="stable")
+        entry, pair = halves[order], np.concatenate([pair, pair])[order]
         depth += 1
     if store.timed_out:
         return undecided()
