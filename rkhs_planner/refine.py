@@ -14,7 +14,8 @@ and only one faster than the best so far is certified; the velocity limits alone
 (`velocity_duration`) miss what a bend costs in acceleration and call most shrinks no
 gain.
 
-A plan that still detours (DETOUR) has its path shortcut by OMPL's vertex reduction,
+A plan that still detours (DETOUR) has its path shortcut as the sphere sampler shortcuts
+its own (`sphere_rrt.shortcut_path`: compiled, on the relaxed spheres, no mesh query),
 refitted in the kernel and optimized until certified (`shortcut_refit`), and that path is
 shrunk in turn; it is kept where TOPP-RA finds it faster.
 
@@ -195,7 +196,8 @@ def shortcut_refit(
     TOPP-RA's velocity and acceleration optimum (`optimal_duration`: the velocity proxy
     misjudges a shortcut, which trades length for sharper bends) says it is faster than
     traj's `duration`; else None."""
-    from .sampling import kernel_seed, shortened
+    from .sampling import kernel_seed
+    from .sphere_rrt import shortcut_path
 
     vlim = problem.robot.velocity_limit
     line = KernelTrajectory.straight(traj.start, traj.goal, traj.kernel)
@@ -207,7 +209,7 @@ def shortcut_refit(
         return None
     _, Q = traj.sample(64)
     try:
-        seed = kernel_seed(problem, shortened(problem, Q, checker, spheres=True), traj.kernel)
+        seed = kernel_seed(problem, shortcut_path(problem, Q), traj.kernel)
     except PlanningInputError:
         return None
     return _optimized(problem, seed, True, options.shortcut_iterations, duration, options,

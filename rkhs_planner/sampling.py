@@ -85,13 +85,9 @@ class StateChecker:
     """OMPL's judge of states and straight motions: the planner's own state check
     (`CollisionChecker.first_collision`), counting the states and motions it is asked."""
 
-    def __init__(self, checker: CollisionChecker, resolution: float = RESOLUTION, spheres=None):
-        """`spheres`: a strict covering `sphere_rrt.SphereModel` (no penetration allowed
-        anywhere): a motion whose edge it clears is free without the mesh checks (the
-        spheres hold the meshes), the others are checked on the meshes."""
+    def __init__(self, checker: CollisionChecker, resolution: float = RESOLUTION):
         self.checker = checker
         self.resolution = resolution
-        self.spheres = spheres
         self.states = 0
         self.motions = 0
 
@@ -107,8 +103,6 @@ class StateChecker:
     def motion_free(self, q1: np.ndarray, q2: np.ndarray) -> bool:
         """States from q1 (excluded) to q2 (included) at most `resolution` apart."""
         self.motions += 1
-        if self.spheres is not None and self.spheres.edge_free(q1, q2):
-            return True
         n = max(1, int(np.ceil(np.linalg.norm(q2 - q1) / self.resolution)))
         k = np.arange(1, n + 1)
         # q2 first, then coarse to fine (dyadic order), as OMPL's discrete validator does
@@ -170,26 +164,17 @@ def _install_checks(si, states: StateChecker, dim: int) -> _MotionValidator:
 
 
 def shortened(
-    problem: Problem,
-    waypoints: np.ndarray,
-    checker: CollisionChecker,
-    seed: int = 1,
-    spheres: bool = False,
+    problem: Problem, waypoints: np.ndarray, checker: CollisionChecker, seed: int = 1
 ) -> np.ndarray:
     """The path through `waypoints` with OMPL's vertex reduction applied (vertices
     dropped wherever the straight motion that replaces them is free under the same
-    checks as RRT-Connect's): an optimizer's path keeps detours it no longer needs.
-    `spheres`: a motion the covering spheres clear, penetrating nowhere, is taken as free
-    without the mesh checks (a compiled edge check; the result is a seed, certified when
-    refitted). Deterministic for a given `seed`."""
-    from .sphere_rrt import sphere_model
-
+    checks as RRT-Connect's): a sampler's or an optimizer's path keeps detours it no longer
+    needs. Deterministic for a given `seed`."""
     _seed_ompl(seed)
     dim = problem.robot.dof
     space = _space(problem)
     si = ob.SpaceInformation(space)
-    model = sphere_model(problem, 0.0, allow_ends=False) if spheres else None
-    validator = _install_checks(si, StateChecker(checker, spheres=model), dim)
+    validator = _install_checks(si, StateChecker(checker), dim)
     si.setup()
     path = og.PathGeometric(si)
     for q in np.asarray(waypoints, dtype=float):

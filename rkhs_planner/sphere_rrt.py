@@ -209,9 +209,7 @@ def sphere_rrt_connect(
         )  # fmt: skip
         done += n
         if found:
-            path = _shortcut(_join(trees, parents, link), SHORTCUTS, *args)
-            roomy = sphere_model(problem, -CUT_MARGIN)
-            path = _cut_corners(path, CORNER_CUTS, *roomy.args())
+            path = _shortcuts(problem, _join(trees, parents, link), model)
             return SpherePath(True, path, done, int(sizes.sum()), time.perf_counter() - t0)
         if deadline is not None and time.perf_counter() > deadline:
             break
@@ -221,6 +219,26 @@ def sphere_rrt_connect(
     return SpherePath(
         False, np.empty((0, dof)), done, int(sizes.sum()), time.perf_counter() - t0, why
     )
+
+
+def shortcut_path(
+    problem: Problem, path: np.ndarray, shrink: float = RELAXED_SHRINK, seed: int = 1
+) -> np.ndarray:
+    """`path` shortened as the sampler shortens its own, compiled and without mesh queries
+    (`_shortcuts`, vertices under the spheres of `shrink`): a seed, certified once refitted.
+    Deterministic for a given `seed`."""
+    _seed(seed)
+    return _shortcuts(
+        problem, np.ascontiguousarray(path, dtype=float), sphere_model(problem, shrink)
+    )
+
+
+def _shortcuts(problem: Problem, path: np.ndarray, model: SphereModel) -> np.ndarray:
+    """Vertices dropped where `model` clears the straight edge that replaces them, then
+    corners cut where the covering spheres grown by CUT_MARGIN clear the cut (numba's
+    random state as it is)."""
+    path = _shortcut(path, SHORTCUTS, *model.args())
+    return _cut_corners(path, CORNER_CUTS, *sphere_model(problem, -CUT_MARGIN).args())
 
 
 def _join(trees: np.ndarray, parents: np.ndarray, link: np.ndarray) -> np.ndarray:

@@ -60,6 +60,22 @@ def test_refinement_shortens_a_plan_that_bends_more_than_it_must(mbm_dir):
     )
 
 
+def test_a_detouring_plan_is_shortcut_refitted_and_certified(mbm_dir):
+    """table_under_pick 58's first plan leaves under the table with a bold step and
+    detours: the refinement's shortcut (on the spheres, then refitted and optimized) cuts
+    its timed motion by more than a third, and what it returns is certified."""
+    problem = _problem(mbm_dir, "table_under_pick", 58)
+    first, refined = plan(problem, refine=False), plan(problem)
+    assert refined.refinement.shortcut
+    again = CollisionChecker(problem.robot, problem.scene).check(
+        refined.trajectory, ends=(problem.start, problem.goal)
+    )
+    assert again.ok and refined.certified_clearance > 0
+    timed = certified_timing(problem, refined)
+    assert timed.certificate.ok and max(timed.timed.peak_ratios()) <= 1.0 + 1e-4
+    assert timed.timed.duration < 0.67 * certified_timing(problem, first).timed.duration
+
+
 def test_a_shrink_the_velocity_limits_alone_call_no_gain_is_kept(mbm_dir):
     """bookshelf_tall 11's bend moves only joints that are not the slowest: at full speed
     under the velocity limits its path is no slower than the line, but the bend costs

@@ -151,11 +151,9 @@ def test_the_nearest_node_is_the_first_of_least_distance():
 
 def test_the_strict_covering_spheres_call_free_only_mesh_free_states(mbm_dir):
     """With no penetration allowed anywhere, a state the covering spheres call free is free
-    on the meshes (the spheres hold them), so the refinement's vertex reduction may take a
-    motion they clear without the mesh checks; on a plan's path it finds the same
-    shortcut as the mesh checks alone."""
+    on the meshes (the spheres hold them); the ends' own depths are allowed only where the
+    model says so."""
     from rkhs_planner import plan
-    from rkhs_planner.sampling import shortened
     from rkhs_planner.sphere_rrt import sphere_model
 
     problem = _problem(mbm_dir, "table_under_pick", 7)
@@ -171,6 +169,33 @@ def test_the_strict_covering_spheres_call_free_only_mesh_free_states(mbm_dir):
     tight = _problem(mbm_dir, "bookshelf_small", 9)  # its goal's spheres enter the shelf
     assert SphereModel(tight).state_free(tight.goal)
     assert not sphere_model(tight, 0.0, allow_ends=False).state_free(tight.goal)
-    assert np.array_equal(
-        shortened(problem, Q, checker, spheres=True), shortened(problem, Q, checker)
-    )
+
+
+def _on_polyline(p: np.ndarray, Q: np.ndarray) -> bool:
+    """Whether p lies on the polyline through Q's rows (to 1e-9 rad)."""
+    d = np.diff(Q, axis=0)
+    s = np.clip(np.einsum("ij,ij->i", p - Q[:-1], d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
+    return bool(np.linalg.norm(Q[:-1] + s[:, None] * d - p, axis=1).min() < 1e-9)
+
+
+def test_a_plans_shortcut_keeps_its_ends_and_is_shorter_and_deterministic(mbm_dir):
+    """The refinement's shortcut of a detouring plan (`shortcut_path`): the same ends, a
+    shorter path of fewer vertices, each edge one the
+    relaxed spheres or the grown ones clear (a vertex shortcut or a corner cut) or a piece
+    of the plan's own path, and the same path again for the same seed."""
+    from rkhs_planner import plan
+    from rkhs_planner.sphere_rrt import CUT_MARGIN, RELAXED_SHRINK, shortcut_path, sphere_model
+
+    def length(W):
+        return float(np.linalg.norm(np.diff(W, axis=0), axis=1).sum())
+
+    problem = _problem(mbm_dir, "table_under_pick", 58)
+    _, Q = plan(problem, refine=False).trajectory.sample(64)
+    short = shortcut_path(problem, Q)
+    assert np.array_equal(short[[0, -1]], Q[[0, -1]])
+    assert len(short) < len(Q) / 2 and length(short) < 0.9 * length(Q)
+    assert np.array_equal(short, shortcut_path(problem, Q))
+    relaxed, grown = sphere_model(problem, RELAXED_SHRINK), sphere_model(problem, -CUT_MARGIN)
+    for a, b in zip(short[:-1], short[1:], strict=True):
+        piece = _on_polyline(0.5 * (a + b), Q) and _on_polyline(0.25 * a + 0.75 * b, Q)
+        assert piece or relaxed.edge_free(a, b) or grown.edge_free(a, b)

@@ -57,11 +57,12 @@ def waypoint_seeds(
     """CHOMP's path, as a seed in this planner's kernel: the same optimizer with the waypoint
     kernel (`chomp_options`), whose covariant steps move every waypoint at once and make
     the fine corrections near a tight grasp that a Gaussian of width 0.1 cannot. First
-    shortened (`sampling.shortened`: CHOMP keeps detours it no longer needs), then, if that
+    shortened (`sphere_rrt.shortcut_path`: CHOMP keeps detours it no longer needs), then, if that
     did not solve, as it is; none unless CHOMP's trajectory passes the dense check within
     `iterations` (a check that decides but does not measure the exact clearance: the
     seed's own run reports that). See CHOMP_ITERATIONS."""
-    from ..sampling import kernel_seed, shortened
+    from ..sampling import kernel_seed
+    from ..sphere_rrt import shortcut_path
 
     problem = planner.problem
     if planner.late():
@@ -73,7 +74,7 @@ def waypoint_seeds(
     if not result.success or planner.late():
         return
     _, q = result.trajectory.sample(PATH_SAMPLES)
-    short = shortened(problem, q, planner.checker, spheres=True)
+    short = shortcut_path(problem, q)
     yield "CHOMP path (shortened)", kernel_seed(problem, short, planner.kernel)
     yield "CHOMP path", kernel_seed(problem, q, planner.kernel)
 
