@@ -253,7 +253,14 @@ SHRINK_RESOLUTION = 1.0 / 16.0
 # path shortcut, refitted and optimized (at most SHORTCUT_ITERATIONS iterations) until
 # certified, kept where TOPP-RA finds it faster. Smaller spends the 20-60 ms on more plans.
 # Measured when introduced on every 12th problem (table_under_pick motions 1.69-3.60 s,
-# the shrink alone 1.70-3.60 s); nothing records a sweep of the two values.
+# the shrink alone 1.70-3.60 s). Swept once the shortcut was compiled on the spheres
+# (`sphere_rrt.shortcut_path`), every 3rd sample problem side by side against 1.3
+# (scripts/compare_checkouts.py), by the refinement's rule (a millisecond of planning counts
+# as one of motion): 1.15 shortened 3 of the tuning classes' 98 motions, by 3.6 ms a
+# problem on average, for 3 ms more planning (sums 5.5 -> 5.8 s; checking classes 1 of 40,
+# sums 4.2 -> 4.1 s); 1.05 shortened 10, by 9.9 ms a problem, for 11 ms more (median
+# planning 26 -> 37 ms; checking 10 of 40, 14 ms less motion for 15 ms more). Both washes;
+# 1.3 stays, the cheaper for the planning time. SHORTCUT_ITERATIONS: not swept.
 DETOUR = 1.3
 SHORTCUT_ITERATIONS = 30
 # share of the expansion kept by the repair (`refine.repaired`, off unless
