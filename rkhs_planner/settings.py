@@ -259,8 +259,9 @@ SHRINK_RESOLUTION = 1.0 / 16.0
 # as one of motion): 1.15 shortened 3 of the tuning classes' 98 motions, by 3.6 ms a
 # problem on average, for 3 ms more planning (sums 5.5 -> 5.8 s; checking classes 1 of 40,
 # sums 4.2 -> 4.1 s); 1.05 shortened 10, by 9.9 ms a problem, for 11 ms more (median
-# planning 26 -> 37 ms; checking 10 of 40, 14 ms less motion for 15 ms more). Both washes;
-# 1.3 stays, the cheaper for the planning time. SHORTCUT_ITERATIONS: not swept.
+# planning 26 -> 37 ms; checking 10 of 40, 23 ms less motion for 15 ms more). Washes on
+# the tuning classes, which decide; 1.3 stays, the cheaper in planning time.
+# SHORTCUT_ITERATIONS: not swept.
 DETOUR = 1.3
 SHORTCUT_ITERATIONS = 30
 # share of the expansion kept by the repair (`refine.repaired`, off unless
