@@ -260,7 +260,11 @@ SHRINK_RESOLUTION = 1.0 / 16.0
 # problem on average, for 3 ms more planning (sums 5.5 -> 5.8 s; checking classes 1 of 40,
 # sums 4.2 -> 4.1 s); 1.05 shortened 10, by 9.9 ms a problem, for 11 ms more (median
 # planning 26 -> 37 ms; checking 10 of 40, 23 ms less motion for 15 ms more). Washes on
-# the tuning classes, which decide; 1.3 stays, the cheaper in planning time.
+# the tuning classes, which decide. 1.05 with the refit skipped unless the shortcut's
+# kernel seed promises RefineOptions.min_gain by TOPP-RA's proxy: the same 20 motions,
+# for 4 ms more planning a problem (sums 4.9 -> 5.3 s), but the tuning classes' median
+# planning time 26 -> 34 ms (the shortcut and its seed, 4-10 ms, now on most plans near
+# the median). 1.3 stays: the median planning time is the product's own target.
 # SHORTCUT_ITERATIONS: not swept.
 DETOUR = 1.3
 SHORTCUT_ITERATIONS = 30
