@@ -71,12 +71,15 @@ class RefineOptions:
     2.66%. Against 0.01 on the tuning classes (1.5 s motions), 0.005 trades 1.9 ms more
     planning for 2.1 ms less motion (a wash), 0.02 saves no planning for 2.9 ms more
     motion, 0.04 2.5 ms for 13.5 ms: 0.01 stays (a promised gain is often not realized:
-    the candidate fails, or the timing gives back less than the proxy said).
+    the candidate fails, or the timing gives back less than the proxy said). Again with
+    the compiled shortcut (`sphere_rrt.shortcut_path`), the same command: on the tuning
+    classes 0.005 costs 1.8 ms more than 0.01 for motions 0.13% shorter (2 ms), 0.02 0.2
+    ms less for 0.21% longer (3 ms), 0.04 3.2 ms less for 0.92% longer (14 ms): 0.01 stays.
 
     `repair_iterations` > 0 adds the repair (`repaired`). Every 3rd problem, one warm
-    process, the same command (4 iterations, its default): 5.0 ms more at the median for
-    motions 0.35% shorter on average on the tuning classes (5.2 ms of motion), 6.1 ms for
-    0.50% (7.4 ms) on the checking classes; a wash by the rule above, so it stays off by
+    process, the same command (4 iterations, its default): 5.3 ms more at the median for
+    motions 0.35% shorter on average on the tuning classes (5.2 ms of motion), 6.0 ms for
+    0.49% (7.2 ms) on the checking classes; a wash by the rule above, so it stays off by
     default (when first measured, 4 iterations cost 9.0 ms for 0.51% on the tuning classes).
     `scripts/bench_refine.py --repair N` measures it."""
 
