@@ -438,14 +438,24 @@ class _Bounds:
         self.level[state, pair] = 2
         self.queries += 1
 
-    def collides(self, state: int, pair: int) -> bool:
-        """Whether a pair collides at a state: not if the convex hulls' distance (a bound
-        it keeps) is positive, else as the dense check decides it."""
-        self.tighten(np.array([state]), np.array([pair]))
-        if self.value[state, pair] > 0.0 or self.timed_out:
-            return False  # (timed out: undecided, and `certify` says so)
-        self.checker.place(self.Q[state])
-        return self.checker.pair_hits(pair)
+    def first_collision(self, state: np.ndarray, pair: np.ndarray) -> int | None:
+        """The first (state, pair) entry, in the order given, that collides, or None: the
+        hulls' bounds of every entry the spheres leave unclear in one call (their
+        distance is a bound it keeps), then the dense check's mesh test where those do not
+        clear (each entry once; after the deadline, undecided entries count as clear and
+        `certify` says it timed out)."""
+        unclear = np.flatnonzero(self.value[state, pair] <= 0.0)
+        if not unclear.size:
+            return None
+        self.tighten(state[unclear], pair[unclear])
+        for k in unclear.tolist():
+            s, p = int(state[k]), int(pair[k])
+            if self.value[s, p] > 0.0 or self.timed_out:
+                continue  # (timed out: undecided, and `certify` says so)
+            self.checker.place(self.Q[s])
+            if self.checker.pair_hits(p):
+                return k
+        return None
 
 
 def certify(
@@ -529,15 +539,13 @@ def certify(
         a, b, ta, tb = a[split], b[split], ta[split], tb[split]
         mid, tm = store.add(0.5 * (store.Q[a] + store.Q[b]), near=near), 0.5 * (ta + tb)
         splits += split.size
-        for k in np.flatnonzero(store.value[mid[entry], pair] <= 0.0).tolist():
-            s, p = int(entry[k]), int(pair[k])
-            if store.collides(int(mid[s]), p):
-                return failure(
-                    f"collision at t={tm[s]:.4f} ({checker.pair_name(p)}) between two "
-                    "checked states",
-                    float(tm[s]),
-                    p,
-                )
+        if (hit := store.first_collision(mid[entry], pair)) is not None:
+            s, p = int(entry[hit]), int(pair[hit])
+            return failure(
+                f"collision at t={tm[s]:.4f} ({checker.pair_name(p)}) between two checked states",
+                float(tm[s]),
+                p,
+            )
         # each split segment's halves, (a, mid) then (mid, b), with its pairs
         a, b = np.stack([a, mid], axis=1).ravel(), np.stack([mid, b], axis=1).ravel()
         ta, tb = np.stack([ta, tm], axis=1).ravel(), np.stack([tm, tb], axis=1).ravel()
