@@ -442,16 +442,18 @@ class _Bounds:
         """The first (state, pair) entry, in the order given, that collides, or None: the
         hulls' bounds of every entry the spheres leave unclear in one call (their
         distance is a bound it keeps), then the dense check's mesh test where those do not
-        clear (each entry once; after the deadline, undecided entries count as clear and
-        `certify` says it timed out)."""
+        clear (each entry once; None once the deadline has passed, and `certify` says it
+        timed out)."""
         unclear = np.flatnonzero(self.value[state, pair] <= 0.0)
         if not unclear.size:
             return None
         self.tighten(state[unclear], pair[unclear])
         for k in unclear.tolist():
             s, p = int(state[k]), int(pair[k])
-            if self.value[s, p] > 0.0 or self.timed_out:
-                continue  # (timed out: undecided, and `certify` says so)
+            if self.late():
+                return None  # undecided, and `certify` says so
+            if self.value[s, p] > 0.0:
+                continue
             self.checker.place(self.Q[s])
             if self.checker.pair_hits(p):
                 return k
