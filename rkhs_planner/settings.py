@@ -118,7 +118,14 @@ CHOMP_ITERATIONS = 100
 APPROACH_DISTANCES = (0.06, 0.1, 0.15)
 # iterations of the multi-start that plans to a backed-off pose, a quarter of a full
 # search's (MultiStartOptions.iteration_budget): the pose in front of a slot is the easy
-# part. More delays the later last resorts. Introduced with the iteration budget.
+# part. More delays the later last resorts. Introduced with the iteration budget. Swept
+# once, side by side on the 139 sample problems that reach the last resorts
+# (scripts/compare_checkouts.py --min-seeds 5): 300 took 0.995 (tuning classes) and 0.994
+# (checking) of 600's time per problem at the median, sums 14.9 -> 15.0 s and 10.4 -> 10.2
+# s; 150 1.006 and 1.002, sums 14.4 -> 14.0 s and 11.3 -> 11.2 s, bookshelf_small 15's
+# motion 1.55 -> 1.96 s (its backed-off pose is reached by the 19th seed). Only the two
+# plans to a backed-off pose that fail gain (bookshelf_tall 2 and 44: 0.46 and 0.75 s at
+# 600, 0.14 and 0.33 s at 150). Washes: 600 stays.
 APPROACH_BUDGET = 600
 # m: the approach path is tried first when the start's body spheres are at least this much
 # farther from the scene than the goal's (the goal is the tight end). Larger tries it first
