@@ -122,8 +122,9 @@ APPROACH_DISTANCES = (0.06, 0.1, 0.15)
 # once, side by side on the 139 sample problems that reach the last resorts
 # (scripts/compare_checkouts.py --min-seeds 5): 300 took 0.995 (tuning classes) and 0.994
 # (checking) of 600's time per problem at the median, sums 14.9 -> 15.0 s and 10.4 -> 10.2
-# s; 150 1.006 and 1.002, sums 14.4 -> 14.0 s and 11.3 -> 11.2 s, bookshelf_small 15's
-# motion 1.55 -> 1.96 s (its backed-off pose is reached by the 19th seed). Only the two
+# s, bookshelf_small 15's motion 1.55 -> 1.61 s; 150 1.006 and 1.002, sums 14.4 -> 14.0 s
+# and 11.3 -> 11.2 s, bookshelf_small 15 1.55 -> 1.96 s (a sphere path instead: its
+# backed-off pose is reached by the 19th seed); every other motion the same. Only the two
 # plans to a backed-off pose that fail gain (bookshelf_tall 2 and 44: 0.46 and 0.75 s at
 # 600, 0.14 and 0.33 s at 150). Washes: 600 stays.
 APPROACH_BUDGET = 600
