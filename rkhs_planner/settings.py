@@ -281,7 +281,12 @@ SHORTCUT_ITERATIONS = 30
 # the obstacle that stopped the shrink, then optimized until certified. Not swept.
 REFINE_REPAIR_SHRINK = 0.5
 # count: TOPP-RA grid of `optimal_duration`, the refinement's proxy (a comparison, not the
-# timing). Finer is a closer comparison at more cost (0.5 ms a call at 100).
+# timing). Finer is a closer comparison at more cost (0.5 ms a call at 100). Swept on every
+# 3rd sample problem side by side against 100 (scripts/compare_checkouts.py): 50 took 0.982
+# and 0.991 of the time per problem at the median on the tuning classes in two runs
+# (checking 0.985 and 1.008), 3 of their 98 motions 0.8-1.1% shorter (checking: 2 of 40,
+# 0.01% longer); 25 took 1.007 (checking 1.017) and lengthened table_under_pick's motions by
+# 0.28 s in all. 100 stays: 50's saving is within the machine's noise.
 PROXY_GRIDPOINTS = 100
 # count: states of `velocity_duration`, the measure of a detour (DETOUR). Within 1e-5 of
 # 4000 states on five sample plans.
