@@ -346,13 +346,14 @@ def overview(records: Sequence[Record]) -> str:
     motion-time refinement's share taken out, the median motion time of the successes, and
     the plans that ran past their time limit."""
     lines = ["| " + " | ".join(OVERVIEW_COLUMNS) + " |", "|---" * len(OVERVIEW_COLUMNS) + "|"]
-    groups = {
-        "tuning (" + ", ".join(TUNING_CLASSES) + ")": lambda c: c in TUNING_CLASSES,
-        "checking (the others)": lambda c: c not in TUNING_CLASSES,
-        "all": lambda c: True,
+    labels = {
+        "tuning": "tuning (" + ", ".join(TUNING_CLASSES) + ")",
+        "checking": "checking (the others)",
+        "all": "all",
     }
     for name in sorted({r.planner for r in records}):
-        for label, member in groups.items():
+        for group, member in CLASS_GROUPS.items():
+            label = labels[group]
             planned = [
                 r
                 for r in records
