@@ -259,10 +259,11 @@ SHRINK_FIRST_STEP = 1.0 / 8.0
 SHRINK_RESOLUTION = 1.0 / 16.0
 # ratio: a plan whose full-speed duration exceeds the straight line's by this factor has its
 # path shortcut, refitted and optimized (at most SHORTCUT_ITERATIONS iterations) until
-# certified, kept where TOPP-RA finds it faster. Smaller spends the 20-60 ms on more plans.
-# Measured when introduced on every 12th problem (table_under_pick motions 1.69-3.60 s,
-# the shrink alone 1.70-3.60 s). Swept once the shortcut was compiled on the spheres
-# (`sphere_rrt.shortcut_path`), every 3rd sample problem side by side against 1.3
+# certified, kept where TOPP-RA finds it faster. Smaller spends its 10-40 ms (the refit and
+# its certificates; the compiled shortcut itself 1-8 ms, on five table_under_pick and cage
+# plans) on more plans. Measured when introduced on every 12th problem (table_under_pick
+# motions 1.69-3.60 s, the shrink alone 1.70-3.60 s). Swept once the shortcut was compiled
+# on the spheres (`sphere_rrt.shortcut_path`), every 3rd sample problem side by side against 1.3
 # (scripts/compare_checkouts.py), by the refinement's rule (a millisecond of planning counts
 # as one of motion): 1.15 shortened 3 of the tuning classes' 98 motions, by 3.6 ms a
 # problem on average, for 3 ms more planning (sums 5.5 -> 5.8 s; checking classes 1 of 40,
