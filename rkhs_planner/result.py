@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -36,7 +37,8 @@ class PlanResult:
     joint_names: tuple[str, ...]
     nit: int = 0
     obstacle_cost: list[float] = field(default_factory=list)
-    smoothness: list[float] = field(default_factory=list)
+    # per evaluation; an optimizer run's is computed when first read (`SmoothnessHistory`)
+    smoothness: Sequence[float] = field(default_factory=list)
     support_size: list[int] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
     planning_time: float = 0.0
@@ -109,7 +111,7 @@ class PlanResult:
             "interpolation": "linear",
             "smoothness": self.final_smoothness(),
             "obstacle_cost": self.obstacle_cost,
-            "smoothness_history": self.smoothness,
+            "smoothness_history": list(self.smoothness),
             "support_size_history": self.support_size,
             "timings_s": self.timings,
             "phases_s": self.phases,

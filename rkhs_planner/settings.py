@@ -78,6 +78,10 @@ SUPPORT_MERGE_TOL = 1e-12
 # excursions past a limit, costs a larger evaluation per step. Not swept: raised from 200
 # with the limit ramp, for table_under_pick whose starts lie on a limit.
 LIMIT_CHECK_SAMPLES = 400
+# count: blocks of that grid whose limits are first bounded without evaluating the
+# trajectory (`LimitTargets.may_violate`); only the unsure blocks are evaluated. Speed only:
+# a block the bound calls inside is inside. Not swept.
+LIMIT_BLOCKS = 32
 # rad: least tolerance past a joint-limit target. Larger ends the corrections sooner,
 # nearer the limit. Chosen below the dense check's CHECK_LIMIT_TOL (1e-9).
 LIMIT_TARGET_TOL = 1e-10

@@ -96,6 +96,20 @@ class KernelTrajectory:
                                       width, order)  # fmt: skip
         return self.seed(t, order) + self.deformation(t, order)
 
+    def deformation_bound(self, first: np.ndarray, last: np.ndarray) -> np.ndarray | None:
+        """(B, D) bounds on |f_d(t)| for t in each interval [first_b, last_b], without
+        evaluating f: sum_i k(t, t_i) |(a_i B)_d| with each Gaussian at its peak over the
+        interval (at the point nearest t_i); None unless the kernel is a single Gaussian
+        term (k B)."""
+        width = getattr(self.kernel, "gaussian_width", None)
+        first, last = np.asarray(first, dtype=float), np.asarray(last, dtype=float)
+        if width is None:
+            return None
+        if not self.times.size:
+            return np.zeros((first.size, self.dim))
+        gap = np.maximum(np.maximum(first[:, None] - self.times, self.times - last[:, None]), 0.0)
+        return np.exp(-0.5 * (gap / width) ** 2) @ np.abs(self._coupled)
+
     @cached_property
     def _coupled(self) -> np.ndarray:
         """The coefficients through the coupling of a single-term kernel, coeffs @ B."""

@@ -116,6 +116,38 @@ def test_start_on_its_limit_never_leaves_it(robot):
     assert np.abs(fixed([0.0, 1.0]) - np.stack([start, goal])).max() < 1e-9
 
 
+def test_the_limit_blocks_it_skips_are_inside_and_change_nothing(robot):
+    """`constrain` evaluates only the grid blocks its bound on the deformation cannot clear.
+    For random deformations near and past the limits: every grid time past a target is
+    among the unsure ones, the bound holds, and the constrained trajectory is the one of a
+    full evaluation, to the bit."""
+    kernel = make_kernel(load_problem(), PlannerOptions())
+    rng = np.random.default_rng(3)
+    skipped = violated = 0
+    for _ in range(40):
+        start, goal = (rng.uniform(robot.lower + 0.3, robot.upper - 0.3) for _ in range(2))
+        n = int(rng.integers(1, 12))
+        traj = KernelTrajectory.straight(start, goal, kernel).added(
+            rng.uniform(0, 1, n), rng.normal(0.0, 0.4, (n, 7))
+        )
+        targets = limit_targets(traj, robot.lower, robot.upper, 1e-3)
+        unsure = targets.may_violate(traj)
+        Q = traj(targets.grid)
+        past = ((Q > targets.hi) | (Q < targets.lo)).any(axis=1)
+        assert not np.any(past & ~unsure)
+        f = np.abs(traj.deformation(targets.grid))
+        bound = traj.deformation_bound(targets.block_first, targets.block_last)
+        assert np.all(f <= bound[targets.block] + 1e-12)
+        everywhere = replace(targets, block=np.zeros_like(targets.block))
+        everywhere = replace(everywhere, room_hi=np.full_like(targets.room_hi, -np.inf))
+        assert everywhere.may_violate(traj).all()
+        a, b = constrain(traj, targets), constrain(traj, everywhere)
+        assert np.array_equal(a.times, b.times) and np.array_equal(a.coeffs, b.coeffs)
+        skipped += int((~unsure).sum())
+        violated += bool(past.any())
+    assert skipped > 0 and violated > 0  # some blocks cleared, some trajectories past a limit
+
+
 def test_empty_scene_is_planned_straight_away():
     base = load_problem()
     result = plan(Problem(base.robot, Scene(()), base.start, base.goal))
@@ -317,3 +349,19 @@ def test_a_plan_runs_on_one_blas_thread_and_gives_the_callers_count_back():
     assert result.success and seen
     assert all(s == {1} for s in seen)
     assert before == after == after_error == {2}
+
+
+def test_the_smoothness_history_is_the_metric_of_each_iterate():
+    """The history is computed when read (`SmoothnessHistory`): entry k + 1 is the metric of
+    the trajectory the k-th update made, as if measured then, and the JSON record has it."""
+    from rkhs_planner.trajectory import waypoint_smoothness
+
+    seen = []
+    result = Planner(load_problem()).optimize(
+        max_iterations=6, callback=lambda k, traj, info: seen.append(traj)
+    )
+    history = result.smoothness
+    assert len(history) >= len(seen) + 1 and history[0] < 1e-12  # the straight line
+    for k, traj in enumerate(seen):
+        assert history[k + 1] == waypoint_smoothness(traj(np.linspace(0.0, 1.0, 100)))
+    assert result.to_dict()["smoothness_history"] == list(history)

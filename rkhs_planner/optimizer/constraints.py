@@ -8,9 +8,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..settings import ENDS_ROUNDING, LIMIT_CHECK_SAMPLES, LIMIT_RAMP, LIMIT_ROUNDS
+from ..settings import (
+    ENDS_ROUNDING,
+    LIMIT_BLOCKS,
+    LIMIT_CHECK_SAMPLES,
+    LIMIT_RAMP,
+    LIMIT_ROUNDS,
+)
 from ..settings import LIMIT_TARGET_TOL as LIMIT_TOL
 from ..trajectory import KernelTrajectory
+
+SURELY_INSIDE = 1e-9  # rad: rounding of the bound and of the evaluation, far above both
 
 
 def project(
@@ -49,7 +57,9 @@ class LimitTargets:
     """What `constrain` holds a problem's trajectories to, computed once: a fine grid of
     interior times, the joint targets there (the limits less the margin, ramped near a
     start or goal on its limit), how far past them a sample may lie, and the
-    minimum-norm solve for the 2 D endpoint equalities (their Gram matrix is fixed)."""
+    minimum-norm solve for the 2 D endpoint equalities (their Gram matrix is fixed); and,
+    for `may_violate`, the grid cut into LIMIT_BLOCKS blocks: each block's first and last
+    time, the straight line's extremes over it, and its tightest targets."""
 
     grid: np.ndarray  # (G,)
     hi: np.ndarray  # (G, D)
@@ -57,6 +67,23 @@ class LimitTargets:
     tol_hi: np.ndarray
     tol_lo: np.ndarray
     ends: np.ndarray  # (2 D, 2 D) pseudo-inverse of the endpoint Gram matrix
+    block: np.ndarray  # (G,) each grid time's block
+    block_first: np.ndarray  # (B,) times
+    block_last: np.ndarray
+    room_hi: np.ndarray  # (B, D) min over the block of hi - the line
+    room_lo: np.ndarray  # (B, D) min over the block of the line - lo
+
+    def may_violate(self, traj: KernelTrajectory) -> np.ndarray | None:
+        """(G,) the grid times where traj may lie past a target, from a bound on its
+        deformation over each block (`KernelTrajectory.deformation_bound`); elsewhere it is
+        surely within them (by SURELY_INSIDE rad at least), with no evaluation. None where
+        there is no such bound (evaluate everywhere)."""
+        bound = traj.deformation_bound(self.block_first, self.block_last)
+        if bound is None:
+            return None
+        bound = bound + SURELY_INSIDE
+        unsure = ((bound > self.room_hi) | (bound > self.room_lo)).any(axis=1)
+        return unsure[self.block]
 
 
 def limit_targets(traj: KernelTrajectory, lower, upper, margin: float) -> LimitTargets:
@@ -65,6 +92,10 @@ def limit_targets(traj: KernelTrajectory, lower, upper, margin: float) -> LimitT
     hi = upper - margin * _room(grid, upper - traj.start, upper - traj.goal, margin)
     lo = lower + margin * _room(grid, traj.start - lower, traj.goal - lower, margin)
     ends = ends_pinv(traj.kernel)
+    block = np.arange(grid.size) * LIMIT_BLOCKS // grid.size
+    first = np.searchsorted(block, np.arange(LIMIT_BLOCKS))
+    last = np.searchsorted(block, np.arange(LIMIT_BLOCKS), side="right") - 1
+    line = traj.seed(grid)
     return LimitTargets(
         grid,
         hi,
@@ -72,6 +103,11 @@ def limit_targets(traj: KernelTrajectory, lower, upper, margin: float) -> LimitT
         np.maximum(0.5 * (upper - hi), LIMIT_TOL),
         np.maximum(0.5 * (lo - lower), LIMIT_TOL),
         ends,
+        block,
+        grid[first],
+        grid[last],
+        np.minimum.reduceat(hi - line, first, axis=0),
+        np.minimum.reduceat(line - lo, first, axis=0),
     )
 
 
@@ -110,8 +146,7 @@ def constrain(traj: KernelTrajectory, targets: LimitTargets) -> KernelTrajectory
     for round_ in range(LIMIT_ROUNDS):
         if round_:
             traj = project(traj, t_act, j_act, v_act)
-        Q = traj(grid)
-        over, under = Q - hi, lo - Q
+        over, under = _excursions(traj, targets)
         bad = (over > tol_hi) | (under > tol_lo)
         if not bad.any():
             break
@@ -134,6 +169,22 @@ def constrain(traj: KernelTrajectory, targets: LimitTargets) -> KernelTrajectory
         j_act = np.concatenate([j_act, np.asarray(new_j, dtype=int)])
         v_act = np.concatenate([v_act, new_v])
     return traj
+
+
+def _excursions(traj: KernelTrajectory, targets: LimitTargets) -> tuple[np.ndarray, np.ndarray]:
+    """(G, D) how far traj lies above hi and below lo on the grid, evaluated only where
+    `may_violate` is unsure: elsewhere it is surely inside both targets, and -inf stands
+    for the excursions there (no violation, no run of one)."""
+    unsure = targets.may_violate(traj)
+    if unsure is None or unsure.all():
+        Q = traj(targets.grid)
+        return Q - targets.hi, targets.lo - Q
+    over = np.full(targets.hi.shape, -np.inf)
+    under = np.full(targets.hi.shape, -np.inf)
+    if unsure.any():
+        Q = traj(targets.grid[unsure])
+        over[unsure], under[unsure] = Q - targets.hi[unsure], targets.lo[unsure] - Q
+    return over, under
 
 
 def _room(t: np.ndarray, start_room, goal_room, margin: float) -> np.ndarray:

@@ -22,7 +22,7 @@ from ..problem import Problem
 from ..result import PlanResult
 from ..settings import WITNESS_RUNS
 from ..threads import one_blas_thread
-from ..trajectory import KernelTrajectory, waypoint_smoothness
+from ..trajectory import KernelTrajectory
 from ..validation import CollisionChecker, ValidationReport
 from .clock import deadline_after, is_past, seconds_left
 from .constraints import constrain, limit_targets
@@ -33,7 +33,6 @@ from .run import Evaluation, Run
 from .witnesses import with_witness_terms, witness_distance, witnesses_clear
 
 _DEFAULTS = PlannerOptions()  # frozen: one instance serves every planner given none
-_HISTORY_TIMES = np.linspace(0.0, 1.0, 100)  # the smoothness metric's samples (its convention)
 
 # callback(iteration, trajectory, {"costs": CostSamples}) after each update; True stops
 Callback = Callable[[int, KernelTrajectory, dict], bool | None]
@@ -242,7 +241,7 @@ class Planner:
             value = float(np.sum(self.cost_weights * speed * costs.cost[rows].sum(axis=1)))
             evaluation = Evaluation(costs, Q, witnesses, value, rows=rows, speed=speed)
         run.history["obstacle"].append(value)
-        run.history["smooth"].append(waypoint_smoothness(traj(_HISTORY_TIMES)))
+        run.history["smooth"].append(traj)
         run.history["support"].append(traj.support_size)
         return evaluation
 

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..cost import CostSamples, MaxPoints
-from ..trajectory import KernelTrajectory
+from ..trajectory import KernelTrajectory, waypoint_smoothness
 from ..validation import ValidationReport
 from .clock import PhaseClock
 from .witnesses import Witness
@@ -35,7 +36,9 @@ class Run:
     elapsed: float = 0.0
     # (time, pair) of the colliding runs the mesh check found
     witnesses: list[tuple[float, int]] = field(default_factory=list)
-    history: dict = field(default_factory=lambda: {"obstacle": [], "smooth": [], "support": []})
+    history: dict = field(
+        default_factory=lambda: {"obstacle": [], "smooth": SmoothnessHistory(), "support": []}
+    )
     support_points: list[tuple[float, int]] = field(default_factory=list)  # (time, sphere)
     clock: PhaseClock = field(default_factory=PhaseClock)
 
@@ -43,6 +46,38 @@ class Run:
     def obstacle(self) -> float:
         """The obstacle cost at the last evaluation (inf before the first)."""
         return self.history["obstacle"][-1] if self.history["obstacle"] else np.inf
+
+
+class SmoothnessHistory(Sequence[float]):
+    """The smoothness metric (`waypoint_smoothness`, 100 uniform samples) of each
+    trajectory a run evaluated, computed when first read: the history is for the user, and
+    its samples cost a twentieth of an iteration that never reads them. The trajectories
+    are immutable values, so a value read later is the one it would have been then."""
+
+    TIMES = np.linspace(0.0, 1.0, 100)  # the metric's samples (its convention)
+
+    def __init__(self) -> None:
+        self._pending: list[KernelTrajectory] = []
+        self._values: list[float] = []
+
+    def append(self, traj: KernelTrajectory) -> None:
+        """Record the trajectory of one evaluation."""
+        self._pending.append(traj)
+
+    def __len__(self) -> int:
+        return len(self._values) + len(self._pending)
+
+    def __getitem__(self, k):
+        if self._pending:
+            self._values += [waypoint_smoothness(t(self.TIMES)) for t in self._pending]
+            self._pending.clear()
+        return self._values[k]
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Sequence) and list(self) == list(other)
+
+    def __repr__(self) -> str:
+        return f"SmoothnessHistory({list(self)!r})"
 
 
 @dataclass(frozen=True)
