@@ -253,6 +253,11 @@ CERTIFICATE_TIGHTEN = 64
 # `CollisionChecker.verdict`; `Run.seed_failure_counts`: a grazing sphere path took 3 s to
 # settle there, table_pick 22).
 REFINE_MAX_SPLITS = 200
+# count: a verdict (`CollisionChecker.verdict`: a refinement's candidate, a path tried as
+# it is) first tests every VERDICT_STRIDE-th state of its grid, deepest penetration first,
+# before the spheres at every state: a refused candidate mostly collides over a run of
+# states. Speed only: the verdict is the same. Not swept.
+VERDICT_STRIDE = 8
 # share of the expansion: the search on the shrink factor r tries 1 - SHRINK_FIRST_STEP
 # first, then doubles the step toward the line while the certificate holds (0.75, 0.5, 0),
 # and after the first failure bisects to an interval SHRINK_RESOLUTION wide. Plans are

@@ -29,7 +29,7 @@ from .robot import Robot
 from .scene import Scene
 from .settings import CHECK_LIMIT_TOL as LIMIT_TOL
 from .settings import CHECK_MAX_STATES as MAX_STATES
-from .settings import ENDPOINT_TOL, REFINE_MAX_SPLITS
+from .settings import ENDPOINT_TOL, REFINE_MAX_SPLITS, VERDICT_STRIDE
 from .trajectory import Trajectory
 
 
@@ -319,6 +319,12 @@ class CollisionChecker:
                 float(t[k]),
             )
         placements = robot.joint_placements(Q)  # for the motion bounds and the spheres
+        if deepest_first and len(Q) > 2 * VERDICT_STRIDE:
+            # every VERDICT_STRIDE-th state first: a refused candidate mostly collides over a
+            # run of states, and one of them refuses it at a fraction of the spheres' cost
+            k, p = self._deepest_hit(Q, placements, np.arange(0, len(Q), VERDICT_STRIDE))
+            if k is not None:
+                return self._collision_report(t, k, p, 0, None)
         move = reach = None
         if reference is None or not reference.inheritable_by(self.model):
             # the vertices first: one that collides needs no local motion bound, and the
@@ -359,18 +365,7 @@ class CollisionChecker:
                 if len(hits) >= collect:
                     break
         if hits:
-            k, p = hits[0]
-            what = "self-collision" if self.is_self[p] else "collision"
-            return ValidationReport(
-                False,
-                f"{what} at t={t[k]:.3f} ({self.pair_name(p)}) under the dense mesh check",
-                k,
-                queries,
-                float(t[k]),
-                p,
-                tuple((float(t[i]), j) for i, j in hits),
-                measured=self._bounded(bound[:k]),
-            )
+            return self._collision_report(t, *hits[0], queries, bound, hits)
         report_move = None
         if move is None:
 
@@ -417,6 +412,47 @@ class CollisionChecker:
             vertex_bounds=cert.vertex_bounds,
             checked_by=self.model,
             measured=measure,
+        )
+
+    def _deepest_hit(
+        self, Q: np.ndarray, placements, states: np.ndarray
+    ) -> tuple[int | None, int | None]:
+        """A colliding (state, pair) among `states` (indices into Q), tested from the deepest
+        sphere penetration up (the spheres, then the hulls, then the meshes), or (None,
+        None). `placements`: the joint placements at Q."""
+        R, p = placements
+        bound = self.lower_bounds(Q[states], self.exact_below, (R[states], p[states]))
+        order = np.flatnonzero((bound <= 0.0).any(axis=1))
+        order = order[np.argsort(bound[order].min(axis=1), kind="stable")]
+        row, pair = np.nonzero(bound[order] <= 0.0)
+        hull = self.hull_bounds(Q[states], order[row], pair)
+        bound[order[row], pair] = np.maximum(bound[order[row], pair], hull)
+        for k in order.tolist():
+            unclear = np.flatnonzero(bound[k] <= 0.0)
+            if not unclear.size:
+                continue
+            self.place(Q[states[k]])
+            hit = next((p for p in unclear.tolist() if self.pair_hits(p)), None)
+            if hit is not None:
+                return int(states[k]), int(hit)
+        return None, None
+
+    def _collision_report(
+        self, t, k: int, p: int, queries: int, bound: np.ndarray | None, hits=None
+    ) -> ValidationReport:
+        """The failure of the dense check at state k, pair p (of `hits`, the (state, pair)
+        opening each colliding run found); `bound`, the sphere bounds at the states
+        (None: not measured), gives its clearances before k."""
+        what = "self-collision" if self.is_self[p] else "collision"
+        return ValidationReport(
+            False,
+            f"{what} at t={t[k]:.3f} ({self.pair_name(p)}) under the dense mesh check",
+            k,
+            queries,
+            float(t[k]),
+            p,
+            tuple((float(t[i]), j) for i, j in (hits or [(k, p)])),
+            measured=Clearances.unknown() if bound is None else self._bounded(bound[:k]),
         )
 
     def _inherited_bounds(

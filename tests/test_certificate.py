@@ -234,3 +234,28 @@ def test_a_far_path_is_certified_by_the_global_bound_and_reported_by_the_local_o
     globally = certify(checker, t, Q, bound, wide)
     assert local.ok and globally.ok
     assert report.certified_clearance == local.measure()[0] > globally.measure()[0]
+
+
+def test_a_verdict_refuses_what_the_dense_check_refuses_and_passes_what_it_passes(
+    countertop_plan,
+):
+    """A verdict tests every VERDICT_STRIDE-th state first (a candidate that collides over
+    a run of states is refused there); its verdict is the dense check's, on shrinks of a
+    plan from the plan itself to the straight line through the cereal box, and some are
+    refused by that first pass."""
+    from rkhs_planner.settings import VERDICT_STRIDE
+
+    problem, result = countertop_plan
+    checker = CollisionChecker(problem.robot, problem.scene)
+    ends = (problem.start, problem.goal)
+    verdicts, strided = [], 0
+    for factor in (1.0, 0.9, 0.75, 0.5, 0.25, 0.0):
+        candidate = result.trajectory.scaled(factor)
+        fast, full = checker.verdict(candidate, ends), checker.check(candidate, ends=ends)
+        assert fast.ok == full.ok, factor
+        verdicts.append(fast.ok)
+        # the first pass measures no clearances (NaN); the full check's are its bounds
+        strided += (
+            not fast.ok and fast.states % VERDICT_STRIDE == 0 and np.isnan(fast.min_clearance)
+        )
+    assert verdicts[0] and not verdicts[-1] and strided > 0
