@@ -68,6 +68,13 @@ def _x_range(alpha, beta, gamma, m, lo, hi):
     """[min x, max x] of {(u, x): alpha u + beta x <= gamma, lo <= x <= hi}, u eliminated
     pair by pair: an upper bound on u (alpha > 0) and a lower one (alpha < 0) meet where
     x (alpha_l beta_k - alpha_k beta_l) >= alpha_l gamma_k - alpha_k gamma_l. NaNs if empty."""
+    lower = np.empty(m, np.int64)  # the constraints that bound u from below, in order
+    n_lower = 0
+    for k2 in range(m):
+        al = alpha[k2]
+        if al < -1e-14 * (abs(al) + abs(beta[k2]) + abs(gamma[k2])):
+            lower[n_lower] = k2
+            n_lower += 1
     for k in range(m):
         a, b, g = alpha[k], beta[k], gamma[k]
         scale = abs(a) + abs(b) + abs(g)
@@ -81,10 +88,9 @@ def _x_range(alpha, beta, gamma, m, lo, hi):
             continue
         if a < 0.0:
             continue
-        for k2 in range(m):
+        for n in range(n_lower):
+            k2 = lower[n]
             al = alpha[k2]
-            if not al < -1e-14 * (abs(al) + abs(beta[k2]) + abs(gamma[k2])):
-                continue
             c = al * b - a * beta[k2]
             d = al * g - a * gamma[k2]
             tol = _SLACK * (abs(al * g) + abs(a * gamma[k2]))
