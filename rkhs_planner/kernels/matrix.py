@@ -55,6 +55,15 @@ class MatrixKernel:
         return self._single()[1]
 
     @cached_property
+    def ends_inverse(self) -> np.ndarray:
+        """(2 D, 2 D) the pseudo-inverse of K at times 0 and 1 (read-only), computed once per
+        kernel: it maps a residual at a trajectory's ends to the kernel terms there that
+        remove it (`constraints.meet_ends`)."""
+        inverse = np.linalg.pinv(self(np.array([0.0, 1.0])))
+        inverse.flags.writeable = False
+        return inverse
+
+    @cached_property
     def gaussian_width(self) -> float | None:
         """The width of a single-term Gaussian kernel k B (the planner's default), None for
         any other: trajectories in it evaluate in one compiled pass

@@ -114,7 +114,7 @@ def limit_targets(traj: KernelTrajectory, lower, upper, margin: float) -> LimitT
 def ends_pinv(kernel) -> np.ndarray:
     """The pseudo-inverse of the kernel at times 0 and 1: it maps a residual at the ends to
     the kernel terms there that remove it (`meet_ends`, `LimitTargets.ends`)."""
-    return np.linalg.pinv(kernel(np.array([0.0, 1.0])))
+    return kernel.ends_inverse
 
 
 def meet_ends(traj: KernelTrajectory, ends_inverse: np.ndarray) -> KernelTrajectory:
