@@ -248,10 +248,14 @@ CERTIFICATE_TIGHTEN = 64
 # count: bisections within which the certificate must settle a candidate, else it is
 # rejected: it grazes an obstacle, and settling it could cost more than the whole
 # refinement. More accepts closer candidates at a higher cost. A work bound, so the outcome
-# does not depend on the machine's speed; not swept. The same bound holds for the trial of
-# a path found by another planner as it is, before its first step (both through
+# does not depend on the machine's speed. The same bound holds for the trial of a path
+# found by another planner as it is, before its first step (both through
 # `CollisionChecker.verdict`; `Run.seed_failure_counts`: a grazing sphere path took 3 s to
-# settle there, table_pick 22).
+# settle there, table_pick 22). Swept against 50 and 100, every 3rd problem side by side
+# (`scripts/compare_checkouts.py --every 3`): 50 took 1.013 (tuning) and 0.996 (checking)
+# of the time per problem at the median, with 13 motions changed, 12 longer; 100 1.018 and
+# 1.006, 5 changed, 4 longer. A verdict that runs into the bound (18 ms on bookshelf_small
+# 9) is rare; fewer splits refuse candidates the certificate would settle. 200 stays.
 REFINE_MAX_SPLITS = 200
 # count: a verdict (`CollisionChecker.verdict`: a refinement's candidate, a path tried as
 # it is) first tests every VERDICT_STRIDE-th state of its grid, deepest penetration first,
