@@ -90,7 +90,12 @@ class PlannerOptions:
     # sooner on a still-colliding path
     slack_after: int = 10
     # and then every this many iterations: more runs fewer mesh checks but finds a clear
-    # path later
+    # path later. Both measured against slack_after 5 and validate_every 2, every 3rd
+    # sample problem side by side (`scripts/compare_checkouts.py --every 3`), the tuning
+    # classes deciding: slack_after 5 took 0.991 of the time per problem at the median
+    # there (sum 5.8 -> 7.1 s), 0.876 on the checking classes (5.0 -> 3.9 s);
+    # validate_every 2 0.999 (4.9 -> 5.4 s) and 0.964 (4.6 -> 3.3 s). Neither gains on the
+    # tuning classes; 10 and 3 stay.
     validate_every: int = 3
     stop_when_clear: bool = True  # False: run max_iterations, validate once (experiments)
 
