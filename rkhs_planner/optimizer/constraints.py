@@ -18,7 +18,7 @@ from ..settings import (
 from ..settings import LIMIT_TARGET_TOL as LIMIT_TOL
 from ..trajectory import KernelTrajectory
 
-SURELY_INSIDE = 1e-9  # rad: rounding of the bound and of the evaluation, far above both
+_SURELY_INSIDE = 1e-9  # rad: rounding of the bound and of the evaluation, far above both
 
 
 def project(
@@ -76,12 +76,12 @@ class LimitTargets:
     def may_violate(self, traj: KernelTrajectory) -> np.ndarray | None:
         """(G,) the grid times where traj may lie past a target, from a bound on its
         deformation over each block (`KernelTrajectory.deformation_bound`); elsewhere it is
-        surely within them (by SURELY_INSIDE rad at least), with no evaluation. None where
+        surely within them (by _SURELY_INSIDE rad at least), with no evaluation. None where
         there is no such bound (evaluate everywhere)."""
         bound = traj.deformation_bound(self.block_first, self.block_last)
         if bound is None:
             return None
-        bound = bound + SURELY_INSIDE
+        bound = bound + _SURELY_INSIDE
         unsure = ((bound > self.room_hi) | (bound > self.room_lo)).any(axis=1)
         return unsure[self.block]
 
