@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numba import njit, vectorize
 
-from . import sdf
+from . import chain, sdf
 from .arrays import scatter_add
 
 
@@ -92,28 +93,6 @@ class CostSamples:
         return bool(self.distance.min(initial=np.inf) >= 0.0)
 
 
-def near_scene_pairs(robot, scene, L, cutoff: float, spheres: np.ndarray | None = None):
-    """(sphere, object) pairs, spheres indexed into the flattened (S, M) sphere array, whose
-    link's ball (centres L, (S, links, 3)) is within `cutoff` of the object's bounding box:
-    every pair that can be closer than `cutoff`, found with one (S, links, objects) test.
-    `spheres` (M,) bool keeps only those spheres."""
-    start, size = robot.sphere_runs
-    keep = np.ones(len(robot.spheres), bool) if spheres is None else spheres
-    R, t_local, half, _ = scene.primitive_arrays
-    return sdf.near_pairs(
-        np.ascontiguousarray(L, dtype=float),
-        robot.link_balls[2],
-        start,
-        size,
-        keep,
-        len(robot.spheres),
-        R,
-        t_local,
-        half,
-        float(cutoff),
-    )
-
-
 class WorkspaceCost:
     """c(x(xi(t), u)) for all body terms of one problem: the hinge on sphere distances.
 
@@ -140,16 +119,39 @@ class WorkspaceCost:
         self.end_clearance = d_ends[:, : len(robot.spheres)].min(axis=1, initial=np.inf)
 
     def _distances(self, placements):
-        """Distances, directions, first and second sphere of every term: (S, K) arrays."""
+        """Distances, directions, first and second sphere of every term: (S, K) arrays, in
+        one compiled call (`_workspace_terms`)."""
+        R, p = placements
+        return _workspace_terms(R, p, *self._arrays)
+
+    @cached_property
+    def _arrays(self) -> tuple:
+        """`_workspace_terms`' arguments after the joint placements: the spheres, the link
+        balls and runs, which spheres move, the scene's primitives, the margin and the self
+        pairs."""
         robot, spheres = self.robot, self.robot.spheres
-        C = robot.points(placements, spheres.joint, spheres.center)
         joint, centre, radius = robot.link_balls
-        L = robot.points(placements, joint, centre)
-        near = near_scene_pairs(robot, self.scene, L, self.margin, self.moving)
-        d_scene, n_scene, _ = self.scene.sphere_distances(C, spheres.radius, near, self.margin)
-        gap, n_self, pair = robot.self_distances(C, L, self.margin)
-        ia, ib, _ = robot.self_sphere_pairs
-        return _terms(d_scene, n_scene, gap, n_self, pair, ia, ib)
+        start, size = robot.sphere_runs
+        ia, ib, group = robot.self_sphere_pairs
+        a, b = robot._self_links
+        return (
+            np.asarray(spheres.joint, dtype=np.int64),
+            np.asarray(spheres.center, dtype=float),
+            np.ascontiguousarray(spheres.radius, dtype=float),
+            np.asarray(joint, dtype=np.int64),
+            np.asarray(centre, dtype=float),
+            np.ascontiguousarray(radius, dtype=float),
+            start,
+            size,
+            self.moving,
+            *self.scene.primitive_arrays,
+            float(self.margin),
+            a,
+            b,
+            ia,
+            ib,
+            group,
+        )
 
     def evaluate(self, t: np.ndarray, placements) -> CostSamples:
         """Costs at times t from the joint placements there."""
@@ -180,6 +182,32 @@ class WorkspaceCost:
         g = np.einsum("kij,ki->kj", J[: rows.size], w)
         g[other] -= np.einsum("kij,ki->kj", J[rows.size :], w[other])  # `other` is unique
         return g
+
+
+@njit(cache=True)
+def _workspace_terms(
+    R, p, sj, sc, sr, bj, bc, br, run_start, run_size, keep, oR, t_local, half, code, margin,
+    a, b, ia, ib, group,
+):  # fmt: skip
+    """`WorkspaceCost._distances` from the joint placements (R, p), compiled: the sphere
+    centres and link balls (`chain.points`), the (sphere, object) pairs whose link's ball
+    is within the margin of the object's box (`sdf.near_pairs`), each sphere's nearest
+    object with its gradient below the margin (`sdf.pair_distances`), the self pairs
+    (`sdf.self_distances`), as the (S, K) term arrays of `_terms`."""
+    C = chain.points(R, p, sj, sc)
+    L = chain.points(R, p, bj, bc)
+    S, M = C.shape[0], C.shape[1]
+    sphere, obj = sdf.near_pairs(L, br, run_start, run_size, keep, M, oR, t_local, half, margin)
+    r = np.empty(S * M)
+    for s in range(S):
+        r[s * M : (s + 1) * M] = sr
+    d, grad = np.full(S * M, np.inf), np.zeros((S * M, 3))
+    owner = np.full(S * M, -1, dtype=np.int64)
+    sdf.pair_distances(
+        C.reshape(S * M, 3), r, sphere, obj, oR, t_local, half, code, margin, d, grad, owner
+    )
+    gap, n_self, pair = sdf.self_distances(C, sr, L, br, a, b, ia, ib, group, margin)
+    return _terms(d.reshape(S, M), grad.reshape(S, M, 3), gap, n_self, pair, ia, ib)
 
 
 @njit(cache=True)

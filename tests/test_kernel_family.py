@@ -188,3 +188,34 @@ def test_the_quadrature_gradient_is_the_cost_gradient_with_the_speed_frozen():
         fd = [(cost(k, Q[k] + h * e) - cost(k, Q[k] - h * e)) / (2 * h) for e in np.eye(7)]
         expected = w[k] * speed[k] * np.array(fd)
         assert np.allclose(grads[k], expected, rtol=1e-4, atol=1e-6 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("scene_kind", ["countertop", "empty"])
+def test_the_workspace_terms_are_each_spheres_nearest_object_and_each_self_pairs_gap(
+    scene_kind,
+):
+    """`WorkspaceCost` measures every term in one compiled call; each sphere's term is its
+    distance to the nearest object by the scene's own `sphere_distances` wherever that is
+    within the margin (farther ones may read inf: culled), and each self term is the
+    robot's own `self_distances` gap."""
+    from rkhs_planner.scene import Scene
+
+    base = load_problem(request=SCENES_DIR / "countertop" / "request01.yaml")
+    scene = base.scene if scene_kind == "countertop" else Scene(())
+    robot, margin = base.robot, 0.04
+    workspace = WorkspaceCost(robot, scene, base.start, base.goal, margin=margin, ramp=0.15)
+    Q = base.start + np.outer(np.linspace(0.0, 1.0, 30), base.goal - base.start)
+    d, _, _, second = workspace._distances(robot.joint_placements(Q))
+    C = robot.sphere_centers(Q)
+    M = len(robot.spheres)
+    exact, _, _ = scene.sphere_distances(C, robot.spheres.radius)
+    near = exact < margin
+    moving = robot.spheres.joint > 0
+    assert np.array_equal(d[:, :M][near & moving], exact[near & moving])
+    assert np.all(d[:, :M][~near] >= margin) and np.all(second[:, :M] == -1)
+    joint, centre, _ = robot.link_balls
+    gap, _, pair = robot.self_distances(
+        C, robot.points(robot.joint_placements(Q), joint, centre), margin
+    )
+    assert np.array_equal(np.where(pair >= 0, gap, np.inf), d[:, M:])
+    assert (scene_kind == "empty") == (not near.any()) == bool(np.all(np.isinf(d[:, :M])))
