@@ -75,9 +75,10 @@ class RefineOptions:
     the compiled shortcut (`sphere_rrt.shortcut_path`), the same command: on the tuning
     classes 0.005 costs 1.8 ms more than 0.01 for motions 0.13% shorter (2 ms), 0.02 0.2
     ms less for 0.21% longer (3 ms), 0.04 3.2 ms less for 0.92% longer (14 ms): 0.01 stays.
-    Once more with the faster verdicts (`settings.VERDICT_STRIDE`): 0.005 1.5 ms more for
-    0.13% shorter, 0.02 1.3 ms less for 0.21% longer, 0.04 4.4 ms less for 0.92% longer
-    (14 ms of motion): 0.01 stays.
+    Once more with the faster verdicts (`settings.VERDICT_STRIDE`) and workspace cost: on
+    the tuning classes 0.005 costs 1.5 ms more for 0.13% shorter (2 ms of motion), 0.02
+    0.7 ms less for 0.21% longer (3 ms), 0.04 2.4 ms less for 0.92% longer (14 ms): 0.01
+    stays.
 
     `repair_iterations` > 0 adds the repair (`repaired`). Every 3rd problem, one warm
     process, the same command (4 iterations, its default): 5.3 ms more at the median for
