@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 from numba import njit, vectorize
@@ -46,11 +46,19 @@ class MaxPoints:
 
 def max_points(cost: np.ndarray, n_sections: int) -> MaxPoints:
     """One max-violation point per section of the time samples (rows of `cost`)."""
-    S = cost.shape[0]
-    edges = np.linspace(0, S, min(n_sections, S) + 1).round().astype(np.int64)
+    edges = _section_edges(cost.shape[0], n_sections)
     sample, body, value = _section_maxima(np.ascontiguousarray(cost, dtype=float), edges)
     keep = value > 0.0
     return MaxPoints(sample[keep], body[keep], value[keep])
+
+
+@lru_cache(maxsize=64)
+def _section_edges(S: int, n_sections: int) -> np.ndarray:
+    """The first row of each of the sections of S rows, and S (read-only; made once per
+    sample count: a run evaluates the same samples every iteration)."""
+    edges = np.linspace(0, S, min(n_sections, S) + 1).round().astype(np.int64)
+    edges.flags.writeable = False
+    return edges
 
 
 @njit(cache=True)
