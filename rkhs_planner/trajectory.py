@@ -13,7 +13,7 @@ import numpy as np
 from .arrays import merge_support
 from .errors import PlanningInputError
 from .kernels import MatrixKernel
-from .kernels.radial import gaussian_products, line_plus_gaussian
+from .kernels.radial import gaussian_peak_bound, gaussian_products, line_plus_gaussian
 from .settings import SUPPORT_MERGE_TOL as MERGE_TOL
 from .settings import VECTOR_APPLY
 
@@ -102,13 +102,11 @@ class KernelTrajectory:
         interval (at the point nearest t_i); None unless the kernel is a single Gaussian
         term (k B)."""
         width = getattr(self.kernel, "gaussian_width", None)
-        first, last = np.asarray(first, dtype=float), np.asarray(last, dtype=float)
         if width is None:
             return None
-        if not self.times.size:
-            return np.zeros((first.size, self.dim))
-        gap = np.maximum(np.maximum(first[:, None] - self.times, self.times - last[:, None]), 0.0)
-        return np.exp(-0.5 * (gap / width) ** 2) @ np.abs(self._coupled)
+        first = np.ascontiguousarray(first, dtype=float)
+        last = np.ascontiguousarray(last, dtype=float)
+        return gaussian_peak_bound(first, last, self.times, self._coupled, width)
 
     @cached_property
     def _coupled(self) -> np.ndarray:

@@ -95,6 +95,21 @@ def line_plus_gaussian(t, start, goal, times, coupled, width, order):
 
 
 @njit(cache=True)
+def gaussian_peak_bound(first, last, times, coupled, width):
+    """(B, D) sum_j max over [first_b, last_b] of exp(-(t - times_j)^2 / (2 width^2)) times
+    |coupled_jd|: each Gaussian at its peak over the interval (the point nearest its
+    centre), a bound on |sum_j k(t, times_j) coupled_j| over the interval."""
+    out = np.zeros((first.size, coupled.shape[1]))
+    for b in range(first.size):
+        for j in range(times.size):
+            gap = max(first[b] - times[j], times[j] - last[b], 0.0) / width
+            k = math.exp(-0.5 * gap * gap)
+            for d in range(coupled.shape[1]):
+                out[b, d] += k * abs(coupled[j, d])
+    return out
+
+
+@njit(cache=True)
 def _add_gaussian(out, s, t, A, width, ds):
     """out += sum_j d^ds/ds^ds exp(-x^2 / 2) A_j, x = (s_i - t_j) / width: the derivative
     is (-1/width)^ds He_ds(x) exp(-x^2 / 2) with He_0 = 1, He_1 = x, He_2 = x^2 - 1."""

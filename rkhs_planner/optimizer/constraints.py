@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..settings import (
     ENDS_ROUNDING,
@@ -81,9 +82,19 @@ class LimitTargets:
         bound = traj.deformation_bound(self.block_first, self.block_last)
         if bound is None:
             return None
-        bound = bound + _SURELY_INSIDE
-        unsure = ((bound > self.room_hi) | (bound > self.room_lo)).any(axis=1)
-        return unsure[self.block]
+        return _unsure(bound, self.room_hi, self.room_lo, _SURELY_INSIDE)[self.block]
+
+
+@njit(cache=True)
+def _unsure(bound, room_hi, room_lo, margin):
+    """(B,) whether the bound (plus margin) reaches either room in some joint."""
+    out = np.zeros(bound.shape[0], dtype=np.bool_)
+    for b in range(bound.shape[0]):
+        for d in range(bound.shape[1]):
+            if bound[b, d] + margin > min(room_hi[b, d], room_lo[b, d]):
+                out[b] = True
+                break
+    return out
 
 
 def limit_targets(traj: KernelTrajectory, lower, upper, margin: float) -> LimitTargets:
