@@ -183,12 +183,13 @@ class WorkspaceCost:
         a, b = samples.first[rows, terms], samples.second[rows, terms]
         w = samples.dcost[rows, terms, None] * samples.direction[rows, terms]  # (k, 3)
         other = np.flatnonzero(b >= 0)  # self terms: the second sphere moves the other way
-        at = np.broadcast_to(Q, (rows.size, Q.shape[-1]))
-        J = self.robot.sphere_jacobians_at(
-            np.concatenate([at, at[other]]), np.concatenate([a, b[other]]), data
-        )
+        at = Q if Q.shape[0] == rows.size else np.broadcast_to(Q, (rows.size, Q.shape[-1]))
+        if other.size:
+            at, a = np.concatenate([at, at[other]]), np.concatenate([a, b[other]])
+        J = self.robot.sphere_jacobians_at(at, a, data)
         g = np.einsum("kij,ki->kj", J[: rows.size], w)
-        g[other] -= np.einsum("kij,ki->kj", J[rows.size :], w[other])  # `other` is unique
+        if other.size:
+            g[other] -= np.einsum("kij,ki->kj", J[rows.size :], w[other])  # `other` is unique
         return g
 
 
