@@ -76,8 +76,8 @@ class RefineOptions:
     classes 0.005 costs 1.8 ms more than 0.01 for motions 0.13% shorter (2 ms), 0.02 0.2
     ms less for 0.21% longer (3 ms), 0.04 3.2 ms less for 0.92% longer (14 ms): 0.01 stays.
     Once more with the faster verdicts (`settings.VERDICT_STRIDE`) and workspace cost: on
-    the tuning classes 0.005 costs 1.5 ms more for 0.13% shorter (2 ms of motion), 0.02
-    0.7 ms less for 0.21% longer (3 ms), 0.04 2.4 ms less for 0.92% longer (14 ms): 0.01
+    the tuning classes 0.005 costs 1.7 ms more for 0.13% shorter (2 ms of motion), 0.02
+    0.7 ms less for 0.21% longer (3 ms), 0.04 2.9 ms less for 0.92% longer (14 ms): 0.01
     stays.
 
     `repair_iterations` > 0 adds the repair (`repaired`). Every 3rd problem, one warm
