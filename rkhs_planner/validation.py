@@ -319,12 +319,14 @@ class CollisionChecker:
                 float(t[k]),
             )
         placements = robot.joint_placements(Q)  # for the motion bounds and the spheres
+        tested = np.zeros(len(Q), bool)  # states already found clear on the meshes
         if deepest_first and len(Q) > 2 * VERDICT_STRIDE:
             # every VERDICT_STRIDE-th state first: a refused candidate mostly collides over a
             # run of states, and one of them refuses it at a fraction of the spheres' cost
             k, p = self._deepest_hit(Q, placements, np.arange(0, len(Q), VERDICT_STRIDE))
             if k is not None:
                 return self._collision_report(t, k, p, 0, None)
+            tested[::VERDICT_STRIDE] = True  # the same unclear pairs below: not tested again
         move = reach = None
         if reference is None or not reference.inheritable_by(self.model):
             # the vertices first: one that collides needs no local motion bound, and the
@@ -351,7 +353,7 @@ class CollisionChecker:
         hulled[state[apart], pair[apart]] = True
         for k in order:
             unclear = np.flatnonzero(bound[k] <= 0.0)  # pairs the hulls did not clear
-            if not unclear.size:
+            if not unclear.size or tested[k]:
                 continue
             self.place(Q[k])
             if k == last_hit + 1 and bound[k, going] <= 0.0 and self.pair_collides(going):
