@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import PlanningInputError
-from .optimizer.constraints import ends_pinv, meet_ends
+from .optimizer.constraints import meet_ends
 from .result import PlanResult
 from .settings import (
     DETOUR,
@@ -160,7 +160,7 @@ def _shrunk(
     start and goal exactly, as the optimizer's iterates do (`meet_ends`: the scaled
     expansion misses them by rounding), so a later warm start takes it as it is."""
     limits = _limits(problem.robot)
-    ends_inverse = ends_pinv(traj.kernel)
+    ends_inverse = traj.kernel.ends_inverse
     best = (1.0, duration, traj, report)
     lo, hi, cut, checks = None, 1.0, False, 0  # lo: the largest factor that failed
     if optimal_duration(traj.scaled(0.0), *limits) >= best[1] * (1.0 - options.min_gain):
@@ -235,7 +235,7 @@ def repaired(
         return None
     if deadline is not None and time.perf_counter() > deadline:
         return None
-    seed = meet_ends(traj.scaled(REFINE_REPAIR_SHRINK), ends_pinv(traj.kernel))
+    seed = meet_ends(traj.scaled(REFINE_REPAIR_SHRINK), traj.kernel.ends_inverse)
     if optimal_duration(seed, *_limits(problem.robot)) >= duration * (1.0 - options.min_gain):
         return None
     return _optimized(problem, seed, False, options.repair_iterations, duration, options,

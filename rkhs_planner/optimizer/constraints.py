@@ -102,7 +102,7 @@ def limit_targets(traj: KernelTrajectory, lower, upper, margin: float) -> LimitT
     grid = np.linspace(0.0, 1.0, LIMIT_CHECK_SAMPLES)[1:-1]  # the ends are equalities
     hi = upper - margin * _room(grid, upper - traj.start, upper - traj.goal, margin)
     lo = lower + margin * _room(grid, traj.start - lower, traj.goal - lower, margin)
-    ends = ends_pinv(traj.kernel)
+    ends = traj.kernel.ends_inverse
     block = np.arange(grid.size) * LIMIT_BLOCKS // grid.size
     first = np.searchsorted(block, np.arange(LIMIT_BLOCKS))
     last = np.searchsorted(block, np.arange(LIMIT_BLOCKS), side="right") - 1
@@ -122,17 +122,11 @@ def limit_targets(traj: KernelTrajectory, lower, upper, margin: float) -> LimitT
     )
 
 
-def ends_pinv(kernel) -> np.ndarray:
-    """The pseudo-inverse of the kernel at times 0 and 1: it maps a residual at the ends to
-    the kernel terms there that remove it (`meet_ends`, `LimitTargets.ends`)."""
-    return kernel.ends_inverse
-
-
 def meet_ends(traj: KernelTrajectory, ends_inverse: np.ndarray) -> KernelTrajectory:
     """traj plus the kernel terms at times 0 and 1 that make it meet its start and goal
-    exactly (`ends_inverse`: `ends_pinv` of its kernel); traj itself where it meets them
-    already, to within rounding (ENDS_ROUNDING), so a trajectory that does is left as it
-    is."""
+    exactly (`ends_inverse`: its kernel's `MatrixKernel.ends_inverse`); traj itself where
+    it meets them already, to within rounding (ENDS_ROUNDING), so a trajectory that does
+    is left as it is."""
     ends = np.array([0.0, 1.0])
     residual = np.concatenate([traj.start, traj.goal]) - traj(ends).reshape(-1)
     if np.abs(residual).max() > ENDS_ROUNDING:
