@@ -14,9 +14,11 @@ TOLERANCE = 0.02  # s past the limit a plan may end (the issue's target)
 
 
 def _hard(mbm_dir):
-    """cage/0006: no seed of its own clears it, and its last resorts search for seconds."""
+    """cage/0013: no seed of its own clears it, and its plan takes the sphere sampler's
+    relaxed retries, 0.6-0.8 s in all here (cage/0006, the one before, plans in 0.14-0.5 s
+    since the iterations got cheaper: too close to the longer limit below)."""
     folder = mbm_dir / "cage"
-    return folder / "scene0006.yaml", folder / "request0006.yaml"
+    return folder / "scene0013.yaml", folder / "request0013.yaml"
 
 
 @pytest.mark.parametrize("limit", [0.05, 0.15])
