@@ -1,5 +1,5 @@
-"""Anytime motion-time refinement of a certified plan: shrink the kernel expansion, and
-shortcut a plan that still detours.
+"""Anytime motion-time refinement of a certified plan: shrink the kernel expansion joint by
+joint, then as a whole, and shortcut a plan that still detours.
 
 A KernelTrajectory is the straight line plus a deformation f in the RKHS. Scaling f by a
 factor r in [0, 1) is the gradient flow of the RKHS norm alone (the optimizer's own
@@ -13,6 +13,15 @@ and acceleration limits (`optimal_duration`, a proxy for the jerk-limited timed 
 and only one faster than the best so far is certified; the velocity limits alone
 (`velocity_duration`) miss what a bend costs in acceleration and call most shrinks no
 gain.
+
+The uniform shrink stops at the first obstacle, while a joint that does not take the
+path past it (a wrist turned on the way) may bend for nothing and, being the slowest
+along the path, set its duration. So the joint-wise shrink (`_joint_shrunk`) comes first:
+joint d's deformation alone is scaled, f_d -> r_d f_d (`KernelTrajectory.joint_scaled`),
+r_d = 0 first, then bisected toward the largest factor refused; each round certifies the
+joint whose next factor the proxy finds fastest. Every coordinate is still a convex
+combination of the plan's and the line's, so the joint limits hold as for the uniform
+shrink, which then runs on its result.
 
 A plan that still detours (DETOUR) has its path shortcut as the sphere sampler shortcuts
 its own (`sphere_rrt.shortcut_path`: compiled, on the relaxed spheres, no mesh query),
@@ -80,6 +89,18 @@ class RefineOptions:
     0.7 ms less for 0.21% longer (3 ms), 0.04 2.9 ms less for 0.92% longer (14 ms): 0.01
     stays.
 
+    `joint_candidates`: most certificates spent on the joint-wise shrink (`_joint_shrunk`),
+    which runs before the uniform one; 0 turns it off. Every 3rd problem, one warm
+    process (`scripts/bench_refine.py --joint-candidates 0,2,4,8,12`, docs/mbm/levers.md):
+    on the tuning classes motions 0.9486 of the first plan's on average with 0 (5.6 ms at
+    the median), 0.9414 with 2 (9.0 ms), 0.9402 with 4 (11.1 ms), 0.9377 with 8 (12.9 ms),
+    0.9386 with 12 (12.9 ms). By the rule above (1.5 s motions), 8 gives 17 ms less motion
+    than 0 for 7.3 ms more planning, 5.6 ms less than 2 for 3.9 ms more: 8. The checking
+    classes agree: 0.9569 (7.7 ms), 0.9436 (11.8), 0.9376 (13.8), 0.9332 (17.0), 0.9265
+    (17.3). Applied after the uniform shrink instead of before, 4 certificates gave the
+    same on the tuning classes (0.9403 against 0.9402) and less on the checking classes
+    (0.9403 against 0.9376).
+
     `repair_iterations` > 0 adds the repair (`repaired`). Every 3rd problem, one warm
     process, the same command (4 iterations, its default): 5.3 ms more at the median for
     motions 0.35% shorter on average on the tuning classes (5.2 ms of motion), 6.0 ms for
@@ -92,11 +113,12 @@ class RefineOptions:
     detour: float = DETOUR  # ratio: plans detouring more are shortcut (settings.DETOUR)
     shortcut_iterations: int = SHORTCUT_ITERATIONS  # of the shortcut's refit, at most
     repair_iterations: int = 0  # of the repair, at most (0: none; see above)
+    joint_candidates: int = 8  # certificates of the joint-wise shrink, at most (see above)
 
     def __post_init__(self):
         if isinstance(self.candidates, bool) or not isinstance(self.candidates, int):
             raise PlanningInputError(f"candidates must be an integer, got {self.candidates!r}")
-        for name in ("shortcut_iterations", "repair_iterations"):
+        for name in ("shortcut_iterations", "repair_iterations", "joint_candidates"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise PlanningInputError(f"{name} must be an integer, got {value!r}")
@@ -106,20 +128,23 @@ class RefineOptions:
             or not self.detour >= 1.0
             or self.shortcut_iterations < 0
             or self.repair_iterations < 0
+            or self.joint_candidates < 0
         ):
             raise PlanningInputError(
                 f"impossible refine settings: candidates={self.candidates}, "
                 f"min_gain={self.min_gain}, detour={self.detour}, shortcut_iterations="
-                f"{self.shortcut_iterations}, repair_iterations={self.repair_iterations} "
-                "(need candidates >= 0, 0 <= min_gain < 1, detour >= 1, "
-                "shortcut_iterations >= 0, repair_iterations >= 0)"
+                f"{self.shortcut_iterations}, repair_iterations={self.repair_iterations}, "
+                f"joint_candidates={self.joint_candidates} (need candidates >= 0, "
+                "0 <= min_gain < 1, detour >= 1, shortcut_iterations >= 0, "
+                "repair_iterations >= 0, joint_candidates >= 0)"
             )
 
 
 @dataclass(frozen=True)
 class Refinement:
-    """What `shorten` did: the shrink factor kept (1.0: none; of the shortcut path where
-    `shortcut`), the proxy durations (s) before and after, the certificates the shrink
+    """What `shorten` did: the uniform shrink factor kept (1.0: none; of the shortcut path
+    where `shortcut`) after the joint-wise shrink's factors (`joint_factors`; None: none
+    certified), the proxy durations (s) before and after, the certificates both shrinks
     spent, whether the time limit cut the search, and the plan's own trajectory and report
     (`timing.certified_timing` times it too and keeps the shorter motion)."""
 
@@ -132,6 +157,7 @@ class Refinement:
     original_validation: object  # the plan's validation.ValidationReport
     shortcut: bool = False  # the shrunk path was shortcut and refitted (DETOUR), then shrunk
     repaired: bool = False  # then shrunk past an obstacle and optimized out of it (`repaired`)
+    joint_factors: tuple[float, ...] | None = None  # the joint-wise shrink's (`_joint_shrunk`)
 
     def to_dict(self) -> dict:
         """The figures, without the plan's own trajectory and report."""
@@ -151,7 +177,7 @@ def _shrunk(
     checker,
     deadline,
 ):
-    """Lever 1 on traj, whose proxy duration is `duration` (FIRST_STEP): (factor, proxy
+    """The uniform shrink of traj, whose proxy duration is `duration` (FIRST_STEP): (factor, proxy
     duration, trajectory, report, certificates spent, cut by the deadline); factor 1.0 and
     traj itself where no
     candidate is certified and faster. A candidate is certified only if its proxy beats
@@ -179,11 +205,8 @@ def _shrunk(
                 break
             hi = factor  # no faster than the best: nearer the line may be
             continue
-        if deadline is not None and time.perf_counter() > deadline:
-            cut = True
-            break
-        verdict = checker.verdict(candidate, problem.ends(traj), deadline)
-        if verdict.timed_out:
+        verdict = _judged(problem, traj, candidate, checker, deadline)
+        if verdict is None:
             cut = True
             break
         checks += 1
@@ -193,6 +216,82 @@ def _shrunk(
                 break
         else:
             lo = factor
+    return (*best, checks, cut)
+
+
+def _judged(problem, traj: KernelTrajectory, candidate, checker, deadline):
+    """The verdict on a candidate for traj's place; None where the deadline has passed
+    before or during it."""
+    if deadline is not None and time.perf_counter() > deadline:
+        return None
+    verdict = checker.verdict(candidate, problem.ends(traj), deadline)
+    return None if verdict.timed_out else verdict
+
+
+def _joint_shrunk(
+    problem,
+    traj: KernelTrajectory,
+    duration: float,
+    report,
+    options: RefineOptions,
+    checker,
+    deadline,
+):
+    """The joint-wise shrink of traj, whose proxy duration is `duration` (see the module):
+    f_d -> r_d f_d (`KernelTrajectory.joint_scaled`). Each round
+    proposes for every joint its next factor (0, then bisecting toward the largest that
+    failed, to RESOLUTION) and certifies the one the proxy finds fastest, if it beats the
+    best so far by `min_gain`; at most `options.joint_candidates` certificates. The joint
+    limits hold as for the uniform shrink: each coordinate is a convex combination of the
+    plan's and the line's. (factors, proxy duration, trajectory, report, certificates
+    spent, cut by the deadline); factors None and traj itself where none is certified."""
+    best = (None, duration, traj, report)
+    if not options.joint_candidates or not traj.support_size:
+        return (*best, 0, False)
+    try:
+        traj.joint_scaled(np.ones(traj.dim))
+    except ValueError:  # a sum of kernels: no joint-wise coupling to scale
+        return (*best, 0, False)
+    grid = np.linspace(0.0, 1.0, PROXY_GRIDPOINTS + 1)
+    line = traj.goal - traj.start
+    F1, F2 = traj(grid, 1) - line, traj(grid, 2)
+    limits = _limits(problem.robot)
+
+    known = {}  # proxy durations by factors: a refused candidate leaves the others' as they were
+
+    def proxy(r):
+        key = r.tobytes()
+        if key not in known:
+            sd = path_velocities(line + F1 * r, F2 * r, grid, *limits)
+            known[key] = float("inf") if sd is None else rest_to_rest_duration(grid, sd)
+        return known[key]
+
+    factors, failed = np.ones(traj.dim), np.full(traj.dim, -1.0)  # -1: none failed yet
+    checks, cut = 0, False
+    while checks < options.joint_candidates:
+        proposals = []
+        for d in range(traj.dim):
+            if factors[d] == 0.0 or factors[d] - failed[d] <= RESOLUTION:
+                continue
+            r = factors.copy()
+            r[d] = 0.0 if failed[d] < 0.0 else 0.5 * (failed[d] + factors[d])
+            proposals.append((proxy(r), d, r))
+        if not proposals:
+            break
+        found, d, r = min(proposals, key=lambda p: (p[0], p[1]))
+        if found >= best[1] * (1.0 - options.min_gain):
+            break
+        candidate = meet_ends(traj.joint_scaled(r), traj.kernel.ends_inverse)
+        verdict = _judged(problem, traj, candidate, checker, deadline)
+        if verdict is None:
+            cut = True
+            break
+        checks += 1
+        if verdict.ok:
+            factors = r
+            best = (tuple(float(x) for x in r), found, candidate, verdict)
+        else:
+            failed[d] = r[d]
     return (*best, checks, cut)
 
 
@@ -320,9 +419,15 @@ def shorten(
     robot = problem.robot
     original, original_report = traj, result.validation
     before = optimal_duration(original, *_limits(robot))
-    factor, duration, refined, report, checks, cut = _shrunk(
+    joint_factors, joint_duration, traj, report, checks, cut = _joint_shrunk(
         problem, traj, before, result.validation, options, checker, deadline
     )
+    factor, duration, refined, report, more, cut = (
+        (1.0, joint_duration, traj, report, 0, cut)
+        if cut
+        else _shrunk(problem, traj, joint_duration, report, options, checker, deadline)
+    )
+    checks += more
     shortcut = None
     if not cut:
         shortcut = shortcut_refit(problem, refined, duration, options, checker, deadline)
@@ -347,6 +452,6 @@ def shorten(
     out.planning_time = result.planning_time + spent
     out.refinement = Refinement(
         factor, before, duration, checks, cut, original, original_report,
-        shortcut is not None, repair is not None,
+        shortcut is not None, repair is not None, joint_factors,
     )  # fmt: skip
     return out

@@ -127,6 +127,13 @@ class KernelTrajectory:
             self.start, self.goal, self.kernel, self.times, factor * self.coeffs
         )
 
+    def joint_scaled(self, factors) -> KernelTrajectory:
+        """This trajectory with joint d of its deformation scaled by factors[d] (the line is
+        kept): f_d -> r_d f_d, the coupled coefficients (a_i B) scaled column by column."""
+        coupled = self._coupled * np.asarray(factors, dtype=float)
+        coeffs = np.linalg.solve(self.kernel.coupling, coupled.T).T  # B is symmetric
+        return KernelTrajectory(self.start, self.goal, self.kernel, self.times, coeffs)
+
     def added(self, times, coeffs) -> KernelTrajectory:
         """This trajectory plus sum_j K(., t_j) c_j, merging support times that coincide."""
         times = np.atleast_1d(np.asarray(times, dtype=float))

@@ -71,10 +71,12 @@ def _timed(problem, result, checker) -> float:
         return float("inf")
 
 
-def measure(problem, min_gains: tuple[float, ...] = (), repair: int = 4) -> dict | None:
+def measure(
+    problem, variants: dict[str, RefineOptions] | None = None, repair: int = 4
+) -> dict | None:
     """Motion times (s) and costs (s) of the levers on one problem, and of the refinement
-    with each of `min_gains` and with `repair` iterations of the repair; None if it
-    failed."""
+    with each of `variants` (label: options) and with `repair` iterations of the repair;
+    None if it failed."""
     first = plan(problem, refine=False)
     if not first.success:
         return None
@@ -102,11 +104,11 @@ def measure(problem, min_gains: tuple[float, ...] = (), repair: int = 4) -> dict
     )
     refined_timed = certified_timing(problem, refined, checker).timed
     gated = {}
-    for gain in min_gains:
+    for label, options in (variants or {}).items():
         t0 = time.perf_counter()
-        result = shorten(problem, first, RefineOptions(min_gain=gain), checker=checker)
-        gated[f"min_gain {gain:g} cost"] = time.perf_counter() - t0
-        gated[f"min_gain {gain:g}"] = _timed(problem, result, checker)
+        result = shorten(problem, first, options, checker=checker)
+        gated[f"{label} cost"] = time.perf_counter() - t0
+        gated[label] = _timed(problem, result, checker)
     return gated | {
         "first plan": base,
         "refined": refined_timed.duration,
@@ -151,20 +153,19 @@ def table(rows: list[tuple[str, dict]]) -> str:
     return "\n".join(lines)
 
 
-def gain_table(rows: list[tuple[str, dict]], min_gains: tuple[float, ...]) -> str:
-    """The refinement's motion time and cost by `min_gain`, tuning and checking apart."""
+def variant_table(rows: list[tuple[str, dict]], labels: list[str]) -> str:
+    """The refinement's motion time and cost by variant, tuning and checking apart."""
     lines = [
-        "| classes | min_gain | median motion (s) | motion / first plan | refine cost (ms) |",
+        "| classes | variant | median motion (s) | motion / first plan | refine cost (ms) |",
         "|---|---|---|---|---|",
     ]
-    for label in ("tuning", "checking"):
-        member = CLASS_GROUPS[label]
+    for group in ("tuning", "checking"):
+        member = CLASS_GROUPS[group]
         got = [m for c, m in rows if member(c)]
-        for gain in min_gains if got else ():
-            key = f"min_gain {gain:g}"
+        for key in labels if got else ():
             ratio = np.mean([m[key] / m["first plan"] for m in got])
             lines.append(
-                f"| {label} | {gain:g} | {np.median([m[key] for m in got]):.3f} | {ratio:.4f}"
+                f"| {group} | {key} | {np.median([m[key] for m in got]):.3f} | {ratio:.4f}"
                 f" | {1e3 * np.median([m[key + ' cost'] for m in got]):.1f} |"
             )
     return "\n".join(lines)
@@ -181,10 +182,22 @@ def main(argv: list[str] | None = None) -> int:
         help="comma-separated RefineOptions.min_gain values to compare (motion and cost)",
     )
     p.add_argument(
+        "--joint-candidates",
+        default="",
+        help="comma-separated RefineOptions.joint_candidates values to compare",
+    )
+    p.add_argument(
         "--repair", type=int, default=4, help="iterations of the repair in 'refined, repaired'"
     )
     args = p.parse_args(argv)
-    gains = tuple(float(g) for g in args.min_gains.split(",") if g)
+    variants = {
+        f"min_gain {g}": RefineOptions(min_gain=float(g)) for g in args.min_gains.split(",") if g
+    }
+    variants |= {
+        f"joint_candidates {n}": RefineOptions(joint_candidates=int(n))
+        for n in args.joint_candidates.split(",")
+        if n
+    }
     problems = find_problems(args.folders)
     chosen = [
         x
@@ -198,13 +211,13 @@ def main(argv: list[str] | None = None) -> int:
         except PlanningInputError as exc:  # a rejected request (out-of-limit goal)
             print(f"{klass}/{request.name}: skipped ({exc})", file=sys.stderr)
             continue
-        m = measure(problem, gains, args.repair)
+        m = measure(problem, variants, args.repair)
         if m is not None:
             rows.append((klass, m))
     print(table(rows))
-    if gains:
+    if variants:
         print()
-        print(gain_table(rows, gains))
+        print(variant_table(rows, list(variants)))
     return 0
 
 

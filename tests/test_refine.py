@@ -21,6 +21,18 @@ def _problem(mbm_dir, klass: str, n: int):
     return load_problem(folder / f"scene{n:04d}.yaml", folder / f"request{n:04d}.yaml")
 
 
+def _certified_motion(problem, result) -> float:
+    """The result's timed motion (s), after asserting that its path and its timed samples
+    are certified and within the limits."""
+    again = CollisionChecker(problem.robot, problem.scene).check(
+        result.trajectory, ends=(problem.start, problem.goal)
+    )
+    assert again.ok and result.certified_clearance > 0
+    timed = certified_timing(problem, result)
+    assert timed.certificate.ok and max(timed.timed.peak_ratios()) <= 1.0 + 1e-4
+    return timed.timed.duration
+
+
 @pytest.fixture(scope="module", params=PROBLEMS, ids=lambda p: f"{p[0]}-{p[1]}")
 def planned(request, mbm_dir):
     problem = _problem(mbm_dir, *request.param)
@@ -67,13 +79,8 @@ def test_a_detouring_plan_is_shortcut_refitted_and_certified(mbm_dir):
     problem = _problem(mbm_dir, "table_under_pick", 58)
     first, refined = plan(problem, refine=False), plan(problem)
     assert refined.refinement.shortcut
-    again = CollisionChecker(problem.robot, problem.scene).check(
-        refined.trajectory, ends=(problem.start, problem.goal)
-    )
-    assert again.ok and refined.certified_clearance > 0
-    timed = certified_timing(problem, refined)
-    assert timed.certificate.ok and max(timed.timed.peak_ratios()) <= 1.0 + 1e-4
-    assert timed.timed.duration < 0.67 * certified_timing(problem, first).timed.duration
+    motion = _certified_motion(problem, refined)
+    assert motion < 0.67 * certified_timing(problem, first).timed.duration
 
 
 def test_a_shrink_the_velocity_limits_alone_call_no_gain_is_kept(mbm_dir):
@@ -86,10 +93,31 @@ def test_a_shrink_the_velocity_limits_alone_call_no_gain_is_kept(mbm_dir):
     assert velocity_duration(refined.trajectory, vlim) == pytest.approx(
         velocity_duration(first.trajectory, vlim), rel=1e-6
     )
-    assert refined.refinement.factor < 1.0
+    assert refined.refinement.factor < 1.0 or refined.refinement.joint_factors is not None
     assert certified_timing(problem, refined).timed.duration < 0.99 * (
         certified_timing(problem, first).timed.duration
     )
+
+
+def test_the_joint_wise_shrink_takes_back_a_bend_the_uniform_shrink_cannot(mbm_dir):
+    """bookshelf_small 19's plan bends joints 5 and 7 on its way, which the obstacle does
+    not ask for, while the other joints' bend passes the shelf: the uniform shrink finds no
+    shorter certified motion, the joint-wise one halves those two joints' deformation and
+    cuts the timed motion by more than a tenth. Each joint of the result is its first
+    plan's pulled toward the line by its own factor, so the joint limits hold."""
+    problem = _problem(mbm_dir, "bookshelf_small", 19)
+    first = plan(problem, refine=False)
+    uniform = shorten(problem, first, RefineOptions(joint_candidates=0))
+    joint = shorten(problem, first, RefineOptions(candidates=0, shortcut_iterations=0))
+    factors = np.array(joint.refinement.joint_factors)
+    assert np.all((factors >= 0.0) & (factors <= 1.0)) and factors.min() < 1.0
+    t = np.linspace(0.0, 1.0, 301)
+    line = first.trajectory.seed(t)
+    np.testing.assert_allclose(
+        joint.trajectory(t) - line, (first.trajectory(t) - line) * factors, atol=1e-9
+    )
+    motion = _certified_motion(problem, joint)
+    assert motion < 0.9 * certified_timing(problem, uniform).timed.duration
 
 
 def test_the_repair_shrinks_past_the_obstacle_that_stopped_the_shrink(mbm_dir):
@@ -103,13 +131,8 @@ def test_the_repair_shrinks_past_the_obstacle_that_stopped_the_shrink(mbm_dir):
     repaired = shorten(problem, first, RefineOptions(repair_iterations=8))
     assert not shrunk.refinement.repaired and repaired.refinement.repaired
     assert repaired.refinement.proxy_duration_s < shrunk.refinement.proxy_duration_s
-    again = CollisionChecker(problem.robot, problem.scene).check(
-        repaired.trajectory, ends=(problem.start, problem.goal)
-    )
-    assert again.ok
-    timed = certified_timing(problem, repaired)
-    assert timed.certificate.ok and max(timed.timed.peak_ratios()) <= 1.0 + 1e-4
-    assert timed.timed.duration < 0.95 * certified_timing(problem, shrunk).timed.duration
+    motion = _certified_motion(problem, repaired)
+    assert motion < 0.95 * certified_timing(problem, shrunk).timed.duration
 
 
 def test_refinement_is_deterministic(mbm_dir):
@@ -129,7 +152,9 @@ def test_refinement_leaves_failed_plans_and_sampled_paths_alone():
 
 def test_zero_candidates_keep_the_plan_and_a_past_deadline_cuts_the_search(planned):
     problem, first, _ = planned
-    nothing = RefineOptions(candidates=0, shortcut_iterations=0, repair_iterations=0)
+    nothing = RefineOptions(
+        candidates=0, shortcut_iterations=0, repair_iterations=0, joint_candidates=0
+    )
     kept = shorten(problem, first, nothing)
     assert kept.refinement.factor == 1.0 and kept.trajectory is first.trajectory
     cut = shorten(problem, first, deadline=0.0)
@@ -147,6 +172,8 @@ def test_zero_candidates_keep_the_plan_and_a_past_deadline_cuts_the_search(plann
         {"shortcut_iterations": -1},
         {"repair_iterations": -1},
         {"repair_iterations": 2.5},
+        {"joint_candidates": -1},
+        {"joint_candidates": 1.5},
     ],
 )
 def test_impossible_refine_settings_are_refused(kwargs):

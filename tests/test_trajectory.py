@@ -88,3 +88,24 @@ def test_added_terms_at_coinciding_times_share_one_coefficient():
     t = np.linspace(0.0, 1.0, 11)
     parts = traj(t) + kernel.apply(t, np.array([0.6, 0.4, 0.2]), np.full((3, 7), 2.0))
     assert np.allclose(more(t), parts, atol=1e-9)
+
+
+def test_joint_scaling_scales_each_joints_deformation_through_a_coupling():
+    """With joints coupled (B not diagonal), scaling joint d's deformation by r_d leaves
+    the line and every other joint's deformation as they were, in value and derivatives."""
+    A = RNG.normal(size=(7, 7))
+    B = 0.5 * np.eye(7) + 0.5 * np.corrcoef(A @ A.T)
+    kernel = MatrixKernel.separable(GaussianRBF(0.2), B)
+    line = KernelTrajectory.straight(START, GOAL, kernel)
+    bent = line.added(RNG.uniform(0.1, 0.9, 5), RNG.normal(size=(5, 7)))
+    factors = RNG.uniform(0.0, 1.0, 7)
+    scaled = bent.joint_scaled(factors)
+    t = np.linspace(0.0, 1.0, 41)
+    for order in (0, 1, 2):
+        np.testing.assert_allclose(
+            scaled.deformation(t, order), bent.deformation(t, order) * factors, atol=1e-10
+        )
+        np.testing.assert_allclose(
+            scaled(t, order) - line(t, order), (bent(t, order) - line(t, order)) * factors,
+            atol=1e-10,
+        )  # fmt: skip
