@@ -73,7 +73,7 @@ class RefineOptions:
     The rule: a millisecond of planning counts as one of motion (the user waits for
     both). Set when a certificate cost 10-15 ms (1% of a 1.5 s motion is 15 ms); measured
     again now that one costs 2-4 ms at the median, every 3rd problem, one warm process
-    (`scripts/bench_refine.py --min-gains 0.005,0.01,0.02,0.04`, docs/mbm/levers.md): on
+    (`scripts/bench_refine.py --vary min_gain=0.005,0.01,0.02,0.04`, docs/mbm/levers.md): on
     the tuning classes 0.005 cost 8.9 ms at the median for motions 4.45% shorter on
     average, 0.01 7.0 ms for 4.31%, 0.02 7.2 ms for 4.12%, 0.04 4.5 ms for 3.41%; on the
     checking classes 10.0 ms for 4.12%, 8.8 ms for 4.10%, 7.6 ms for 3.61%, 6.6 ms for
@@ -89,23 +89,32 @@ class RefineOptions:
     0.7 ms less for 0.21% longer (3 ms), 0.04 2.9 ms less for 0.92% longer (14 ms): 0.01
     stays.
 
+    Once more with the joint-wise shrink (`--vary min_gain=0.005,0.01,0.02`): on the
+    tuning classes 0.005 costs 3.3 ms more than 0.01 for motions 0.13% shorter (2 ms), 0.02
+    4.0 ms less for 0.31% longer (4.7 ms); on the checking classes 0.02 saves 5.6 ms for
+    0.70% (10.7 ms): 0.01 stays.
+
     `joint_candidates`: most certificates spent on the joint-wise shrink (`_joint_shrunk`),
     which runs before the uniform one; 0 turns it off. Every 3rd problem, one warm
-    process (`scripts/bench_refine.py --joint-candidates 0,2,4,8,12`, docs/mbm/levers.md):
-    on the tuning classes motions 0.9486 of the first plan's on average with 0 (5.6 ms at
-    the median), 0.9414 with 2 (9.0 ms), 0.9402 with 4 (11.1 ms), 0.9377 with 8 (12.9 ms),
-    0.9386 with 12 (12.9 ms). By the rule above (1.5 s motions), 8 gives 17 ms less motion
-    than 0 for 7.3 ms more planning, 5.6 ms less than 2 for 3.9 ms more: 8. The checking
-    classes agree: 0.9569 (7.7 ms), 0.9436 (11.8), 0.9376 (13.8), 0.9332 (17.0), 0.9265
-    (17.3). Applied after the uniform shrink instead of before, 4 certificates gave the
-    same on the tuning classes (0.9403 against 0.9402) and less on the checking classes
-    (0.9403 against 0.9376).
+    process (`scripts/bench_refine.py --vary joint_candidates=0,2,4,8,12`,
+    docs/mbm/levers.md): on the tuning classes motions 0.9486 of the first plan's on
+    average with 0 (5.4 ms at the median), 0.9414 with 2 (8.5 ms), 0.9402 with 4 (10.9
+    ms), 0.9377 with 8 (12.5 ms), 0.9386 with 12 (12.6 ms). By the rule above (1.5 s
+    motions), 8 gives 16 ms less motion than 0 for 7.1 ms more planning, 3.8 ms less than
+    4 for 1.6 ms more: 8. The checking classes agree: 0.9569 (7.7 ms), 0.9436 (11.3),
+    0.9376 (13.9), 0.9332 (16.8), 0.9265 (17.3). Applied after the uniform shrink instead
+    of before, 4 certificates gave the same on the tuning classes (0.9403 against 0.9402)
+    and less on the checking classes (0.9403 against 0.9376). With it, the uniform
+    shrink's `candidates` 1, 2 and 3 gave 0.9398, 0.9378 and 0.9377 for 12.0, 12.9 and
+    12.9 ms (checking 0.9384, 0.9347, 0.9332): 3 stays.
 
     `repair_iterations` > 0 adds the repair (`repaired`). Every 3rd problem, one warm
     process, the same command (4 iterations, its default): 5.3 ms more at the median for
     motions 0.35% shorter on average on the tuning classes (5.2 ms of motion), 6.0 ms for
     0.49% (7.2 ms) on the checking classes; a wash by the rule above, so it stays off by
     default (when first measured, 4 iterations cost 9.0 ms for 0.51% on the tuning classes).
+    After the joint-wise shrink: 1.8 ms more for 0.08% (1.2 ms of motion) on the tuning
+    classes, 3.3 ms for 0.09% on the checking classes: it stays off.
     `scripts/bench_refine.py --repair N` measures it."""
 
     candidates: int = 3  # certificates of the shrink search, at most (see above)

@@ -1,29 +1,32 @@
 """What each motion-time lever gives, side by side on the same first plans.
 
-    python scripts/bench_refine.py scenes/mbm_panda [--every 3] [--min-gains 0.001,0.01]
-        [--repair 4]
+    python scripts/bench_refine.py scenes/mbm_panda [--every 3] [--vary min_gain=0.005,0.02]
+        [--vary joint_candidates=0,4] [--repair 4]
 
 For every `--every`-th problem of each class, in one warm process: the multi-start's first
 certified plan (no refinement), then each lever applied to that same plan, every result
 timed by `timing.certified_timing` (TOPP-RA, jerk smoothing, certificate of the timed
 samples as written; a lever's result that does not certify counts as no gain):
 
-- refined: `refine.shorten`, the product's refinement (both levers below as it applies them);
+- refined: `refine.shorten`, the product's refinement (the shrinks and the refitted shortcut
+  below, as it applies them);
 - refined, repaired: the same with `--repair` iterations of the repair (`refine.repaired`:
   the deformation halved past the obstacle that stopped the shrink, optimized back out),
   off in the product by default;
-- shrink: the kernel expansion scaled toward the line while the certificate holds, alone;
+- shrink: the kernel expansion scaled toward the line while the certificate holds, joint by
+  joint and then as a whole, alone (no shortcut);
 - shortcut: OMPL's vertex reduction of the plan's 100 samples (`sampling.shortened`), the
   polyline then timed with its corners cut within the timing's deviation budget;
 - shortcut, refitted: the same reduction refitted in the kernel and optimized until
-  certified (`refine`'s second lever), applied to every plan, not only those that detour;
+  certified (`refine`'s shortcut), applied to every plan, not only those that detour;
 - the straight line's motion time (a floor that ignores the obstacles) and TOPP-RA's
   velocity/acceleration optimum of the refined path (what a perfect jerk-limited timing
   could at most give back).
 
 Prints median motion times, mean ratios to the first plan and the median costs of the
 refinement (with and without the repair) and of OMPL's shortcut, for the tuning classes,
-the checking classes and all.
+the checking classes and all; then, with `--vary`, the refinement's motion time and cost
+with each option value given.
 """
 
 from __future__ import annotations
@@ -171,33 +174,42 @@ def variant_table(rows: list[tuple[str, dict]], labels: list[str]) -> str:
     return "\n".join(lines)
 
 
+def variants_of(specs: list[str]) -> dict[str, RefineOptions]:
+    """{"field value": RefineOptions(field=value)} for each "field=v1,v2" spec, each value
+    converted to the field's type."""
+    kinds = {f.name: f.type for f in dataclasses.fields(RefineOptions)}
+    out = {}
+    for spec in specs:
+        field, _, values = spec.partition("=")
+        if field not in kinds or not values:
+            raise ValueError(f"--vary wants FIELD=V1,V2 with FIELD one of {sorted(kinds)}")
+        cast = int if kinds[field] in (int, "int") else float
+        for v in values.split(","):
+            out[f"{field} {v}"] = RefineOptions(**{field: cast(v)})
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("folders", nargs="+", type=Path)
     p.add_argument("--every", type=int, default=3, help="every N-th problem of each class")
     p.add_argument("--finger", type=float, default=0.065)
     p.add_argument(
-        "--min-gains",
-        default="",
-        help="comma-separated RefineOptions.min_gain values to compare (motion and cost)",
-    )
-    p.add_argument(
-        "--joint-candidates",
-        default="",
-        help="comma-separated RefineOptions.joint_candidates values to compare",
+        "--vary",
+        action="append",
+        default=[],
+        metavar="FIELD=V1,V2",
+        help="a RefineOptions field and the values to compare it at (motion and cost); "
+        "repeatable, each value beside the defaults",
     )
     p.add_argument(
         "--repair", type=int, default=4, help="iterations of the repair in 'refined, repaired'"
     )
     args = p.parse_args(argv)
-    variants = {
-        f"min_gain {g}": RefineOptions(min_gain=float(g)) for g in args.min_gains.split(",") if g
-    }
-    variants |= {
-        f"joint_candidates {n}": RefineOptions(joint_candidates=int(n))
-        for n in args.joint_candidates.split(",")
-        if n
-    }
+    try:
+        variants = variants_of(args.vary)
+    except (ValueError, PlanningInputError) as exc:
+        p.error(str(exc))
     problems = find_problems(args.folders)
     chosen = [
         x
