@@ -26,7 +26,7 @@ shrink, which then runs on its result.
 A plan that still detours (DETOUR) has its path shortcut as the sphere sampler shortcuts
 its own (`sphere_rrt.shortcut_path`: compiled, on the relaxed spheres, no mesh query),
 refitted in the kernel and optimized until certified (`shortcut_refit`), and that path is
-shrunk in turn; it is kept where TOPP-RA finds it faster.
+shrunk in turn, joint by joint and then as a whole; it is kept where TOPP-RA finds it faster.
 
 The uniform shrink stops at the first obstacle, although most of the deformation could go
 further. The repair (`repaired`, off by default: `RefineOptions.repair_iterations`) then
@@ -151,9 +151,9 @@ class RefineOptions:
 
 @dataclass(frozen=True)
 class Refinement:
-    """What `shorten` did: the uniform shrink factor kept (1.0: none; of the shortcut path
-    where `shortcut`) after the joint-wise shrink's factors (`joint_factors`; None: none
-    certified), the proxy durations (s) before and after, the certificates both shrinks
+    """What `shorten` did: the uniform shrink factor kept (1.0: none) after the joint-wise
+    shrink's factors (`joint_factors`; None: none certified), both of the shortcut path
+    where `shortcut`, the proxy durations (s) before and after, the certificates both shrinks
     spent, whether the time limit cut the search, and the plan's own trajectory and report
     (`timing.certified_timing` times it too and keeps the shorter motion)."""
 
@@ -226,6 +226,21 @@ def _shrunk(
         else:
             lo = factor
     return (*best, checks, cut)
+
+
+def _shrinks(problem, traj: KernelTrajectory, duration: float, report, options, checker,
+             deadline):  # fmt: skip
+    """The joint-wise shrink of traj, then the uniform one of its result: (joint factors,
+    factor, proxy duration, trajectory, report, certificates spent, cut by the deadline)."""
+    joint_factors, duration, traj, report, checks, cut = _joint_shrunk(
+        problem, traj, duration, report, options, checker, deadline
+    )
+    if cut:
+        return joint_factors, 1.0, duration, traj, report, checks, cut
+    factor, duration, traj, report, more, cut = _shrunk(
+        problem, traj, duration, report, options, checker, deadline
+    )
+    return joint_factors, factor, duration, traj, report, checks + more, cut
 
 
 def _judged(problem, traj: KernelTrajectory, candidate, checker, deadline):
@@ -428,21 +443,15 @@ def shorten(
     robot = problem.robot
     original, original_report = traj, result.validation
     before = optimal_duration(original, *_limits(robot))
-    joint_factors, joint_duration, traj, report, checks, cut = _joint_shrunk(
+    joint_factors, factor, duration, refined, report, checks, cut = _shrinks(
         problem, traj, before, result.validation, options, checker, deadline
     )
-    factor, duration, refined, report, more, cut = (
-        (1.0, joint_duration, traj, report, 0, cut)
-        if cut
-        else _shrunk(problem, traj, joint_duration, report, options, checker, deadline)
-    )
-    checks += more
     shortcut = None
     if not cut:
         shortcut = shortcut_refit(problem, refined, duration, options, checker, deadline)
     if shortcut is not None:  # the refitted shortcut, shrunk in turn
         found, found_duration = shortcut
-        factor, duration, refined, report, more, cut = _shrunk(
+        joint_factors, factor, duration, refined, report, more, cut = _shrinks(
             problem, found.trajectory, found_duration, found.validation, options, checker,
             deadline,
         )  # fmt: skip
