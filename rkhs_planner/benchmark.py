@@ -54,6 +54,7 @@ class Record:
     refine_time_s: float = 0.0  # of planning_time_s, spent by `refine.shorten`
     refine_factor: float = float("nan")  # the deformation's scale it kept (1: unchanged)
     refine_joints: int = 0  # joints whose deformation its joint-wise shrink scaled down
+    refine_redrawn: bool = False  # its refinement took a new sphere-sampler path
     report_time_s: float = 0.0  # after planning: measuring the clearances (`Clearances`)
 
 
@@ -189,6 +190,7 @@ def run_task(task: tuple) -> Record:
         if result.refinement is not None:
             record["refine_factor"] = result.refinement.factor
             record["refine_joints"] = sum(r < 1.0 for r in result.refinement.joint_factors or ())
+            record["refine_redrawn"] = result.refinement.redrawn
         traj = result.trajectory
         Q = traj(np.linspace(0.0, 1.0, 1000))
         record["path_length"] = float(np.linalg.norm(np.diff(Q, axis=0), axis=1).sum())

@@ -27,6 +27,9 @@ A plan that still detours (DETOUR) has its path shortcut as the sphere sampler s
 its own (`sphere_rrt.shortcut_path`: compiled, on the relaxed spheres, no mesh query),
 refitted in the kernel and optimized until certified (`shortcut_refit`), and that path is
 shrunk in turn, joint by joint and then as a whole; it is kept where TOPP-RA finds it faster.
+One that detours even then takes a new way where it is faster (`redrawn`: another draw of
+the sphere sampler, refitted, optimized, certified and shrunk in turn): the sampler's draws
+on one problem differ by about 12% in length, and a detour is mostly the way a draw found.
 
 The uniform shrink stops at the first obstacle, although most of the deformation could go
 further. The repair (`repaired`, off by default: `RefineOptions.repair_iterations`) then
@@ -55,6 +58,8 @@ from .settings import (
     DETOUR,
     PROXY_GRIDPOINTS,
     PROXY_SAMPLES,
+    REDRAW_SAMPLES,
+    REDRAW_SEED,
     REFINE_REPAIR_SHRINK,
     SHORTCUT_ITERATIONS,
 )
@@ -115,7 +120,16 @@ class RefineOptions:
     default (when first measured, 4 iterations cost 9.0 ms for 0.51% on the tuning classes).
     After the joint-wise shrink: 1.8 ms more for 0.08% (1.2 ms of motion) on the tuning
     classes, 3.3 ms for 0.09% on the checking classes: it stays off.
-    `scripts/bench_refine.py --repair N` measures it."""
+    `scripts/bench_refine.py --repair N` measures it.
+
+    `redraws`: new sphere-sampler paths for a plan that still detours after the shrinks
+    and the shortcut (`redrawn`); 0 turns it off. Every 3rd problem, one warm process
+    (`scripts/bench_refine.py --vary redraws=1,2,3`): on the tuning classes the mean motion
+    was 1.5758 s with none, 1.5646 with 1, 1.5630 with 2 and 3, for a mean refinement cost
+    of 20.3, 22.1, 24.2 and 25.8 ms (the median, 14.5 ms, the same: a plan near the median
+    does not detour). By the rule above, 1 gives 11.2 ms less motion for 1.8 ms more
+    planning, 2 12.8 ms for 3.9 ms: 1. The checking classes: 1.5829 s (25.3 ms), 1.5630
+    (33.2), 1.5630 (40.1), 1.5306 (49.3), their cage paths more varied: 1 gains there too."""
 
     candidates: int = 3  # certificates of the shrink search, at most (see above)
     min_gain: float = 0.01  # relative proxy gain a candidate must promise (see above)
@@ -123,11 +137,12 @@ class RefineOptions:
     shortcut_iterations: int = SHORTCUT_ITERATIONS  # of the shortcut's refit, at most
     repair_iterations: int = 0  # of the repair, at most (0: none; see above)
     joint_candidates: int = 8  # certificates of the joint-wise shrink, at most (see above)
+    redraws: int = 1  # new sphere-sampler paths for a plan that still detours (see above)
 
     def __post_init__(self):
         if isinstance(self.candidates, bool) or not isinstance(self.candidates, int):
             raise PlanningInputError(f"candidates must be an integer, got {self.candidates!r}")
-        for name in ("shortcut_iterations", "repair_iterations", "joint_candidates"):
+        for name in ("shortcut_iterations", "repair_iterations", "joint_candidates", "redraws"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise PlanningInputError(f"{name} must be an integer, got {value!r}")
@@ -138,14 +153,15 @@ class RefineOptions:
             or self.shortcut_iterations < 0
             or self.repair_iterations < 0
             or self.joint_candidates < 0
+            or self.redraws < 0
         ):
             raise PlanningInputError(
                 f"impossible refine settings: candidates={self.candidates}, "
                 f"min_gain={self.min_gain}, detour={self.detour}, shortcut_iterations="
                 f"{self.shortcut_iterations}, repair_iterations={self.repair_iterations}, "
-                f"joint_candidates={self.joint_candidates} (need candidates >= 0, "
-                "0 <= min_gain < 1, detour >= 1, shortcut_iterations >= 0, "
-                "repair_iterations >= 0, joint_candidates >= 0)"
+                f"joint_candidates={self.joint_candidates}, redraws={self.redraws} (need "
+                "candidates >= 0, 0 <= min_gain < 1, detour >= 1, shortcut_iterations >= 0, "
+                "repair_iterations >= 0, joint_candidates >= 0, redraws >= 0)"
             )
 
 
@@ -153,9 +169,10 @@ class RefineOptions:
 class Refinement:
     """What `shorten` did: the uniform shrink factor kept (1.0: none) after the joint-wise
     shrink's factors (`joint_factors`; None: none certified), both of the shortcut path
-    where `shortcut`, the proxy durations (s) before and after, the certificates both shrinks
-    spent, whether the time limit cut the search, and the plan's own trajectory and report
-    (`timing.certified_timing` times it too and keeps the shorter motion)."""
+    where `shortcut` and of the new path where `redrawn`, the proxy durations (s) before
+    and after, the certificates the shrinks spent, whether the time limit cut the search,
+    and the plan's own trajectory and report (`timing.certified_timing` times it too and
+    keeps the shorter motion)."""
 
     factor: float
     proxy_duration_before_s: float
@@ -167,6 +184,7 @@ class Refinement:
     shortcut: bool = False  # the shrunk path was shortcut and refitted (DETOUR), then shrunk
     repaired: bool = False  # then shrunk past an obstacle and optimized out of it (`repaired`)
     joint_factors: tuple[float, ...] | None = None  # the joint-wise shrink's (`_joint_shrunk`)
+    redrawn: bool = False  # a new sphere-sampler path replaced the plan's way (`redrawn`)
 
     def to_dict(self) -> dict:
         """The figures, without the plan's own trajectory and report."""
@@ -329,13 +347,7 @@ def shortcut_refit(
     from .sampling import kernel_seed
     from .sphere_rrt import shortcut_path
 
-    vlim = problem.robot.velocity_limit
-    line = KernelTrajectory.straight(traj.start, traj.goal, traj.kernel)
-    if not options.shortcut_iterations or velocity_duration(
-        traj, vlim
-    ) <= options.detour * velocity_duration(line, vlim):
-        return None
-    if problem.goal_set or (deadline is not None and time.perf_counter() > deadline):
+    if not options.shortcut_iterations or not _detours(problem, traj, options, deadline):
         return None
     _, Q = traj.sample(64)
     try:
@@ -343,6 +355,53 @@ def shortcut_refit(
     except PlanningInputError:
         return None
     return _optimized(problem, seed, True, options.shortcut_iterations, duration, options,
+                      checker, deadline)  # fmt: skip
+
+
+def _detours(problem, traj: KernelTrajectory, options: RefineOptions, deadline) -> bool:
+    """Whether traj takes more than `options.detour` times the line's time at full speed
+    (`velocity_duration`), on a problem with one goal and before the deadline."""
+    if problem.goal_set or (deadline is not None and time.perf_counter() > deadline):
+        return False
+    vlim = problem.robot.velocity_limit
+    line = KernelTrajectory.straight(traj.start, traj.goal, traj.kernel)
+    return velocity_duration(traj, vlim) > options.detour * velocity_duration(line, vlim)
+
+
+def redrawn(
+    problem, traj: KernelTrajectory, duration: float, options: RefineOptions, checker, deadline
+):
+    """Another way for a plan that still detours: `options.redraws` paths of the sphere
+    sampler (relaxed spheres, RNG seeds REDRAW_SEED on, REDRAW_SAMPLES each: no mesh
+    query), each refitted in the kernel; the one TOPP-RA's proxy finds fastest is optimized
+    until certified (anchored, `shortcut_iterations`). (PlanResult, proxy duration) where
+    that is faster than traj's `duration` by `min_gain`, else None; nothing is optimized
+    where no refitted path itself promises that gain. A detour is mostly the way the
+    sampler happened to find (its paths differ by 12% in length between draws), not a
+    corner the shrinks or the shortcut can cut."""
+    from .sampling import kernel_seed
+    from .sphere_rrt import RELAXED_SHRINK, sphere_model, sphere_rrt_connect
+
+    if not options.redraws or not options.shortcut_iterations:
+        return None
+    if not _detours(problem, traj, options, deadline):
+        return None
+    model = sphere_model(problem, RELAXED_SHRINK)
+    best = None
+    for k in range(options.redraws):
+        drawn = sphere_rrt_connect(problem, REDRAW_SEED + k, REDRAW_SAMPLES, deadline, model)
+        if not drawn.found:
+            continue
+        try:
+            seed = kernel_seed(problem, drawn.waypoints, traj.kernel)
+        except PlanningInputError:
+            continue
+        proxy = optimal_duration(seed, *_limits(problem.robot))
+        if best is None or proxy < best[0]:
+            best = (proxy, seed)
+    if best is None or best[0] >= duration * (1.0 - options.min_gain):
+        return None
+    return _optimized(problem, best[1], True, options.shortcut_iterations, duration, options,
                       checker, deadline)  # fmt: skip
 
 
@@ -446,16 +505,16 @@ def shorten(
     joint_factors, factor, duration, refined, report, checks, cut = _shrinks(
         problem, traj, before, result.validation, options, checker, deadline
     )
-    shortcut = None
-    if not cut:
-        shortcut = shortcut_refit(problem, refined, duration, options, checker, deadline)
-    if shortcut is not None:  # the refitted shortcut, shrunk in turn
-        found, found_duration = shortcut
-        joint_factors, factor, duration, refined, report, more, cut = _shrinks(
-            problem, found.trajectory, found_duration, found.validation, options, checker,
-            deadline,
-        )  # fmt: skip
-        checks += more
+    taken = set()  # the other ways kept (the refitted shortcut, a new path), each shrunk in turn
+    for name, way in (("shortcut", shortcut_refit), ("redrawn", redrawn)):
+        found = None if cut else way(problem, refined, duration, options, checker, deadline)
+        if found is not None:
+            taken.add(name)
+            joint_factors, factor, duration, refined, report, more, cut = _shrinks(
+                problem, found[0].trajectory, found[1], found[0].validation, options, checker,
+                deadline,
+            )  # fmt: skip
+            checks += more
     repair = None if cut else repaired(problem, refined, duration, options, checker, deadline)
     if repair is not None:
         found, duration = repair
@@ -470,6 +529,6 @@ def shorten(
     out.planning_time = result.planning_time + spent
     out.refinement = Refinement(
         factor, before, duration, checks, cut, original, original_report,
-        shortcut is not None, repair is not None, joint_factors,
+        "shortcut" in taken, repair is not None, joint_factors, "redrawn" in taken,
     )  # fmt: skip
     return out

@@ -290,6 +290,13 @@ SHRINK_RESOLUTION = 1.0 / 16.0
 # SHORTCUT_ITERATIONS: not swept.
 DETOUR = 1.3
 SHORTCUT_ITERATIONS = 30
+# count: samples of each of the refinement's new sphere-sampler paths (refine.redrawn), at
+# most; the relaxed draws of the last resorts mostly found a way within 2300 samples on
+# the checking classes, and a draw that takes longer is dropped, not waited for.
+REDRAW_SAMPLES = 2048
+# the first RNG seed of those paths: past the last resorts' own draws (seeds 1 to
+# 2 + SPHERE_RETRIES), so no redraw repeats a path the plan already tried. Not tuned.
+REDRAW_SEED = 101
 # share of the expansion kept by the repair (`refine.repaired`, off unless
 # RefineOptions.repair_iterations asks for it): the refined plan's deformation halved, past
 # the obstacle that stopped the shrink, then optimized until certified. Not swept.

@@ -157,19 +157,24 @@ def table(rows: list[tuple[str, dict]]) -> str:
 
 
 def variant_table(rows: list[tuple[str, dict]], labels: list[str]) -> str:
-    """The refinement's motion time and cost by variant, tuning and checking apart."""
+    """The refinement's motion time and cost by variant beside the defaults ("refined"),
+    tuning and checking apart; the means weigh a variant by the rule a millisecond of
+    planning is one of motion (`RefineOptions`)."""
     lines = [
-        "| classes | variant | median motion (s) | motion / first plan | refine cost (ms) |",
-        "|---|---|---|---|---|",
+        "| classes | variant | median motion (s) | motion / first plan | mean motion (s) "
+        "| refine cost, median (ms) | refine cost, mean (ms) |",
+        "|---|---|---|---|---|---|---|",
     ]
     for group in ("tuning", "checking"):
         member = CLASS_GROUPS[group]
         got = [m for c, m in rows if member(c)]
-        for key in labels if got else ():
+        for key in ["refined", *labels] if got else ():
             ratio = np.mean([m[key] / m["first plan"] for m in got])
+            costs = [m["refine cost" if key == "refined" else key + " cost"] for m in got]
             lines.append(
                 f"| {group} | {key} | {np.median([m[key] for m in got]):.3f} | {ratio:.4f}"
-                f" | {1e3 * np.median([m[key + ' cost'] for m in got]):.1f} |"
+                f" | {np.mean([m[key] for m in got]):.4f} | {1e3 * np.median(costs):.1f}"
+                f" | {1e3 * np.mean(costs):.1f} |"
             )
     return "\n".join(lines)
 

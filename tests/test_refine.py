@@ -120,6 +120,21 @@ def test_the_joint_wise_shrink_takes_back_a_bend_the_uniform_shrink_cannot(mbm_d
     assert motion < 0.9 * certified_timing(problem, uniform).timed.duration
 
 
+def test_a_plan_that_still_detours_takes_a_new_way_when_it_is_faster(mbm_dir):
+    """table_under_pick 39's plan comes from the sphere sampler's path and detours after its
+    shrinks and shortcut: the refinement's new path (another draw, refitted, optimized and
+    certified) is faster by TOPP-RA's proxy, and the timed motion is shorter than without
+    it; with no redraws, none replaces the plan's way."""
+    problem = _problem(mbm_dir, "table_under_pick", 39)
+    first = plan(problem, refine=False)
+    kept = shorten(problem, first, RefineOptions(redraws=0))
+    redrawn = shorten(problem, first)
+    assert not kept.refinement.redrawn and redrawn.refinement.redrawn
+    assert redrawn.refinement.proxy_duration_s < kept.refinement.proxy_duration_s
+    motion = _certified_motion(problem, redrawn)
+    assert motion < certified_timing(problem, kept).timed.duration
+
+
 def test_the_repair_shrinks_past_the_obstacle_that_stopped_the_shrink(mbm_dir):
     """table_pick 46's shrink stops at the table: the repair halves the deformation and
     optimizes the parts that then collide back out, and the timed motion is shorter than
@@ -174,10 +189,12 @@ def test_zero_candidates_keep_the_plan_and_a_past_deadline_cuts_the_search(plann
         {"repair_iterations": 2.5},
         {"joint_candidates": -1},
         {"joint_candidates": 1.5},
+        {"redraws": -1},
+        {"redraws": True},
     ],
 )
 def test_impossible_refine_settings_are_refused(kwargs):
-    with pytest.raises(PlanningInputError, match="candidates|min_gain|_iterations"):
+    with pytest.raises(PlanningInputError, match="candidates|min_gain|_iterations|redraws"):
         RefineOptions(**kwargs)
 
 

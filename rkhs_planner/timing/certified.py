@@ -65,7 +65,7 @@ def certified_timing(problem, result: PlanResult, checker=None) -> CertifiedTimi
         validation=refinement.original_validation,
         refinement=dataclasses.replace(
             refinement, factor=1.0, proxy_duration_s=refinement.proxy_duration_before_s,
-            shortcut=False, repaired=False, joint_factors=None,
+            shortcut=False, repaired=False, joint_factors=None, redrawn=False,
         ),
     )  # fmt: skip
     return dataclasses.replace(before, result=kept)
