@@ -129,7 +129,15 @@ class RefineOptions:
     of 20.3, 22.1, 24.2 and 25.8 ms (the median, 14.5 ms, the same: a plan near the median
     does not detour). By the rule above, 1 gives 11.2 ms less motion for 1.8 ms more
     planning, 2 12.8 ms for 3.9 ms: 1. The checking classes: 1.5829 s (25.3 ms), 1.5630
-    (33.2), 1.5630 (40.1), 1.5306 (49.3), their cage paths more varied: 1 gains there too."""
+    (33.2), 1.5630 (40.1), 1.5306 (49.3), their cage paths more varied: 1 gains there too.
+    On all 417 problems (`--every 1 --vary redraws=0 --vary redraw_samples=256,512`,
+    docs/mbm/levers.md): tuning classes 1.5621 s with none against 1.5520 with one, for
+    21.5 against 25.4 ms of mean refinement (10.1 ms less motion for 3.9 ms more planning);
+    checking 1.6625 against 1.6294, 35.7 against 45.4 ms (33 for 9.7). `redraw_samples` (the
+    draw's samples, at most; settings.REDRAW_SAMPLES) 256 and 512 gave 1.5553 and 1.5549 s
+    for 23.2 and 23.5 ms on the tuning classes (checking 1.6495 and 1.6434 for 39.4 and 39.1):
+    2048 gains 2.9 ms of motion over 512 for 1.9 ms of planning there, 14 for 6.3 on the
+    checking classes, so it stays."""
 
     candidates: int = 3  # certificates of the shrink search, at most (see above)
     min_gain: float = 0.01  # relative proxy gain a candidate must promise (see above)
@@ -138,11 +146,13 @@ class RefineOptions:
     repair_iterations: int = 0  # of the repair, at most (0: none; see above)
     joint_candidates: int = 8  # certificates of the joint-wise shrink, at most (see above)
     redraws: int = 1  # new sphere-sampler paths for a plan that still detours (see above)
+    redraw_samples: int = REDRAW_SAMPLES  # samples of each, at most (settings.REDRAW_SAMPLES)
 
     def __post_init__(self):
         if isinstance(self.candidates, bool) or not isinstance(self.candidates, int):
             raise PlanningInputError(f"candidates must be an integer, got {self.candidates!r}")
-        for name in ("shortcut_iterations", "repair_iterations", "joint_candidates", "redraws"):
+        for name in ("shortcut_iterations", "repair_iterations", "joint_candidates", "redraws",
+                     "redraw_samples"):  # fmt: skip
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise PlanningInputError(f"{name} must be an integer, got {value!r}")
@@ -154,14 +164,16 @@ class RefineOptions:
             or self.repair_iterations < 0
             or self.joint_candidates < 0
             or self.redraws < 0
+            or self.redraw_samples < 1
         ):
             raise PlanningInputError(
                 f"impossible refine settings: candidates={self.candidates}, "
                 f"min_gain={self.min_gain}, detour={self.detour}, shortcut_iterations="
                 f"{self.shortcut_iterations}, repair_iterations={self.repair_iterations}, "
-                f"joint_candidates={self.joint_candidates}, redraws={self.redraws} (need "
-                "candidates >= 0, 0 <= min_gain < 1, detour >= 1, shortcut_iterations >= 0, "
-                "repair_iterations >= 0, joint_candidates >= 0, redraws >= 0)"
+                f"joint_candidates={self.joint_candidates}, redraws={self.redraws}, "
+                f"redraw_samples={self.redraw_samples} (need candidates >= 0, 0 <= min_gain "
+                "< 1, detour >= 1, shortcut_iterations >= 0, repair_iterations >= 0, "
+                "joint_candidates >= 0, redraws >= 0, redraw_samples >= 1)"
             )
 
 
@@ -372,8 +384,8 @@ def redrawn(
     problem, traj: KernelTrajectory, duration: float, options: RefineOptions, checker, deadline
 ):
     """Another way for a plan that still detours: `options.redraws` paths of the sphere
-    sampler (relaxed spheres, RNG seeds REDRAW_SEED on, REDRAW_SAMPLES each: no mesh
-    query), each refitted in the kernel; the one TOPP-RA's proxy finds fastest is optimized
+    sampler (relaxed spheres, RNG seeds REDRAW_SEED on, `options.redraw_samples` each:
+    no mesh query), each refitted in the kernel; the one TOPP-RA's proxy finds fastest is optimized
     until certified (anchored, `shortcut_iterations`). (PlanResult, proxy duration) where
     that is faster than traj's `duration` by `min_gain`, else None; nothing is optimized
     where no refitted path itself promises that gain. A detour is mostly the way the
@@ -389,7 +401,9 @@ def redrawn(
     model = sphere_model(problem, RELAXED_SHRINK)
     best = None
     for k in range(options.redraws):
-        drawn = sphere_rrt_connect(problem, REDRAW_SEED + k, REDRAW_SAMPLES, deadline, model)
+        drawn = sphere_rrt_connect(
+            problem, REDRAW_SEED + k, options.redraw_samples, deadline, model
+        )
         if not drawn.found:
             continue
         try:

@@ -291,8 +291,12 @@ SHRINK_RESOLUTION = 1.0 / 16.0
 DETOUR = 1.3
 SHORTCUT_ITERATIONS = 30
 # count: samples of each of the refinement's new sphere-sampler paths (refine.redrawn), at
-# most; the relaxed draws of the last resorts mostly found a way within 2300 samples on
-# the checking classes, and a draw that takes longer is dropped, not waited for.
+# most (RefineOptions.redraw_samples): the relaxed draws of the last resorts mostly found a
+# way within 2300 samples on the checking classes, and a draw that takes longer is
+# dropped, not waited for. Against 256 and 512 on all 417 sample problems, one warm
+# process (`scripts/bench_refine.py --every 1 --vary redraw_samples=256,512`): on the
+# tuning classes 2.9 ms less mean motion than 512 for 1.9 ms more mean planning, on the
+# checking classes 14 ms for 6.3 (RefineOptions).
 REDRAW_SAMPLES = 2048
 # the first RNG seed of those paths: past the last resorts' own draws (seeds 1 to
 # 2 + SPHERE_RETRIES), so no redraw repeats a path the plan already tried. Not tuned.

@@ -191,6 +191,7 @@ def test_zero_candidates_keep_the_plan_and_a_past_deadline_cuts_the_search(plann
         {"joint_candidates": 1.5},
         {"redraws": -1},
         {"redraws": True},
+        {"redraw_samples": 0},
     ],
 )
 def test_impossible_refine_settings_are_refused(kwargs):
