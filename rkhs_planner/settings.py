@@ -286,9 +286,16 @@ SHRINK_RESOLUTION = 1.0 / 16.0
 # kernel seed promises RefineOptions.min_gain by TOPP-RA's proxy: the same 20 motions,
 # for 4 ms more planning a problem (sums 4.9 -> 5.3 s), but the tuning classes' median
 # planning time 26 -> 34 ms (the shortcut and its seed, 4-10 ms, now on most plans near
-# the median). 1.3 stays: the median planning time is the product's own target.
-# SHORTCUT_ITERATIONS: not swept.
-DETOUR = 1.3
+# the median). 1.3 stayed: the median planning time is the product's own target. Swept
+# again with the joint-wise shrinks and the new way (refine.redrawn), which it also gates,
+# on all 417 problems, one warm process (`scripts/bench_refine.py --every 1 --vary
+# detour=1.15,1.2,1.5`, mean motion and mean refinement against 1.3's 1.5520 s and 27.2
+# ms on the tuning classes): 1.15 1.5462 s for 30.7 ms, 1.2 1.5477 for 27.2, 1.5 1.5600
+# for 22.9; the median refinement 15.6-16.4 ms at every value. By the rule, 1.2 gives 4.3
+# ms less motion for no more planning, 1.15 5.8 for 3.5 more: 1.2. The checking classes
+# agree (1.6294 s and 39.4 ms at 1.3; 1.2 1.6203 for 41.0, 1.15 1.6150 for 43.5, 1.5
+# 1.6421 for 37.0). SHORTCUT_ITERATIONS: not swept.
+DETOUR = 1.2
 SHORTCUT_ITERATIONS = 30
 # count: samples of each of the refinement's new sphere-sampler paths (refine.redrawn), at
 # most (RefineOptions.redraw_samples): the relaxed draws of the last resorts mostly found a
