@@ -1,5 +1,5 @@
-"""Anytime motion-time refinement of a certified plan: shrink the kernel expansion joint by
-joint, then as a whole, and shortcut a plan that still detours.
+"""Anytime motion-time refinement of a certified plan: shortcut or redraw a plan that
+detours, then shrink the kernel expansion joint by joint, then as a whole.
 
 A KernelTrajectory is the straight line plus a deformation f in the RKHS. Scaling f by a
 factor r in [0, 1) is the gradient flow of the RKHS norm alone (the optimizer's own
@@ -23,13 +23,18 @@ joint whose next factor the proxy finds fastest. Every coordinate is still a con
 combination of the plan's and the line's, so the joint limits hold as for the uniform
 shrink, which then runs on its result.
 
-A plan that still detours (DETOUR) has its path shortcut as the sphere sampler shortcuts
-its own (`sphere_rrt.shortcut_path`: compiled, on the relaxed spheres, no mesh query),
-refitted in the kernel and optimized until certified (`shortcut_refit`), and that path is
-shrunk in turn, joint by joint and then as a whole; it is kept where TOPP-RA finds it faster.
-One that detours even then takes a new way where it is faster (`redrawn`: another draw of
-the sphere sampler, refitted, optimized, certified and shrunk in turn): the sampler's draws
-on one problem differ by about 12% in length, and a detour is mostly the way a draw found.
+Before the shrinks, a plan that detours (DETOUR) has its path shortcut as the sphere
+sampler shortcuts its own (`sphere_rrt.shortcut_path`: compiled, on the relaxed spheres,
+no mesh query), refitted in the kernel and optimized until certified (`shortcut_refit`),
+kept where TOPP-RA finds it faster; one that detours even then takes a new way where it is
+faster (`redrawn`: another draw of the sphere sampler, refitted, optimized and certified):
+the sampler's draws on one problem differ by about 12% in length, and a detour is mostly
+the way a draw found. Whichever way is kept is then shrunk, joint by joint and as a whole.
+Shrinking only the way kept, not also the ways it replaces, gave on all 417 sample
+problems (one warm process, the old order beside it) mean motions 1.5449 s against 1.5477
+on the tuning classes for 26.2 against 28.7 ms of mean refinement, and 1.6184 against
+1.6203 s for 45.8 against 54.3 ms on the checking classes: a shortcut of the unshrunk plan
+is no worse, and no certificates go to a path then dropped.
 
 The uniform shrink stops at the first obstacle, although most of the deformation could go
 further. The repair (`repaired`, off by default: `RefineOptions.repair_iterations`) then
@@ -122,14 +127,15 @@ class RefineOptions:
     classes, 3.3 ms for 0.09% on the checking classes: it stays off.
     `scripts/bench_refine.py --repair N` measures it.
 
-    `redraws`: new sphere-sampler paths for a plan that still detours after the shrinks
-    and the shortcut (`redrawn`); 0 turns it off. Every 3rd problem, one warm process
-    (`scripts/bench_refine.py --vary redraws=1,2,3`): on the tuning classes the mean motion
-    was 1.5758 s with none, 1.5646 with 1, 1.5630 with 2 and 3, for a mean refinement cost
-    of 20.3, 22.1, 24.2 and 25.8 ms (the median, 14.5 ms, the same: a plan near the median
-    does not detour). By the rule above, 1 gives 11.2 ms less motion for 1.8 ms more
-    planning, 2 12.8 ms for 3.9 ms: 1. The checking classes: 1.5829 s (25.3 ms), 1.5630
-    (33.2), 1.5630 (40.1), 1.5306 (49.3), their cage paths more varied: 1 gains there too.
+    `redraws`: new sphere-sampler paths for a plan that still detours after the shortcut
+    (`redrawn`); 0 turns it off. Measured when it came after the shrinks, every 3rd problem,
+    one warm process (`scripts/bench_refine.py --vary redraws=1,2,3`): on the tuning classes
+    the mean motion was 1.5758 s with none, 1.5646 with 1, 1.5630 with 2 and 3, for a mean
+    refinement cost of 20.3, 22.1, 24.2 and 25.8 ms (the median, 14.5 ms, the same: a plan
+    near the median does not detour). By the rule above, 1 gives 11.2 ms less motion for 1.8
+    ms more planning, 2 12.8 ms for 3.9 ms: 1. The checking classes: 1.5829 s (25.3 ms),
+    1.5630 (33.2), 1.5630 (40.1), 1.5306 (49.3), their cage paths more varied: 1 gains there
+    too.
     On all 417 problems (`--every 1 --vary redraws=0 --vary redraw_samples=256,512`,
     docs/mbm/levers.md): tuning classes 1.5621 s with none against 1.5520 with one, for
     21.5 against 25.4 ms of mean refinement (10.1 ms less motion for 3.9 ms more planning);
@@ -145,7 +151,7 @@ class RefineOptions:
     shortcut_iterations: int = SHORTCUT_ITERATIONS  # of the shortcut's refit, at most
     repair_iterations: int = 0  # of the repair, at most (0: none; see above)
     joint_candidates: int = 8  # certificates of the joint-wise shrink, at most (see above)
-    redraws: int = 1  # new sphere-sampler paths for a plan that still detours (see above)
+    redraws: int = 1  # new sphere-sampler paths for a plan that detours (see above)
     redraw_samples: int = REDRAW_SAMPLES  # samples of each, at most (settings.REDRAW_SAMPLES)
 
     def __post_init__(self):
@@ -180,11 +186,11 @@ class RefineOptions:
 @dataclass(frozen=True)
 class Refinement:
     """What `shorten` did: the uniform shrink factor kept (1.0: none) after the joint-wise
-    shrink's factors (`joint_factors`; None: none certified), both of the shortcut path
-    where `shortcut` and of the new path where `redrawn`, the proxy durations (s) before
-    and after, the certificates the shrinks spent, whether the time limit cut the search,
-    and the plan's own trajectory and report (`timing.certified_timing` times it too and
-    keeps the shorter motion)."""
+    shrink's factors (`joint_factors`; None: none certified), both of the path kept (the
+    refitted shortcut where `shortcut`, the new path where `redrawn`), the proxy durations
+    (s) before and after, the certificates the shrinks spent, whether the time limit cut the
+    search, and the plan's own trajectory and report (`timing.certified_timing` times it too
+    and keeps the shorter motion)."""
 
     factor: float
     proxy_duration_before_s: float
@@ -193,7 +199,7 @@ class Refinement:
     cut_by_time_limit: bool
     original: KernelTrajectory
     original_validation: object  # the plan's validation.ValidationReport
-    shortcut: bool = False  # the shrunk path was shortcut and refitted (DETOUR), then shrunk
+    shortcut: bool = False  # the path was shortcut and refitted (DETOUR), then shrunk
     repaired: bool = False  # then shrunk past an obstacle and optimized out of it (`repaired`)
     joint_factors: tuple[float, ...] | None = None  # the joint-wise shrink's (`_joint_shrunk`)
     redrawn: bool = False  # a new sphere-sampler path replaced the plan's way (`redrawn`)
@@ -383,14 +389,15 @@ def _detours(problem, traj: KernelTrajectory, options: RefineOptions, deadline) 
 def redrawn(
     problem, traj: KernelTrajectory, duration: float, options: RefineOptions, checker, deadline
 ):
-    """Another way for a plan that still detours: `options.redraws` paths of the sphere
-    sampler (relaxed spheres, RNG seeds REDRAW_SEED on, `options.redraw_samples` each:
-    no mesh query), each refitted in the kernel; the one TOPP-RA's proxy finds fastest is optimized
-    until certified (anchored, `shortcut_iterations`). (PlanResult, proxy duration) where
-    that is faster than traj's `duration` by `min_gain`, else None; nothing is optimized
-    where no refitted path itself promises that gain. A detour is mostly the way the
-    sampler happened to find (its paths differ by 12% in length between draws), not a
-    corner the shrinks or the shortcut can cut."""
+    """Another way for a plan that detours even after its shortcut: `options.redraws` paths
+    of the sphere sampler (relaxed spheres, RNG seeds REDRAW_SEED on,
+    `options.redraw_samples` each: no mesh query), each refitted in the kernel; the one
+    TOPP-RA's proxy finds fastest is optimized until certified (anchored,
+    `shortcut_iterations`). (PlanResult, proxy duration) where that is faster than traj's
+    `duration` by `min_gain`, else None; nothing is optimized where no refitted path itself
+    promises that gain. A detour is mostly the way the sampler happened to find (its paths
+    differ by 12% in length between draws), not a corner the shrinks or the shortcut can
+    cut."""
     from .sampling import kernel_seed
     from .sphere_rrt import RELAXED_SHRINK, sphere_model, sphere_rrt_connect
 
@@ -516,19 +523,16 @@ def shorten(
     robot = problem.robot
     original, original_report = traj, result.validation
     before = optimal_duration(original, *_limits(robot))
-    joint_factors, factor, duration, refined, report, checks, cut = _shrinks(
-        problem, traj, before, result.validation, options, checker, deadline
-    )
-    taken = set()  # the other ways kept (the refitted shortcut, a new path), each shrunk in turn
+    refined, duration, report = traj, before, result.validation
+    taken = set()  # the other ways kept: the refitted shortcut, then a new path
     for name, way in (("shortcut", shortcut_refit), ("redrawn", redrawn)):
-        found = None if cut else way(problem, refined, duration, options, checker, deadline)
+        found = way(problem, refined, duration, options, checker, deadline)
         if found is not None:
             taken.add(name)
-            joint_factors, factor, duration, refined, report, more, cut = _shrinks(
-                problem, found[0].trajectory, found[1], found[0].validation, options, checker,
-                deadline,
-            )  # fmt: skip
-            checks += more
+            refined, duration, report = found[0].trajectory, found[1], found[0].validation
+    joint_factors, factor, duration, refined, report, checks, cut = _shrinks(
+        problem, refined, duration, report, options, checker, deadline
+    )
     repair = None if cut else repaired(problem, refined, duration, options, checker, deadline)
     if repair is not None:
         found, duration = repair
