@@ -8,8 +8,8 @@ certified plan (no refinement), then each lever applied to that same plan, every
 timed by `timing.certified_timing` (TOPP-RA, jerk smoothing, certificate of the timed
 samples as written; a lever's result that does not certify counts as no gain):
 
-- refined: `refine.shorten`, the product's refinement (the shrinks and the refitted shortcut
-  below, as it applies them);
+- refined: `refine.shorten`, the product's refinement (for a plan that detours the refitted
+  shortcut below or a new sphere-sampler path, then the shrinks below, as it applies them);
 - refined, repaired: the same with `--repair` iterations of the repair (`refine.repaired`:
   the deformation halved past the obstacle that stopped the shrink, optimized back out),
   off in the product by default;

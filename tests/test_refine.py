@@ -121,10 +121,10 @@ def test_the_joint_wise_shrink_takes_back_a_bend_the_uniform_shrink_cannot(mbm_d
 
 
 def test_a_plan_that_still_detours_takes_a_new_way_when_it_is_faster(mbm_dir):
-    """table_under_pick 39's plan comes from the sphere sampler's path and detours after its
-    shrinks and shortcut: the refinement's new path (another draw, refitted, optimized and
-    certified) is faster by TOPP-RA's proxy, and the timed motion is shorter than without
-    it; with no redraws, none replaces the plan's way."""
+    """table_under_pick 39's plan comes from the sphere sampler's path and detours even
+    after its shortcut: the refinement's new path (another draw, refitted, optimized and
+    certified, then shrunk) is faster by TOPP-RA's proxy, and the timed motion is shorter
+    than without it; with no redraws, none replaces the plan's way."""
     problem = _problem(mbm_dir, "table_under_pick", 39)
     first = plan(problem, refine=False)
     kept = shorten(problem, first, RefineOptions(redraws=0))
