@@ -80,7 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--single",
         action="store_true",
         help="rkhs: the paper's single run from the straight line, instead of the default "
-        "multi-start (many seeds, bold runs, then the approach path, the sphere sampler's, "
+        "multi-start (many seeds, then the approach path, the sphere sampler's, bold runs, "
         "CHOMP's and RRT-Connect's paths)",
     )
     p.add_argument(

@@ -11,7 +11,8 @@ docs/mbm/records.csv). Two tables:
   (the dense check); "other" is everything else in the plan: seed generation and
   ordering, the runs that did not win, the last resorts;
 - the multi-start's phases (`PlanResult.phases`): the first round (with the last resorts it
-  reaches), the last resorts after it, the later rounds, the final last resorts.
+  reaches), the last resorts after it, the bold runs, the later rounds, the final
+  last resorts.
 The refinement, which runs after the plan, is not in either.
 """
 
@@ -27,7 +28,7 @@ from rkhs_planner.errors import PlanningInputError
 from rkhs_planner.multistart import last_resort_seeds, plan_multistart
 
 CLOCKS = ("setup", "kinematics", "distance", "jacobian", "update", "validation")
-PHASES = ("first round", "last resorts", "later rounds", "final last resorts")
+PHASES = ("first round", "last resorts", "bold runs", "later rounds", "final last resorts")
 RECORDS = Path(__file__).resolve().parent.parent / "docs" / "mbm" / "records.csv"
 
 

@@ -89,6 +89,33 @@ def test_an_arm_under_the_table_is_planned_by_a_bold_run_first(mbm_dir):
     assert not plain.success
 
 
+def test_a_shallow_contact_tries_the_last_resorts_before_the_bold_runs(mbm_dir):
+    """bookshelf_tall/request0001's seeds start in shallow contact (not the hopeless case):
+    the first round and the last resorts come before any bold run, which then gets its
+    own phase; the plan is certified by the last resorts' approach path."""
+    from rkhs_planner.multistart.schedule import Schedule
+
+    cls = mbm_dir / "bookshelf_tall"
+    problem = load_problem(cls / "scene0001.yaml", cls / "request0001.yaml", finger=0.065)
+    asked = []
+
+    def extra(planner):
+        asked.append([label for label, _ in schedule.tried])
+        yield from ()
+
+    ms = MultiStartOptions(iteration_budget=200)
+    schedule = Schedule(Planner(problem), ms, extra)
+    assert not schedule.first_round()
+    assert asked and len(asked[0]) == ms.last_resort_after
+    labels = [label for label, _ in schedule.tried]
+    assert not any(label.startswith("straight (step") for label in labels)
+    schedule.bold_runs()
+    bold = [label for label, _ in schedule.tried[len(labels) :]]
+    assert bold and all(label.startswith("straight (step") for label in bold)
+    result = plan_multistart(problem, extra_seeds=last_resort_seeds)
+    assert result.success and result.seed_kind == "approach path"
+
+
 @pytest.mark.parametrize(
     "changes", [{"bold_steps": (0.0,)}, {"bold_steps": (-1.0, 1.0)}, {"bold_quantum": 0}]
 )
@@ -248,8 +275,9 @@ def test_seed_order_scores_lazily_but_orders_as_if_all_were_scored(mbm_dir):
 
 def test_a_clear_line_leads_the_order_before_the_other_seeds_are_made(mbm_dir):
     """bookshelf_small/request0042's straight line is clear on the score grid: the
-    multi-start tries it and its bold runs without making the via-point seeds, and the
-    whole order is the one every seed's score gives, the line's key included."""
+    multi-start tries it without making the via-point seeds, and the whole order is the
+    one every seed's score gives, the line's key included (the bold runs are not in it:
+    they come after the last resorts)."""
     from rkhs_planner.multistart.schedule import Schedule
 
     cls = mbm_dir / "bookshelf_small"
@@ -257,15 +285,12 @@ def test_a_clear_line_leads_the_order_before_the_other_seeds_are_made(mbm_dir):
     ms = MultiStartOptions()
     schedule = Schedule(Planner(problem), ms, None)
     order = schedule.order()
-    head = [next(order) for _ in range(1 + len(ms.bold_steps))]
+    head = [next(order)]
     assert "own" not in vars(schedule)  # no via-point seed made yet
-    assert [k for k, _ in head] == [0, *schedule.bolds]
-    full = []
-    for k, key in seed_order(schedule.planner, schedule.own, ms):
-        full.append((k, key))
-        if k == 0:
-            full += [(b, key) for b in schedule.bolds]
+    assert [k for k, _ in head] == [0]
+    full = list(seed_order(schedule.planner, schedule.own, ms))
     assert head + list(order) == full
+    assert not set(schedule.bolds) & {k for k, _ in full}
     result = plan_multistart(problem)
     assert result.success and result.seed_kind == "straight"
 

@@ -84,4 +84,11 @@ def test_a_plan_reports_the_time_of_each_phase_it_ran(mbm_dir, tmp_path):
     assert json.loads((tmp_path / "t.json").read_text())["phases_s"] == result.phases
 
 
-PHASES = ["warm start", "first round", "last resorts", "later rounds", "final last resorts"]
+PHASES = [
+    "warm start",
+    "first round",
+    "last resorts",
+    "bold runs",
+    "later rounds",
+    "final last resorts",
+]

@@ -67,10 +67,18 @@ class MultiStartOptions:
     # seed starts deep in collision, as under a table top)
     hopeless_key: float = 5.0
     # lambdas of bold straight-line runs (the default is 8): which escapes from under a
-    # table varies by problem, so four are tried, the one that escaped most often first
+    # table varies by problem, so four are tried, the one that escaped most often first.
+    # They go first only where every seed starts deep in collision (`hopeless_key`), else
+    # after the last resorts before the later rounds. Side by side (scripts/
+    # compare_checkouts.py, every sample problem that needed a second seed, full records),
+    # against right after the line as before: tuning classes 130/130 both, 17.1 -> 15.7 s
+    # of planning in all, 0.983 of the time per problem at the median, mean motion 3.3 ms
+    # shorter; checking classes 69/69, 12.5 -> 11.3 s, 0.969, motion +0.1 ms. Never first
+    # (not even in the hopeless case): tuning 18.5 -> 15.4 s but table_under_pick's mean
+    # motion 54 ms longer (its sphere paths, not the bold escapes, won)
     bold_steps: tuple[float, ...] = (1.0, 0.6, 0.8, 1.25)
-    # iterations each bold run gets in the first round: more lets a slow escape finish,
-    # delays the own seeds
+    # iterations each bold run gets (the one of lowest obstacle cost then gets as many
+    # again): more lets a slow escape finish, delays what comes after them
     bold_quantum: int = 12
     # iterations after which a run in its first quantum must have brought its obstacle
     # cost to at most `stall_ratio` of its seed's, else it yields the rest of the quantum

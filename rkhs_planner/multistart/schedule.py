@@ -168,19 +168,16 @@ class Schedule:
             close()
 
     def order(self) -> Iterator[tuple[int, float]]:
-        """`seed_order` of the own seeds, the bold runs (the line's key) after the line. A
-        line that its score grid finds clear leads that order whatever the other seeds
-        score (`clear_line_key`), so it comes first before they are made."""
+        """`seed_order` of the own seeds. A line that its score grid finds clear leads that
+        order whatever the other seeds score (`clear_line_key`), so it comes first before
+        they are made."""
         lead = clear_line_key(self.planner, self.line, self.options)
         if lead is not None:
             yield 0, lead
-            yield from ((b, lead) for b in self.bolds)
         for k, key in seed_order(self.planner, self.own, self.options):
             if lead is not None and k == 0:
                 continue
             yield k, key
-            if k == 0:
-                yield from ((b, key) for b in self.bolds)
 
     def warm_start(self, traj: KernelTrajectory, certified_in: CollisionModel | None) -> bool:
         """A previous plan, anchored. The meshes judge it before its first step (a certified
@@ -196,37 +193,44 @@ class Schedule:
 
     def first_round(self) -> bool:
         """A quantum for each seed in `order` while the exploration share lasts, with the
-        bold runs and the last resorts where `plan_multistart` says."""
+        last resorts (and, where every seed starts deep in collision, the bold runs first)
+        where `plan_multistart` says."""
         ms, planner = self.options, self.planner
         done = False
-        tried_own = 0  # seeds tried, the bold runs aside
         for n, (k, key) in enumerate(self.order()):
-            bold = k in self.bolds
             if n == 0 and key > ms.hopeless_key:  # every seed starts deep in collision
                 done = self.hopeless()
-            elif tried_own == ms.last_resort_after and not bold:
+            elif n == ms.last_resort_after:
                 done = self.last_resort()
             if done or planner.late() or (n and self.spent(ms.explore_share)):
                 break
-            if tried_own == 1 and not bold:
+            if n == 1:
                 self.prepare()
-            if k not in self.runs:
-                done = self.attempt_seed(k, ms.bold_quantum if bold else ms.quantum)
-                tried_own += not bold
-                if done:
-                    break
+            done = self.attempt_seed(k, ms.quantum)
+            if done:
+                break
         return done
 
     def hopeless(self) -> bool:
-        """Every seed starts deep in collision: the bold runs first, the closest to clear
-        then gets a second quantum, then the last resorts."""
-        ms, runs = self.options, self.runs
+        """Every seed starts deep in collision: the bold runs first, then the last
+        resorts."""
         self.prepare()
-        done = any(self.attempt_seed(b, ms.bold_quantum) for b in self.bolds)
-        going = [b for b in self.bolds if b in runs and runs[b].status == "running"]
-        if not done and going:
-            done = self.attempt_seed(min(going, key=lambda b: runs[b].obstacle), ms.bold_quantum)
-        return done or self.last_resort()
+        return self.bold_runs() or self.last_resort()
+
+    def bold_runs(self) -> bool:
+        """The bold runs of the line not yet started, `bold_quantum` iterations each; the
+        one of lowest obstacle cost then gets a second quantum."""
+        ms, runs = self.options, self.runs
+        fresh = [b for b in self.bolds if b not in runs]
+        for b in fresh:
+            if self.spent() or self.planner.late():
+                return False
+            if self.attempt_seed(b, ms.bold_quantum):
+                return True
+        going = [b for b in fresh if runs[b].status == "running"]
+        if going and not self.spent() and not self.planner.late():
+            return self.attempt_seed(min(going, key=lambda b: runs[b].obstacle), ms.bold_quantum)
+        return False
 
     def later_rounds(self) -> bool:
         """The `keep` live runs of lowest obstacle cost, their iterations doubled each round,
@@ -279,21 +283,23 @@ def plan_multistart(
 
     First round: the straight line and the random via-point seeds in `seed_order` (least
     penetrating first, length-weighted), `quantum` iterations each while `explore_share`
-    of the iteration budget lasts. Right after the straight line come *bold* runs of it,
-    `bold_quantum` iterations each with the larger steps 1/lambda of `bold_steps`, outside
-    the count of `last_resort_after`: an arm that starts deep under a table top gets out
-    in a few large steps where the default step, tuned for shallow contacts, stalls; which
-    step escapes varies from problem to problem, so several are tried.
-    `extra_seeds(planner)`, (kind, trajectory) pairs of paths found otherwise
-    (`last_resort_seeds`), each anchored and first tried as it is (where its spheres
-    penetrate less than `validate_slack`: a sphere path grazes the meshes by design, and
-    may already be clear of them; only a pass counts, `Run.seed_failure_counts`), come
-    after the first `last_resort_after` seeds,
-    up to where they yield LATER_ROUNDS: those after it (a sampler that checks exact meshes
+    of the iteration budget lasts. `extra_seeds(planner)`, (kind, trajectory) pairs of
+    paths found otherwise (`last_resort_seeds`), each anchored and first tried as it is
+    (where its spheres penetrate less than `validate_slack`: a sphere path grazes the
+    meshes by design, and may already be clear of them; only a pass counts,
+    `Run.seed_failure_counts`), come after the first `last_resort_after` seeds, up to
+    where they yield LATER_ROUNDS: those after it (a sampler that checks exact meshes
     state by state, seconds where the rest take milliseconds) wait for the later rounds.
-    When even the best seed's key exceeds `hopeless_key` (every seed starts deep in
-    collision), the bold runs go first of all, the one of lowest obstacle cost then
-    gets a second quantum, and then come the extra seeds.
+
+    Then come *bold* runs of the line, `bold_quantum` iterations each with the larger
+    steps 1/lambda of `bold_steps`, the one of lowest obstacle cost then a second
+    quantum: an arm that starts deep under a table top gets out in a few large steps
+    where the default step, tuned for shallow contacts, stalls; which step escapes
+    varies from problem to problem, so several are tried. Where even the best seed's key
+    exceeds `hopeless_key` (every seed starts deep in collision) they go first of all,
+    before the extra seeds. Elsewhere they come after the extra seeds: a shallow contact
+    is escaped by the via-point seeds or a last resort as well, and sooner
+    (`MultiStartOptions.bold_steps` has the figures).
 
     A seed that clears at all clears within a few iterations; one that does not is usually
     stuck in a local minimum, so later rounds continue only the `keep` runs of lowest
@@ -319,6 +325,7 @@ def plan_multistart(
         ),
         "first round": schedule.first_round,
         "last resorts": lambda: not planner.late() and schedule.last_resort(),
+        "bold runs": schedule.bold_runs,
         "later rounds": schedule.later_rounds,
         "final last resorts": lambda: not planner.late() and schedule.last_resort(final=True),
     }
