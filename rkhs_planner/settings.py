@@ -135,6 +135,11 @@ APPROACH_BUDGET = 600
 # m: the approach path is tried first when the start's body spheres are at least this much
 # farther from the scene than the goal's (the goal is the tight end). Larger tries it first
 # on fewer problems. Introduced with this order of the last resorts (scripts/bench_mbm.py).
+# Swept once, 0 (whichever end is tighter) against 0.05, side by side on the 199 sample
+# problems that needed a second seed (scripts/compare_checkouts.py, full records): tuning
+# classes 130/130 both, 1.010 of the time per problem at the median, 0.89 s more planning
+# in all for 0.53 s less motion (all of it table_under_pick's); checking classes 69/69,
+# 1.015, 0.48 s more for the same motions: 0.05 stays.
 ROOMIER_START = 0.05
 # samples of the sphere sampler's two attempts: on the covering spheres (RNG seed 1), then
 # on the relaxed ones (RELAXED_SHRINK, RNG seed 2). More finds more ways at more time per
