@@ -64,7 +64,14 @@ class MultiStartOptions:
     # seeds tried before the last resorts: the own seeds' wins fall off after about 4
     last_resort_after: int = 4
     # ... or none if even the best seed's key is above this (m-samples of hinge cost: every
-    # seed starts deep in collision, as under a table top)
+    # seed starts deep in collision, as under a table top), and the bold runs go first.
+    # Swept again once the bold runs came after the last resorts elsewhere, side by side on
+    # the 199 sample problems that needed a second seed (scripts/compare_checkouts.py, full
+    # records): 2.5 took 1.026 (tuning) and 1.033 (checking) of 5's time per problem at the
+    # median, tuning 0.33 s more planning in all for 0.24 s less motion, checking 1.13 s more
+    # for 2.73 s more motion (cage's bold escapes are long); 10 took 1.009 and 1.004,
+    # tuning 0.20 s more for 0.78 s more motion (table_under_pick's), checking the same:
+    # 5 stays
     hopeless_key: float = 5.0
     # lambdas of bold straight-line runs (the default is 8): which escapes from under a
     # table varies by problem, so four are tried, the one that escaped most often first.
