@@ -493,6 +493,12 @@ SPHERE_RRT_CORNER_CUTS = 200
 # m: a corner cut keeps this much clearance beyond the covering spheres (their radii grown
 # by it, the ends' own depths allowed as in the search). A shortest path grazes what it
 # rounds; the kernel's refit of the path and the optimizer's steps need room beside it.
+# Swept once, side by side on the 199 sample problems that needed a second seed
+# (scripts/compare_checkouts.py, full records, against 0.02): 0.01 took 1.008 of the time
+# per problem at the median on the tuning classes, 1.08 s more planning in all for 0.11 s
+# less motion, and 0.988 on the checking classes, 0.18 s less for 0.76 s less; 0.03 took
+# 1.027 (tuning: 0.98 s more for 0.75 s more motion) and 1.030 (checking: 0.03 s less
+# for 0.25 s less). Chosen on the tuning classes: 0.02 stays.
 SPHERE_RRT_CUT_MARGIN = 0.02
 # m off every radius for the relaxed model: half the bulge the sphere fit allows the arm's
 # spheres beyond the meshes (scripts/fit_spheres.py ARM_TARGET, 20 mm), so the spheres hug
