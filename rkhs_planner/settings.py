@@ -503,7 +503,15 @@ SPHERE_RRT_CUT_MARGIN = 0.02
 # m off every radius for the relaxed model: half the bulge the sphere fit allows the arm's
 # spheres beyond the meshes (scripts/fit_spheres.py ARM_TARGET, 20 mm), so the spheres hug
 # the meshes about as much as they overshoot them. Larger opens narrower ways whose paths
-# graze the meshes more, which the optimizer and the certificate settle.
+# graze the meshes more, which the optimizer and the certificate settle. A run seeded by
+# such a path is judged by the meshes once its covering spheres penetrate less than
+# PlannerOptions.validate_slack plus this (`Planner.start`'s `grazes`), not the slack
+# alone, which its narrow way may never let it reach. Side by side on the 136 sample
+# problems that reach the last resorts (scripts/compare_checkouts.py --min-seeds 5), against
+# the slack alone: tuning classes 89/89 both, 0.978 of the time per problem at the median,
+# 0.14 s less planning in all for 0.02 s more motion; checking classes 47/47, 0.984, 0.34 s
+# less for 0.28 s less motion. With pose goals, bookshelf_tall 2 took 0.7 s from a relaxed
+# path instead of 3.0 s from the exact-mesh RRT-Connect.
 RELAXED_SHRINK = 0.01
 # m: no sphere of the relaxed model is smaller (half the smallest fitted).
 RELAXED_MIN_RADIUS = 0.01

@@ -295,6 +295,25 @@ def test_a_clear_line_leads_the_order_before_the_other_seeds_are_made(mbm_dir):
     assert result.success and result.seed_kind == "straight"
 
 
+def test_a_relaxed_sphere_path_is_judged_by_the_meshes_within_its_shrink(mbm_dir):
+    """bookshelf_tall/request0002 with its goal as a pose (a tight grasp): the relaxed
+    sphere sampler finds ways in, whose covering spheres penetrate by up to its shrink.
+    Judged by the meshes once within the slack plus that shrink, one is certified without
+    the exact-mesh RRT-Connect; held to the slack alone, none ever reached the mesh check
+    and the plan failed. A seed's depth must be a depth."""
+    from rkhs_planner.benchmark import as_pose_goal
+
+    cls = mbm_dir / "bookshelf_tall"
+    problem = load_problem(cls / "scene0002.yaml", cls / "request0002.yaml", finger=0.065)
+    pose, _ = as_pose_goal(problem, goal_set=False)
+    result = plan_multistart(pose, extra_seeds=lambda p: last_resort_seeds(p, rrt_states=0))
+    assert result.success and result.seed_kind == "sphere RRT path (relaxed)"
+    assert pose.goal_reached(result.trajectory.goal)
+    for depth in (-0.01, float("nan")):
+        with pytest.raises(PlanningInputError, match="impossible grazes"):
+            Planner(pose).start(grazes=depth)
+
+
 def test_tight_shelf_goal_is_entered_through_its_backed_off_pose(mbm_dir):
     """bookshelf_small/request0006: no via-point seed and no CHOMP run reaches this grasp;
     planning to the pose 6 cm back along the hand's axis and joining the straight approach

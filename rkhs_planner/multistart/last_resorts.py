@@ -187,14 +187,16 @@ def sphere_path_seeds(
     planner: Planner,
     attempts: Sequence[tuple[int, float, int]] | None = None,
     draws: SphereDraws | None = None,
-) -> Iterator[tuple[str, KernelTrajectory]]:
+) -> Iterator[tuple[str, KernelTrajectory, float]]:
     """Paths of the compiled RRT-Connect over the body spheres (`sphere_rrt`), for each
     (RNG seed, radius shrink (m), samples) of `attempts`, each refitted in this planner's
     kernel; a search stops after its samples or at the planner's deadline. By default the
     covering spheres, then the relaxed ones (`RELAXED_SHRINK`, another seed; see
     SPHERE_SAMPLES): a narrow way in that the covering spheres close. `draws`, a
-    SphereDraws (then `attempts` are its own), may have drawn them ahead. A generator:
-    each attempt is asked for only if the path before did not solve."""
+    SphereDraws (then `attempts` are its own), may have drawn them ahead. Each seed comes
+    with its shrink as the depth its spheres may penetrate by design (`Planner.start`'s
+    `grazes`). A generator: each attempt is asked for only if the path before did not
+    solve."""
     from ..sampling import kernel_seed
 
     draws = draws or SphereDraws(planner, attempts or (_COVERING, _RELAXED))
@@ -204,10 +206,10 @@ def sphere_path_seeds(
         found = draws[k]
         if found.found:
             kind = "sphere RRT path" + (" (relaxed)" if shrink else "")
-            yield kind, kernel_seed(planner.problem, found.waypoints, planner.kernel)
+            yield kind, kernel_seed(planner.problem, found.waypoints, planner.kernel), shrink
 
 
-class LastResorts(Iterator[tuple[str, KernelTrajectory | None]]):
+class LastResorts(Iterator[tuple]):
     """`last_resort_seeds`' seeds, computed lazily in order; `prepare()` (the multi-start
     calls it once its first own seed has failed: `MultiStartOptions.background_draws`)
     starts the sphere sampler's draws in a background thread (SphereDraws), and
@@ -218,7 +220,7 @@ class LastResorts(Iterator[tuple[str, KernelTrajectory | None]]):
         self.draws = SphereDraws(planner, (_COVERING, _RELAXED, *retries))
         self._seeds = _last_resorts(planner, self.draws, rrt_states, roomier)
 
-    def __next__(self) -> tuple[str, KernelTrajectory | None]:
+    def __next__(self) -> tuple:
         return next(self._seeds)
 
     def prepare(self) -> None:
@@ -247,7 +249,7 @@ def last_resort_seeds(
 
 def _last_resorts(
     planner: Planner, draws: SphereDraws, rrt_states: int, roomier: float
-) -> Iterator[tuple[str, KernelTrajectory | None]]:
+) -> Iterator[tuple]:
     """The generator behind LastResorts (see `last_resort_seeds`)."""
     from ..sampling import kernel_seed, rrt_connect
 

@@ -32,11 +32,13 @@ WARM_START = "warm start"  # the seed kind of a previous plan tried first
 # they fail (`Schedule.last_resort`)
 LATER_ROUNDS = ("later rounds", None)
 
-# extra_seeds(planner): (kind, trajectory) pairs, drawn lazily (`last_resort_seeds`). An
+# extra_seeds(planner): (kind, trajectory) pairs, or (kind, trajectory, grazes) with how
+# deep (m) the seed's spheres may penetrate by design (`Planner.start`), drawn lazily
+# (`last_resort_seeds`). An
 # iterable with a `prepare()` method is told when the first own seed has failed (it may
 # start long work ahead, in the background: MultiStartOptions.background_draws); one with
 # `close()` is closed when the plan ends.
-ExtraSeeds = Callable[[Planner], Iterable[tuple[str, KernelTrajectory]]]
+ExtraSeeds = Callable[[Planner], Iterable[tuple]]
 
 
 def is_previous_plan(result: PlanResult) -> bool:
@@ -61,7 +63,7 @@ class Schedule:
         self.line = planner.straight()
         self.runs: dict[int, Run] = {}  # by index into `seeds`, once started
         self._extra_seeds = extra_seeds
-        self._last_resorts: Iterator[tuple[str, KernelTrajectory | None]] | None = None
+        self._last_resorts: Iterator[tuple] | None = None
         self._paused = False  # drawn up to LATER_ROUNDS: the rest wait for `final`
 
     @cached_property
@@ -135,12 +137,12 @@ class Schedule:
         if self._extra_seeds is None or self._paused != final:
             return False
         ms = self.options
-        for kind, traj in self.extra():
+        for kind, traj, *grazes in self.extra():
             if traj is None:  # LATER_ROUNDS
                 self._paused = True
                 return False
-            run = self.planner.start(traj, anchored=True)
-            run.judge_seed_above = -self.planner.options.validate_slack
+            run = self.planner.start(traj, anchored=True, grazes=grazes[0] if grazes else 0.0)
+            run.judge_seed_above = -run.slack
             run.seed_failure_counts = False
             if self.attempt(kind, run, ms.run_iterations if final else ms.quantum):
                 return True
@@ -148,7 +150,7 @@ class Schedule:
                 break
         return False
 
-    def extra(self) -> Iterator[tuple[str, KernelTrajectory | None]]:
+    def extra(self) -> Iterator[tuple]:
         """The extra seeds' iterator, made on first use (making it computes nothing)."""
         if self._last_resorts is None:
             self._last_resorts = iter(self._extra_seeds(self.planner))

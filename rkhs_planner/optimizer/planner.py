@@ -109,6 +109,7 @@ class Planner:
         seed: KernelTrajectory | None = None,
         anchored: bool = False,
         step: float | None = None,
+        grazes: float = 0.0,
     ) -> Run:
         """A new optimization from `seed` (default: the straight line), not yet stepped.
 
@@ -116,13 +117,22 @@ class Planner:
         prior); `anchored` makes the seed itself the prior, for a seed that already knows
         the way round the obstacles (a sampling planner's path), which the pull towards the
         line would otherwise drag back through them. `step` is this run's lambda (default:
-        the options'), beta scaled with it so the norm term shrinks by the same factor."""
+        the options'), beta scaled with it so the norm term shrinks by the same factor.
+        `grazes` (m): how deep the seed's spheres may penetrate by design (a path drawn on
+        spheres that much smaller, `RELAXED_SHRINK`); the meshes then judge the run once
+        its spheres penetrate less than the options' `validate_slack` plus that, as they
+        judge any run within the slack: the spheres over-cover the meshes, and only the
+        meshes' witnesses can push such a path out where the spheres would block its
+        narrow way."""
         if step is not None and not (np.isfinite(step) and step > 0):
             raise PlanningInputError(f"impossible step {step!r} (need a positive step)")
+        if not (np.isfinite(grazes) and grazes >= 0):
+            raise PlanningInputError(f"impossible grazes {grazes!r} (need a depth >= 0 m)")
         traj = self.straight()
         if seed is not None:  # a seed fitted elsewhere may pass a limit its path only touched
             traj = constrain(seed, self.limits)
-        return Run(traj, prior=traj if anchored else None, step=step)
+        slack = self.options.validate_slack + grazes
+        return Run(traj, prior=traj if anchored else None, step=step, slack=slack)
 
     def optimize(
         self,
@@ -253,7 +263,8 @@ class Planner:
         # let the mesh check decide (every few iterations; at once when fully clear).
         worst = evaluation.costs.distance.min(initial=np.inf)
         it = run.nit
-        slack_ok = it >= options.slack_after and worst >= -options.validate_slack
+        slack = options.validate_slack if run.slack is None else run.slack
+        slack_ok = it >= options.slack_after and worst >= -slack
         due = worst >= 0.0 or (slack_ok and it % options.validate_every == 0)
         due = due or (it == 0 and worst >= run.judge_seed_above)
         if not (witnesses_clear(evaluation.witnesses) and due):
