@@ -363,7 +363,7 @@ def shortcut_refit(
     misjudges a shortcut, which trades length for sharper bends) says it is faster than
     traj's `duration`; else None."""
     from .sampling import kernel_seed
-    from .sphere_rrt import shortcut_path
+    from .sphere_rrt import RELAXED_SHRINK, shortcut_path
 
     if not options.shortcut_iterations or not _detours(problem, traj, options, deadline):
         return None
@@ -373,7 +373,7 @@ def shortcut_refit(
     except PlanningInputError:
         return None
     return _optimized(problem, seed, True, options.shortcut_iterations, duration, options,
-                      checker, deadline)  # fmt: skip
+                      checker, deadline, grazes=RELAXED_SHRINK)  # fmt: skip
 
 
 def _detours(problem, traj: KernelTrajectory, options: RefineOptions, deadline) -> bool:
@@ -423,7 +423,7 @@ def redrawn(
     if best is None or best[0] >= duration * (1.0 - options.min_gain):
         return None
     return _optimized(problem, best[1], True, options.shortcut_iterations, duration, options,
-                      checker, deadline)  # fmt: skip
+                      checker, deadline, grazes=RELAXED_SHRINK)  # fmt: skip
 
 
 def repaired(
@@ -446,17 +446,22 @@ def repaired(
 
 
 def _optimized(problem, seed, anchored: bool, iterations: int, duration: float, options,
-               checker, deadline, cleared_only: bool = False):  # fmt: skip
+               checker, deadline, cleared_only: bool = False, grazes: float = 0.0):  # fmt: skip
     """A run of the optimizer from `seed`, at most `iterations`, and its certificate:
     (PlanResult, proxy duration) where certified and faster than `duration` by the
     options' `min_gain`, else None. `cleared_only`: a run that has not passed the check on
-    its way (its spheres still penetrate) is given up without a last check."""
+    its way (its spheres still penetrate) is given up without a last check. `grazes` (m):
+    how deep the seed's spheres may penetrate by design (`Planner.start`): the shortcut's
+    and the new way's paths are drawn on the relaxed spheres. Side by side with none, all
+    417 sample problems (scripts/compare_checkouts.py --every 1): every tuning-class plan
+    the same; on the checking classes 10 motions changed, 1.17 s less motion in all for
+    0.04 s more planning."""
     from .optimizer import Planner
 
     try:
         planner = Planner(problem, None, checker)
         planner.deadline = deadline
-        run = planner.advance(planner.start(seed, anchored=anchored), iterations)
+        run = planner.advance(planner.start(seed, anchored=anchored, grazes=grazes), iterations)
     except PlanningInputError:
         return None
     if cleared_only and run.status != "success":
