@@ -285,11 +285,12 @@ def plan_multistart(
 
     First round: the straight line and the random via-point seeds in `seed_order` (least
     penetrating first, length-weighted), `quantum` iterations each while `explore_share`
-    of the iteration budget lasts. `extra_seeds(planner)`, (kind, trajectory) pairs of
-    paths found otherwise (`last_resort_seeds`), each anchored and first tried as it is
-    (where its spheres penetrate less than `validate_slack`: a sphere path grazes the
-    meshes by design, and may already be clear of them; only a pass counts,
-    `Run.seed_failure_counts`), come after the first `last_resort_after` seeds, up to
+    of the iteration budget lasts. `extra_seeds(planner)`, (kind, trajectory[, grazes])
+    tuples of paths found otherwise (`last_resort_seeds`), each anchored and first tried
+    as it is (where its spheres penetrate less than `validate_slack`, plus `grazes` where
+    the path was drawn on smaller spheres: a sphere path grazes the meshes by design, and
+    may already be clear of them; only a pass counts, `Run.seed_failure_counts`), come
+    after the first `last_resort_after` seeds, up to
     where they yield LATER_ROUNDS: those after it (a sampler that checks exact meshes
     state by state, seconds where the rest take milliseconds) wait for the later rounds.
 
