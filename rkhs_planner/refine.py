@@ -143,7 +143,10 @@ class RefineOptions:
     draw's samples, at most; settings.REDRAW_SAMPLES) 256 and 512 gave 1.5553 and 1.5549 s
     for 23.2 and 23.5 ms on the tuning classes (checking 1.6495 and 1.6434 for 39.4 and 39.1):
     2048 gains 2.9 ms of motion over 512 for 1.9 ms of planning there, 14 for 6.3 on the
-    checking classes, so it stays."""
+    checking classes, so it stays. Once the new way's run was judged by the meshes within
+    its shrink (`_optimized`'s `grazes`), every 2nd problem (`--every 2 --vary
+    redraws=2`): 2 gave 1.3 ms less mean motion for 2.7 ms more mean refinement on the
+    tuning classes, 5.4 ms for 10.9 ms on the checking ones: 1 stays."""
 
     candidates: int = 3  # certificates of the shrink search, at most (see above)
     min_gain: float = 0.01  # relative proxy gain a candidate must promise (see above)
