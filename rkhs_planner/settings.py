@@ -299,8 +299,15 @@ SHRINK_RESOLUTION = 1.0 / 16.0
 # for 22.9; the median refinement 15.6-16.4 ms at every value. By the rule, 1.2 gives 4.3
 # ms less motion for no more planning, 1.15 5.8 for 3.5 more: 1.2. The checking classes
 # agree (1.6294 s and 39.4 ms at 1.3; 1.2 1.6203 for 41.0, 1.15 1.6150 for 43.5, 1.5
-# 1.6421 for 37.0). SHORTCUT_ITERATIONS: not swept.
+# 1.6421 for 37.0).
 DETOUR = 1.2
+# iterations, at most, of the optimizer run that certifies the refinement's refitted
+# shortcut and its new way (`RefineOptions.shortcut_iterations`). Swept once, every 2nd
+# sample problem, one warm process (`scripts/bench_refine.py --every 2 --vary
+# shortcut_iterations=15,45`): on the tuning classes 15, 30 and 45 gave the same motions
+# (mean 1.5370 s) for 18.6, 18.9 and 19.0 ms of mean refinement; on the checking classes
+# 15 gave 1.6922 s against 30's 1.6503 (2.5 ms less refinement), 45 the same as 30 for
+# 1.5 ms more. 30 stays.
 SHORTCUT_ITERATIONS = 30
 # count: samples of each of the refinement's new sphere-sampler paths (refine.redrawn), at
 # most (RefineOptions.redraw_samples): the relaxed draws of the last resorts mostly found a
