@@ -131,8 +131,12 @@ class Planner:
         traj = self.straight()
         if seed is not None:  # a seed fitted elsewhere may pass a limit its path only touched
             traj = constrain(seed, self.limits)
-        slack = self.options.validate_slack + grazes
-        return Run(traj, prior=traj if anchored else None, step=step, slack=slack)
+        return Run(traj, prior=traj if anchored else None, step=step, grazes=grazes)
+
+    def slack(self, run: Run) -> float:
+        """How deep (m) run's spheres may still penetrate when the meshes judge it: the
+        options' `validate_slack`, plus the depth its seed grazes by design."""
+        return self.options.validate_slack + run.grazes
 
     def optimize(
         self,
@@ -263,8 +267,7 @@ class Planner:
         # let the mesh check decide (every few iterations; at once when fully clear).
         worst = evaluation.costs.distance.min(initial=np.inf)
         it = run.nit
-        slack = options.validate_slack if run.slack is None else run.slack
-        slack_ok = it >= options.slack_after and worst >= -slack
+        slack_ok = it >= options.slack_after and worst >= -self.slack(run)
         due = worst >= 0.0 or (slack_ok and it % options.validate_every == 0)
         due = due or (it == 0 and worst >= run.judge_seed_above)
         if not (witnesses_clear(evaluation.witnesses) and due):

@@ -29,9 +29,9 @@ class Run:
     # invalid seed ends the run); False: a path found by another planner is only tried as
     # it is, and if it fails, its steps go on as if it had not been judged.
     seed_failure_counts: bool = True
-    # m: the meshes also judge the run (every few iterations) once its spheres penetrate
-    # less than this; None: the options' validate_slack (`Planner.start`'s `grazes`)
-    slack: float | None = None
+    # m: how deep the seed's spheres may penetrate by design (`Planner.start`); the meshes
+    # also judge the run once its spheres penetrate less than `Planner.slack` of it
+    grazes: float = 0.0
     nit: int = 0  # updates made
     status: str = "running"  # then success, collision or invalid
     message: str = ""
