@@ -136,10 +136,11 @@ def test_a_plan_that_still_detours_takes_a_new_way_when_it_is_faster(mbm_dir):
 
 
 def test_the_repair_shrinks_past_the_obstacle_that_stopped_the_shrink(mbm_dir):
-    """table_pick 4's shrink stops at the table: the repair halves the deformation and
-    optimizes the parts that then collide back out, and the timed motion is shorter than
-    the shrink's by more than 2%, still certified; without repair iterations (the
-    default) the refinement is the shrink's."""
+    """table_pick 4's uniform shrink stops short of the line (at 0.875) where an obstacle
+    is in the way: the repair halves the deformation and optimizes the parts that then
+    collide back out, and the timed motion is shorter than the shrink's by more than 2%,
+    still certified; without repair iterations (the default) the refinement is the
+    shrink's."""
     problem = _problem(mbm_dir, "table_pick", 4)
     first = plan(problem, refine=False)
     shrunk = shorten(problem, first)
