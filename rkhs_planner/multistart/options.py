@@ -61,7 +61,15 @@ class MultiStartOptions:
     # classes: 4 took 0.936 of 12's time per problem at the median (checking classes
     # 0.931), 1 took 1.050 of 4's (1.054); every plan the same
     score_batch: int = 4
-    # seeds tried before the last resorts: the own seeds' wins fall off after about 4
+    # seeds tried before the last resorts: the own seeds' wins fall off after about 4.
+    # Swept side by side (scripts/compare_checkouts.py, full records, the sample problems
+    # a sweep showed needing 3 seeds or more; 5 seeds or more for 5), per problem reached:
+    # 2 gave on the tuning classes 6.6 ms less planning for 4.8 ms more motion (a wash by
+    # the refinement's rule, a millisecond of planning for one of motion), on the checking
+    # classes 7.1 ms more for 93 ms more motion (cage's own seeds 3 and 4 find short ways
+    # where the sphere paths detour); 3 gave tuning 0.0 ms for 0.7 ms more motion,
+    # checking 5.2 ms more for 10.8 ms more; 5 gave tuning 3.9 ms more for 2.7 ms less,
+    # checking 8.7 ms more for 2.2 ms less: 4 stays
     last_resort_after: int = 4
     # ... or none if even the best seed's key is above this (m-samples of hinge cost: every
     # seed starts deep in collision, as under a table top), and the bold runs go first.
