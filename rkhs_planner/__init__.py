@@ -6,7 +6,7 @@ result = plan(load_problem(), method="single")  # the paper's single run
 result.success, result.planning_time, result.save_json("trajectory.json")
 """
 
-from .api import METHODS, load_problem, plan, plan_to_pose
+from .api import METHODS, load_problem, plan, plan_to_pose, warm_up
 from .errors import PlanningInputError
 from .kernels import GaussianRBF, MatrixKernel
 from .memory import keep_freed_memory
@@ -36,4 +36,5 @@ __all__ = [
     "load_scene",
     "plan",
     "plan_to_pose",
+    "warm_up",
 ]

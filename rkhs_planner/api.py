@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import time
 import warnings
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +46,23 @@ def load_problem(
     return Problem(
         robot, scene_, req.start, goal, name=req.name, time_limit=limit, pose_goal=req.pose_goal
     )
+
+
+@cache
+def warm_up(finger: float = DEFAULT_FINGER) -> None:
+    """Plan the counter-top problem once and draw one sphere-sampler path, with the Panda's
+    fingers at `finger`, once per process. The first plan in a process loads numba's
+    compiled kernels from its on-disk cache as it first calls them (compiles them, on a
+    fresh machine) and imports the last resorts' modules: about 0.1-0.3 s that are not
+    that plan's own, which would count in its planning time and run past a short time
+    limit (`rkhs-plan` calls this first). Plans are the same with or without it."""
+    from .sphere_rrt import sphere_rrt_connect
+
+    with warnings.catch_warnings():  # the counter-top's own fingers are 0.04
+        warnings.simplefilter("ignore", PlanningWarning)
+        problem = load_problem(finger=finger)
+    plan(problem)
+    sphere_rrt_connect(problem)
 
 
 def timed_pose_goal(robot, scene, start, goal, goal_set: bool = False) -> tuple[np.ndarray, float]:

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .api import load_problem, plan, time_left
+from .api import warm_up as api_warm_up
 from .errors import PlanningInputError, PlanningWarning
 from .multistart import RRT_TIME
 from .optimizer import chomp_options
@@ -127,20 +128,17 @@ def as_pose_goal(problem, frame: str = "panda_hand", goal_set: bool = False):
 
 @cache
 def warm_up(finger: float = DEFAULT_FINGER) -> None:
-    """Run each planner once on the default counter-top problem, once per process and
-    finger opening: numba compiles the inner loops on their first call (seconds on a fresh
-    machine, then loaded from its cache), and a robot computes its hulls and motion radii
-    once, which no record's planning time should hold."""
+    """`api.warm_up`, then each baseline once on the default counter-top problem and the
+    robot's hulls and motion radii (computed once per robot), once per process and finger
+    opening: no record's planning time should hold them."""
     from .sampling import rrt_connect
-    from .sphere_rrt import sphere_rrt_connect
 
-    with warnings.catch_warnings():  # the counter-top's own fingers are 0.04
+    api_warm_up(finger)
+    with warnings.catch_warnings():
         warnings.simplefilter("ignore", PlanningWarning)
         problem = load_problem(finger=finger)
-    plan(problem)
     plan(problem, chomp_options(max_iterations=5), method="chomp")
     rrt_connect(problem, time_limit=0.5)
-    sphere_rrt_connect(problem)
     _ = problem.robot.hulls, problem.robot.motion_radii  # cached properties, computed once
 
 

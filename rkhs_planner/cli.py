@@ -16,7 +16,7 @@ import warnings
 from contextlib import contextmanager
 from pathlib import Path
 
-from .api import load_problem, plan
+from .api import load_problem, plan, warm_up
 from .errors import PlanningInputError, PlanningWarning
 from .multistart import MultiStartOptions
 from .optimizer import KERNELS, PlannerOptions, chomp_options
@@ -99,7 +99,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--time-limit",
         type=float,
         help="seconds the plan may take at most, set-up included (default: the request's "
-        "allowed_planning_time, else none); it only cuts the search short",
+        "allowed_planning_time, else none); it only cuts the search short. The process's "
+        "one-time loading of the compiled kernels comes before the plan's clock starts",
     )
     p.add_argument(
         "--rng-seed",
@@ -261,6 +262,8 @@ def _run(args: argparse.Namespace) -> int:
         options = planner_options(args)
         problem = load_problem(args.scene, args.request, finger=args.finger)
         method = "chomp" if args.planner == "chomp" else "single" if args.single else "multistart"
+        warm_up(problem.robot.finger)  # the process's one-time loading is not the plan's
+        _ = problem.robot.hulls, problem.robot.motion_radii  # computed once per robot
         with _progress(args.quiet):
             result = plan(
                 problem,

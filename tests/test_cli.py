@@ -164,3 +164,25 @@ def test_api_types_are_checked_where_they_are_given():
     result = plan(problem, PlannerOptions(max_iterations=0))
     with pytest.raises(PlanningInputError, match="at least 2 samples, got -1"):
         result.sample(-1)
+
+
+def test_a_fresh_process_holds_a_short_time_limit(tmp_path):
+    """`rkhs-plan --time-limit` in a new process: numba's kernels load and the last resorts'
+    modules import before the plan's clock starts (`api.warm_up`), so a hard plan (cage
+    13, no own seed clears it) stops at 20 ms, not 40-60 ms later."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "t.json"
+    folder = MBM / "cage"
+    argv = ["--scene", str(folder / "scene0013.yaml"), "--request"]
+    argv.append(str(folder / "request0013.yaml"))
+    code = "import sys; from rkhs_planner import cli; sys.exit(cli.main(sys.argv[1:]))"
+    done = subprocess.run(
+        [sys.executable, "-c", code, *argv, "--time-limit", "0.02", "--out", str(out), "--quiet"],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 1, done.stderr
+    record = json.loads((tmp_path / "t.failed.json").read_text())
+    assert record["status"] == "time_limit"
+    assert record["planning_time_s"] <= 0.02 + 0.02
