@@ -9,9 +9,15 @@ interpolation scheme) at s_{i+1}. A backward pass finds the controllable sets K_
 (the range from which rest at s_N can still be reached); a forward pass from rest takes the
 largest u that keeps x_{i+1} in K_{i+1}. toppra does both in Python, with a small LP per
 stage through its solver wrapper: about 30 microseconds a grid point here, which made
-TOPP-RA most of a timing's cost. Each stage's LP has two unknowns, so here the polygon's
-extent in x is found by eliminating u from every pair of constraints (Fourier-Motzkin),
-compiled; the result agrees with toppra's (tests/test_timing.py).
+TOPP-RA most of a timing's cost. Each stage's LP has two unknowns, so here it is solved
+compiled: every constraint bounds u by a line in x, and the stage's extent in x is where
+the least upper line stays above the greatest lower one, found by Newton steps on their
+gap (concave, so the steps approach its roots from one side) in O(m) each. Eliminating u
+from every pair of constraints (Fourier-Motzkin, O(m^2)), as this did before, gave the same
+x to 9e-14 (relative) on 1360 inputs of a plan's refinement and timing (every 7th sample
+problem), and took 105 against 36 microseconds for a refinement's 100-point proxy, 587
+against 253 for a timing's grid, one warm process. The result agrees with toppra's
+(tests/test_timing.py).
 """
 
 from __future__ import annotations
@@ -64,47 +70,84 @@ def _stage(dp, ddp, i, ds, alim, alpha, beta, gamma):
 
 
 @njit(cache=True)
-def _x_range(alpha, beta, gamma, m, lo, hi):
-    """[min x, max x] of {(u, x): alpha u + beta x <= gamma, lo <= x <= hi}, u eliminated
-    pair by pair: an upper bound on u (alpha > 0) and a lower one (alpha < 0) meet where
-    x (alpha_l beta_k - alpha_k beta_l) >= alpha_l gamma_k - alpha_k gamma_l. NaNs if empty."""
-    lower = np.empty(m, np.int64)  # the constraints that bound u from below, in order
-    n_lower = 0
-    for k2 in range(m):
-        al = alpha[k2]
-        if al < -1e-14 * (abs(al) + abs(beta[k2]) + abs(gamma[k2])):
-            lower[n_lower] = k2
-            n_lower += 1
+def _gap(lines, n_up, n, x):
+    """At x, the least upper bound on u minus the greatest lower bound, h(x) (u exists iff
+    h(x) >= 0), and the slope of h there (a supergradient: h is concave, a minimum of lines
+    minus a maximum of lines). `lines` (2, m): each bound's intercept and slope in x, the
+    n_up upper bounds first, then the lower ones up to n."""
+    up, up_slope, dn, dn_slope = np.inf, 0.0, -np.inf, 0.0
+    p, q = lines[0], lines[1]
+    for k in range(n_up):
+        value = p[k] + q[k] * x
+        if value < up:
+            up, up_slope = value, q[k]
+    for k in range(n_up, n):
+        value = p[k] + q[k] * x
+        if value > dn:
+            dn, dn_slope = value, q[k]
+    return up - dn, up_slope - dn_slope
+
+
+@njit(cache=True)
+def _x_range(alpha, beta, gamma, m, lo, hi, lines):
+    """[min x, max x] of {(u, x): alpha u + beta x <= gamma, lo <= x <= hi}; NaNs if empty.
+    A constraint without u bounds x alone. Each other bounds u by a line in x (from above
+    where alpha > 0, from below where alpha < 0), and x is feasible where the gap h(x)
+    between the least upper and the greatest lower line (`_gap`, concave) is at least 0:
+    the largest such x is found by Newton steps on h from hi leftwards (each lands at or
+    right of the root, h lying below its tangents), the smallest from lo rightwards; a few
+    steps of O(m) each, where eliminating u pair by pair takes O(m^2). `lines`: (2, m)
+    scratch."""
+    n_up = 0
+    for k in range(m):  # the upper bounds on u first
+        a = alpha[k]
+        if a > 1e-14 * (abs(a) + abs(beta[k]) + abs(gamma[k])):
+            lines[0, n_up], lines[1, n_up] = gamma[k] / a, -beta[k] / a
+            n_up += 1
+    n = n_up
     for k in range(m):
         a, b, g = alpha[k], beta[k], gamma[k]
         scale = abs(a) + abs(b) + abs(g)
-        if abs(a) <= 1e-14 * scale:  # no u: a bound on x alone
+        if a < -1e-14 * scale:
+            lines[0, n], lines[1, n] = g / a, -b / a
+            n += 1
+        elif abs(a) <= 1e-14 * scale:  # no u: a bound on x alone
             if b > 0.0:
                 hi = min(hi, g / b)
             elif b < 0.0:
                 lo = max(lo, g / b)
             elif g < -_SLACK * scale:
                 return np.nan, np.nan
-            continue
-        if a < 0.0:
-            continue
-        for n in range(n_lower):
-            k2 = lower[n]
-            al = alpha[k2]
-            c = al * b - a * beta[k2]
-            d = al * g - a * gamma[k2]
-            tol = _SLACK * (abs(al * g) + abs(a * gamma[k2]))
-            if c > 0.0:
-                lo = max(lo, d / c)
-            elif c < 0.0:
-                hi = min(hi, d / c)
-            elif d > tol:
-                return np.nan, np.nan
     if lo > hi:
         if lo - hi > _SLACK * max(1.0, abs(hi)):
             return np.nan, np.nan
         hi = lo
-    return lo, hi
+    top = _root(lines, n_up, n, hi, lo, -1.0)
+    if top != top:
+        return np.nan, np.nan
+    bottom = _root(lines, n_up, n, lo, top, 1.0)
+    return (top if bottom != bottom else bottom), top
+
+
+@njit(cache=True)
+def _root(lines, n_up, n, x, stop, direction):
+    """From x towards `stop` (direction -1: leftwards, +1: rightwards), the first x where
+    the gap h is at least 0 (within rounding), by Newton steps; NaN if none before stop."""
+    for _ in range(64):
+        h, slope = _gap(lines, n_up, n, x)
+        if h >= -_SLACK * (1.0 + abs(x)):
+            return x
+        if slope * direction <= 0.0:  # h only falls further that way
+            return np.nan
+        step = x - h / slope
+        if (step - stop) * direction > 0.0:
+            if (step - stop) * direction > _SLACK * (1.0 + abs(stop)):
+                return np.nan
+            step = stop
+        if step == x:
+            return np.nan
+        x = step
+    return np.nan
 
 
 @njit(cache=True)
@@ -120,6 +163,7 @@ def _reachability(dp, ddp, grid, vlim, alim):
         xmax[i] = top
     m_max = 4 * D + 2
     alpha, beta, gamma = np.empty(m_max), np.empty(m_max), np.empty(m_max)
+    lines = np.empty((2, m_max))
     K = np.zeros((n + 1, 2))  # rest at the end: K_N = [0, 0]
     x = np.full(n + 1, np.nan)
     for i in range(n - 1, -1, -1):
@@ -128,7 +172,7 @@ def _reachability(dp, ddp, grid, vlim, alim):
         # K_{i+1}: lo <= x + 2 ds u <= hi
         alpha[m], beta[m], gamma[m] = 2.0 * ds, 1.0, K[i + 1, 1]
         alpha[m + 1], beta[m + 1], gamma[m + 1] = -2.0 * ds, -1.0, -K[i + 1, 0]
-        lo, hi = _x_range(alpha, beta, gamma, m + 2, 0.0, xmax[i])
+        lo, hi = _x_range(alpha, beta, gamma, m + 2, 0.0, xmax[i], lines)
         if not (lo == lo and hi == hi):
             return x
         K[i, 0], K[i, 1] = max(lo, 0.0), hi
