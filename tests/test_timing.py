@@ -294,3 +294,37 @@ def test_a_plan_and_its_timing_leave_toppra_and_pyplot_unimported():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.strip() == "[]"
+
+
+def test_a_stage_s_extent_in_x_is_its_two_variable_lp_s():
+    """`_x_range` (Newton steps on the gap between the bounds on u) against scipy's LP on
+    random stages shaped like TOPP-RA's (pairs |a u + b x| <= g, a bound on x alone, a
+    controllable set's two rows), feasible and empty ones alike."""
+    from scipy.optimize import linprog
+
+    from rkhs_planner.timing.reachability import _x_range
+
+    rng = np.random.default_rng(7)
+    lines = np.empty((2, 32))
+    empty = 0
+    for _ in range(300):
+        a, b = rng.normal(0, 1, 7), rng.normal(0, 2, 7)
+        a[rng.random(7) < 0.1] = 0.0  # joints that do not move at this stage
+        g = rng.uniform(0.5, 2.0, 7)
+        k_lo, k_hi = sorted(rng.uniform(0.0, 3.0, 2))
+        ds = rng.uniform(0.005, 0.05)
+        alpha = np.concatenate([a, -a, [2 * ds, -2 * ds]])
+        beta = np.concatenate([b, -b, [1.0, -1.0]])
+        gamma = np.concatenate([g, g, [k_hi, -k_lo]])
+        hi = rng.uniform(0.5, 5.0)
+        A = np.stack([alpha, beta], axis=1)
+        bounds = [(None, None), (0.0, hi)]
+        found = [linprog([0, s], A_ub=A, b_ub=gamma, bounds=bounds) for s in (1.0, -1.0)]
+        lo_x, hi_x = _x_range(alpha.copy(), beta.copy(), gamma.copy(), alpha.size, 0.0, hi, lines)
+        if found[0].status == 2:  # infeasible
+            empty += 1
+            assert np.isnan(lo_x) and np.isnan(hi_x)
+            continue
+        assert lo_x == pytest.approx(found[0].x[1], abs=1e-7)
+        assert hi_x == pytest.approx(found[1].x[1], abs=1e-7)
+    assert 10 < empty < 290  # both kinds were drawn
