@@ -28,6 +28,7 @@ from numba import njit
 
 from .settings import CERTIFICATE_MAX_DEPTH as MAX_DEPTH
 from .settings import CERTIFICATE_MAX_SPLITS as MAX_SPLITS
+from .settings import CERTIFICATE_MESH_GAIN as MESH_GAIN
 from .settings import CERTIFICATE_TIGHTEN as TIGHTEN
 from .settings import CERTIFICATE_TOLERANCE as TOLERANCE
 from .trajectory import arc_times
@@ -342,7 +343,8 @@ class _Bounds:
         order. The same tightening as `certify`'s loop does per segment, batched over the
         whole grid: each state is placed once per level. Only the pairs whose smallest
         bound is within half the largest motion can be short, and only those columns are
-        looked at."""
+        looked at. The meshes are queried only for a segment that MESH_GAIN more at both
+        ends would certify; the others go to bisection with their hulls' bounds."""
         value, level = self.grid_value, self.grid_level
         cols = short_pairs(value, move)
         if not cols.size:
@@ -353,7 +355,12 @@ class _Bounds:
             need = np.zeros(v.shape, bool)
             need[:-1] |= short
             need[1:] |= short
-            need &= level[:, cols] < 2
+            hopeful = np.zeros(v.shape, bool)  # ends whose meshes may still certify
+            meshes_may = short & ~uncertified(v[:-1] + MESH_GAIN, v[1:] + MESH_GAIN, m)
+            hopeful[:-1] |= meshes_may
+            hopeful[1:] |= meshes_may
+            at = level[:, cols]
+            need &= (at == 0) | ((at == 1) & hopeful)
             state, column = np.nonzero(need)
             self.tighten(state, cols[column])
             v = value[:, cols]
@@ -383,14 +390,21 @@ class _Bounds:
 
     def tighten_entries(self, a, b, pair, m, rounds: int) -> None:
         """`rounds` times (hulls, then meshes): both ends of each (segment a-b, pair) entry
-        whose bounds do not certify its motion m are tightened a level."""
+        whose bounds do not certify its motion m are tightened a level, to the meshes only
+        where MESH_GAIN more at both ends would certify it."""
         P = self.value.shape[1]
         for _ in range(rounds):
-            short = uncertified(self.value[a, pair], self.value[b, pair], m)
+            va, vb = self.value[a, pair], self.value[b, pair]
+            short = uncertified(va, vb, m)
             if not short.any():
                 return
-            pairs = np.concatenate([pair[short], pair[short]])
-            state, pairs = np.divmod(np.unique(np.concatenate([a[short], b[short]]) * P + pairs), P)
+            hopeful = short & ~uncertified(va + MESH_GAIN, vb + MESH_GAIN, m)
+            ends = np.concatenate([a, b])
+            pairs = np.concatenate([pair, pair])
+            open_ = np.concatenate([short, short]) & (
+                (self.level[ends, pairs] == 0) | np.concatenate([hopeful, hopeful])
+            )
+            state, pairs = np.divmod(np.unique(ends[open_] * P + pairs[open_]), P)
             self.tighten(state, pairs)
 
     def tighten(self, state: np.ndarray, pair: np.ndarray) -> None:

@@ -247,6 +247,14 @@ CERTIFICATE_MAX_SPLITS = 20000
 # reported certified clearance (not the verdict). More tightens it at more mesh distances.
 # Not measured.
 CERTIFICATE_TIGHTEN = 64
+# m: how much more than the convex hulls' distance a mesh query is expected to find; the
+# certificate queries the meshes only for a segment that this much more at both ends
+# would certify, and bisects the others at once (any bound it skips is only a tighter one
+# it does without: the certificate stays sound, a larger gain only queries more). Over
+# 4335 mesh queries of every 5th sample problem's plan the meshes' distance exceeded the
+# hulls' by 45 um at most (0 at the median; the Panda's collision meshes are nearly convex
+# where they come close): twice that.
+CERTIFICATE_MESH_GAIN = 1e-4
 
 # --- refinement ---------------------------------------------------------------------------
 
