@@ -259,3 +259,27 @@ def test_a_verdict_refuses_what_the_dense_check_refuses_and_passes_what_it_passe
             not fast.ok and fast.states % VERDICT_STRIDE == 0 and np.isnan(fast.min_clearance)
         )
     assert verdicts[0] and not verdicts[-1] and strided > 0
+
+
+def test_skipping_mesh_queries_that_cannot_certify_keeps_the_verdict(mbm_dir, monkeypatch):
+    """`settings.CERTIFICATE_MESH_GAIN`: the meshes are queried only for a segment that the
+    gain would certify. On bookshelf_tall 49 (a finger 30 um from a shelf side), the verdict
+    on the plan's polyline is the same with every query made (an infinite gain), with the
+    rule, and with no mesh query that could not certify (gain 0): a skipped query only
+    costs bisection."""
+    from rkhs_planner import certificate
+
+    folder = mbm_dir / "bookshelf_tall"
+    problem = load_problem(folder / "scene0049.yaml", folder / "request0049.yaml", finger=0.065)
+    result = plan_multistart(problem, extra_seeds=last_resort_seeds)
+    assert result.success
+    t, q = result.path()
+    reports = {}
+    for gain in (np.inf, certificate.MESH_GAIN, 0.0):
+        monkeypatch.setattr(certificate, "MESH_GAIN", gain)
+        checker = CollisionChecker(problem.robot, problem.scene)
+        reports[gain] = checker.check_path(t, q, problem.start, problem.goal)
+    assert all(r.ok for r in reports.values())
+    every, rule, none = reports.values()
+    assert rule.exact_queries < every.exact_queries
+    assert none.splits >= rule.splits
