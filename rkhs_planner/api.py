@@ -55,14 +55,19 @@ def warm_up(finger: float = DEFAULT_FINGER) -> None:
     compiled kernels from its on-disk cache as it first calls them (compiles them, on a
     fresh machine) and imports the last resorts' modules: about 0.1-0.3 s that are not
     that plan's own, which would count in its planning time and run past a short time
-    limit (`rkhs-plan` calls this first). Plans are the same with or without it."""
+    limit (`rkhs-plan` calls this first). Plans are the same with or without it. Best
+    effort: a counter-top problem these fingers cannot plan only leaves the loading to the
+    first plan."""
     from .sphere_rrt import sphere_rrt_connect
 
-    with warnings.catch_warnings():  # the counter-top's own fingers are 0.04
-        warnings.simplefilter("ignore", PlanningWarning)
-        problem = load_problem(finger=finger)
-    plan(problem)
-    sphere_rrt_connect(problem)
+    try:
+        with warnings.catch_warnings():  # the counter-top's own fingers are 0.04
+            warnings.simplefilter("ignore", PlanningWarning)
+            problem = load_problem(finger=finger)
+        plan(problem)
+        sphere_rrt_connect(problem)
+    except PlanningInputError:
+        return
 
 
 def timed_pose_goal(robot, scene, start, goal, goal_set: bool = False) -> tuple[np.ndarray, float]:
