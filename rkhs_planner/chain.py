@@ -91,3 +91,40 @@ def points(R, p, joint, local):
                     + p[s, j, u]
                 )
     return out
+
+
+@njit(cache=True)
+def point_jacobians(Q, joint, local, dof, iq, parent, R0, p0, kind, axis):
+    """Positional Jacobians (k, 3, dof) of points local[i] fixed to joint[i] at
+    configurations Q[i] (k, nq), with respect to the first `dof` coordinates: the column
+    of each ancestor joint a moving coordinate iq[a] < dof is its world axis w_a crossed
+    with the point's offset from the joint, w_a x (x - o_a), or w_a itself for a prismatic
+    joint. The joints are placed once per run of equal configurations."""
+    k, nj = joint.size, parent.size
+    J = np.zeros((k, 3, dof))
+    R = np.empty((nj, 3, 3))
+    p = np.empty((nj, 3))
+    x = np.empty(3)
+    for i in range(k):
+        if i == 0 or np.any(Q[i] != Q[i - 1]):
+            place(Q[i], iq, parent, R0, p0, kind, axis, R, p)
+        j = joint[i]
+        for u in range(3):
+            x[u] = R[j, u, 0] * local[i, 0] + R[j, u, 1] * local[i, 1] + R[j, u, 2] * local[i, 2]
+            x[u] += p[j, u]
+        a = j
+        while a > 0:
+            c = iq[a]
+            if c < dof:
+                w0 = R[a, 0, 0] * axis[a, 0] + R[a, 0, 1] * axis[a, 1] + R[a, 0, 2] * axis[a, 2]
+                w1 = R[a, 1, 0] * axis[a, 0] + R[a, 1, 1] * axis[a, 1] + R[a, 1, 2] * axis[a, 2]
+                w2 = R[a, 2, 0] * axis[a, 0] + R[a, 2, 1] * axis[a, 1] + R[a, 2, 2] * axis[a, 2]
+                if kind[a] == PRISMATIC:
+                    J[i, 0, c], J[i, 1, c], J[i, 2, c] = w0, w1, w2
+                else:
+                    d0, d1, d2 = x[0] - p[a, 0], x[1] - p[a, 1], x[2] - p[a, 2]
+                    J[i, 0, c] = w1 * d2 - w2 * d1
+                    J[i, 1, c] = w2 * d0 - w0 * d2
+                    J[i, 2, c] = w0 * d1 - w1 * d0
+            a = parent[a]
+    return J

@@ -173,28 +173,18 @@ class Robot:
     def sphere_jacobians_at(self, Q: np.ndarray, index: np.ndarray, data: RobotData) -> np.ndarray:
         """Positional Jacobians (k, 3, 7) of sphere index[i] at arm configuration Q[i].
 
-        The Jacobian of a point p fixed to joint j is J_v - [p - o_j]_x J_w with both
-        parts taken in the world-aligned frame at the joint origin o_j. Pinocchio's joint
-        Jacobians are computed once per run of equal configurations, and read once per
-        joint of each run.
-        """
+        The Jacobian of a point x fixed to joint j has, for each revolute joint a on the
+        way from the base to j, the column w_a x (x - o_a) (its world axis and origin),
+        compiled over all k at once from the batched kinematics (`chain.point_jacobians`);
+        pinocchio's joint Jacobians, read joint by joint from Python, took six times as
+        long. `data` is not used (kept for callers that pass scratch data)."""
         index = np.atleast_1d(index)
-        Qf = self.full_configuration(Q)
-        new = np.ones(index.size, bool)
-        new[1:] = np.any(Qf[1:] != Qf[:-1], axis=1)
-        J = np.empty((index.size, 6, self.dof))
-        rotation = np.empty((index.size, 3, 3))
-        joints = self.spheres.joint[index].tolist()
-        for i, (fresh, j) in enumerate(zip(new.tolist(), joints, strict=True)):
-            if fresh:
-                pin.computeJointJacobians(self.model, data.data, Qf[i])
-                read = {}
-            if j not in read:
-                Jj = pin.getJointJacobian(self.model, data.data, j, pin.LOCAL_WORLD_ALIGNED)
-                read[j] = Jj[:, : self.dof], data.data.oMi[j].rotation
-            J[i], rotation[i] = read[j]
-        r = np.matmul(rotation, self.spheres.center[index, :, None])[:, :, 0]  # (k, 3)
-        return J[:, :3] - np.matmul((r @ _SKEW).reshape(-1, 3, 3), J[:, 3:])
+        Qf = np.ascontiguousarray(self.full_configuration(Q))
+        return chain.point_jacobians(
+            Qf, np.ascontiguousarray(self.spheres.joint[index], dtype=np.int64),
+            np.ascontiguousarray(self.spheres.center[index], dtype=float), self.dof,
+            *self._chain,
+        )  # fmt: skip
 
     @cached_property
     def sphere_links(self) -> tuple[tuple[str, ...], np.ndarray]:
@@ -379,12 +369,6 @@ class Robot:
                 f"not in [{self.lower[j]:.4f}, {self.upper[j]:.4f}]"
             )
         return q
-
-
-_LEVI_CIVITA = np.zeros((3, 3, 3))
-_LEVI_CIVITA[[0, 1, 2], [1, 2, 0], [2, 0, 1]] = 1.0
-_LEVI_CIVITA[[0, 2, 1], [2, 1, 0], [1, 0, 2]] = -1.0
-_SKEW = _LEVI_CIVITA.transpose(1, 0, 2).reshape(3, 9)  # r @ _SKEW -> [r]_x, flattened
 
 
 def _self_collision_pairs(collision_model: pin.GeometryModel, srdf_path: str, model: pin.Model):

@@ -148,6 +148,22 @@ def test_sphere_jacobians_match_finite_differences(robot):
         np.testing.assert_allclose(J, fd, atol=1e-5)
 
 
+def test_sphere_jacobians_are_pinocchios(robot):
+    """The compiled Jacobians (`chain.point_jacobians`) against pinocchio's own: each
+    sphere's parent joint Jacobian in the world-aligned frame, moved to the sphere's
+    centre, J_v - [r]_x J_w."""
+    model, data = robot.model, robot.model.createData()
+    index = np.arange(len(robot.spheres))
+    for q in _random_configurations(robot, 3, seed=5):
+        got = robot.sphere_jacobians(q, index, robot.create_data())
+        pin.computeJointJacobians(model, data, robot.full_configuration(q))
+        for i, (j, c) in enumerate(zip(robot.spheres.joint, robot.spheres.center, strict=True)):
+            J = pin.getJointJacobian(model, data, int(j), pin.LOCAL_WORLD_ALIGNED)[:, : robot.dof]
+            r = data.oMi[int(j)].rotation @ c
+            want = J[:3] - np.cross(r[:, None], J[3:], axis=0)
+            np.testing.assert_allclose(got[i], want, atol=1e-12)
+
+
 def test_world_vertices_covered_at_random_configurations(spec, robot):
     """End to end, without the link-frame mapping: each geometry's vertices placed in the
     world by pinocchio lie inside that link's spheres placed by Robot.sphere_centers."""
