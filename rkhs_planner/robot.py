@@ -177,7 +177,8 @@ class Robot:
         way from the base to j, the column w_a x (x - o_a) (its world axis and origin),
         compiled over all k at once from the batched kinematics (`chain.point_jacobians`);
         pinocchio's joint Jacobians, read joint by joint from Python, took 84 against 11
-        us for 12 spheres at 3 configurations. `data` is not used (kept for callers that pass scratch data)."""
+        us for 12 spheres at 3 configurations. `data` is not used (kept for callers that
+        pass scratch data)."""
         index = np.atleast_1d(index)
         Qf = np.ascontiguousarray(self.full_configuration(Q))
         return chain.point_jacobians(
