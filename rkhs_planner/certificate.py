@@ -147,6 +147,20 @@ def uncertified(a: np.ndarray, b: np.ndarray, m: np.ndarray) -> np.ndarray:
     return a + b - m <= 2.0 * TOLERANCE
 
 
+def meshes_may_certify(a: np.ndarray, b: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """Where the meshes' distances could still certify such a segment: MESH_GAIN more than
+    the bounds a and b at both ends would."""
+    return ~uncertified(a + MESH_GAIN, b + MESH_GAIN, m)
+
+
+def segment_ends(segments: np.ndarray) -> np.ndarray:
+    """(S, ...) the states at either end of the marked segments (S - 1, ...)."""
+    out = np.zeros((segments.shape[0] + 1, *segments.shape[1:]), bool)
+    out[:-1] |= segments
+    out[1:] |= segments
+    return out
+
+
 def short_pairs(bound: np.ndarray, move: np.ndarray) -> np.ndarray:
     """The pairs (columns of bounds (S, P) at a polyline's states and motions (S-1, P) of
     its segments) that some segment may leave uncertified: those whose smallest bound,
@@ -352,15 +366,9 @@ class _Bounds:
         v, m = value[:, cols], move[:, cols]
         short = uncertified(v[:-1], v[1:], m)
         for _ in range(2):
-            need = np.zeros(v.shape, bool)
-            need[:-1] |= short
-            need[1:] |= short
-            hopeful = np.zeros(v.shape, bool)  # ends whose meshes may still certify
-            meshes_may = short & ~uncertified(v[:-1] + MESH_GAIN, v[1:] + MESH_GAIN, m)
-            hopeful[:-1] |= meshes_may
-            hopeful[1:] |= meshes_may
+            hopeful = segment_ends(short & meshes_may_certify(v[:-1], v[1:], m))
             at = level[:, cols]
-            need &= (at == 0) | ((at == 1) & hopeful)
+            need = segment_ends(short) & ((at == 0) | ((at == 1) & hopeful))
             state, column = np.nonzero(need)
             self.tighten(state, cols[column])
             v = value[:, cols]
@@ -398,7 +406,7 @@ class _Bounds:
             short = uncertified(va, vb, m)
             if not short.any():
                 return
-            hopeful = short & ~uncertified(va + MESH_GAIN, vb + MESH_GAIN, m)
+            hopeful = short & meshes_may_certify(va, vb, m)
             ends = np.concatenate([a, b])
             pairs = np.concatenate([pair, pair])
             open_ = np.concatenate([short, short]) & (

@@ -170,13 +170,13 @@ class WorkspaceCost:
         )
         return CostSamples(t, d, cost, dcost, direction, first, second)
 
-    def gradient(self, samples: CostSamples, s: int, terms, q: np.ndarray, data) -> np.ndarray:
+    def gradient(self, samples: CostSamples, s: int, terms, q: np.ndarray) -> np.ndarray:
         """Joint-space gradient sum_k dc_k J_k^T grad d_k of the terms at sample s."""
         terms = np.atleast_1d(terms)
-        return self.gradients(samples, np.full(terms.size, s), terms, q[None], data).sum(axis=0)
+        return self.gradients(samples, np.full(terms.size, s), terms, q[None]).sum(axis=0)
 
     def gradients(
-        self, samples: CostSamples, rows: np.ndarray, terms: np.ndarray, Q: np.ndarray, data
+        self, samples: CostSamples, rows: np.ndarray, terms: np.ndarray, Q: np.ndarray
     ) -> np.ndarray:
         """Joint-space gradients dc J^T grad d (k, D) of term terms[i] at sample rows[i],
         where the arm is at Q[i] (Q may hold a single configuration for all)."""
@@ -186,7 +186,7 @@ class WorkspaceCost:
         at = Q if Q.shape[0] == rows.size else np.broadcast_to(Q, (rows.size, Q.shape[-1]))
         if other.size:
             at, a = np.concatenate([at, at[other]]), np.concatenate([a, b[other]])
-        J = self.robot.sphere_jacobians_at(at, a, data)
+        J = self.robot.sphere_jacobians_at(at, a)
         g = np.einsum("kij,ki->kj", J[: rows.size], w)
         if other.size:
             g[other] -= np.einsum("kij,ki->kj", J[rows.size :], w[other])  # `other` is unique
@@ -293,7 +293,6 @@ def quadrature_gradient(
     Q: np.ndarray,
     weights: np.ndarray,
     speed: np.ndarray,
-    data,
 ) -> np.ndarray:
     """The gradient of the quadrature cost sum_i w_i c(xi(t_i)) |xi'(t_i)| (the paper's
     appendix: the arc-length integral on Gauss-Legendre nodes t_i, `gauss_legendre`) at
@@ -311,7 +310,7 @@ def quadrature_gradient(
     for k, s in enumerate(rows):
         terms = np.flatnonzero(samples.cost[s] > 0)
         if terms.size:
-            out[k] = weights[k] * speed[k] * workspace.gradient(samples, s, terms, Q[k], data)
+            out[k] = weights[k] * speed[k] * workspace.gradient(samples, s, terms, Q[k])
     return out
 
 
@@ -323,7 +322,6 @@ def chomp_gradient(
     dQ: np.ndarray,
     ddX: np.ndarray,
     weight: float,
-    data,
 ) -> np.ndarray:
     """CHOMP's gradient of the workspace arc-length integral at the waypoints `rows`.
 
@@ -341,7 +339,7 @@ def chomp_gradient(
     kk, tt = k[scene], term[scene]
     if kk.size:
         s = rows[kk]
-        J = workspace.robot.sphere_jacobians_at(Q[kk], tt, data)  # (n, 3, D)
+        J = workspace.robot.sphere_jacobians_at(Q[kk], tt)  # (n, 3, D)
         v = np.matmul(J, dQ[kk, :, None])[:, :, 0]
         speed = np.maximum(np.linalg.norm(v, axis=1), 1e-9)[:, None]
         vh = v / speed
@@ -355,6 +353,6 @@ def chomp_gradient(
         scatter_add(out, kk, np.einsum("nij,ni->nj", J, gx))
     kk, tt = k[~scene], term[~scene]
     if kk.size:
-        g = workspace.gradients(samples, rows[kk], tt, Q[kk], data)
+        g = workspace.gradients(samples, rows[kk], tt, Q[kk])
         scatter_add(out, kk, np.linalg.norm(dQ[kk], axis=1)[:, None] * g)
     return weight * out

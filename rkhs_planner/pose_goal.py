@@ -249,7 +249,6 @@ def _repaired(robot: Robot, goal: PoseGoal, q: np.ndarray, scene, free) -> np.nd
     spheres are within REPAIR_MARGIN of the scene, re-solving the pose after each step; the
     first configuration that `free` (the exact meshes) accepts, else None."""
     model, data = robot.model, robot.model.createData()
-    scratch = robot.create_data()
     fid = model.getFrameId(goal.frame)
     spheres = robot.spheres
     for _ in range(REPAIR_STEPS):
@@ -258,7 +257,7 @@ def _repaired(robot: Robot, goal: PoseGoal, q: np.ndarray, scene, free) -> np.nd
         close = np.flatnonzero(d < REPAIR_MARGIN)
         if not close.size or free(q):
             return q if free(q) else None
-        J = robot.sphere_jacobians(q, close, scratch)  # (k, 3, dof)
+        J = robot.sphere_jacobians(q, close)  # (k, 3, dof)
         weight = (REPAIR_MARGIN - d[close])[:, None]
         g = -np.einsum("ki,kij->j", weight * grad[close], J)  # descent of the penetration
         qf = robot.full_configuration(q)

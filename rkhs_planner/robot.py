@@ -165,20 +165,19 @@ class Robot:
             radius.append(reach.max())
         return np.array(joint), np.array(centre), np.array(radius)
 
-    def sphere_jacobians(self, q: np.ndarray, index: np.ndarray, data: RobotData) -> np.ndarray:
+    def sphere_jacobians(self, q: np.ndarray, index: np.ndarray) -> np.ndarray:
         """Positional Jacobians (k, 3, 7) of spheres `index` at one arm configuration q."""
         index = np.atleast_1d(index)
-        return self.sphere_jacobians_at(np.broadcast_to(q, (index.size, self.dof)), index, data)
+        return self.sphere_jacobians_at(np.broadcast_to(q, (index.size, self.dof)), index)
 
-    def sphere_jacobians_at(self, Q: np.ndarray, index: np.ndarray, data: RobotData) -> np.ndarray:
+    def sphere_jacobians_at(self, Q: np.ndarray, index: np.ndarray) -> np.ndarray:
         """Positional Jacobians (k, 3, 7) of sphere index[i] at arm configuration Q[i].
 
         The Jacobian of a point x fixed to joint j has, for each revolute joint a on the
         way from the base to j, the column w_a x (x - o_a) (its world axis and origin),
         compiled over all k at once from the batched kinematics (`chain.point_jacobians`);
         pinocchio's joint Jacobians, read joint by joint from Python, took 84 against 11
-        us for 12 spheres at 3 configurations. `data` is not used (kept for callers that
-        pass scratch data)."""
+        us for 12 spheres at 3 configurations."""
         index = np.atleast_1d(index)
         Qf = np.ascontiguousarray(self.full_configuration(Q))
         return chain.point_jacobians(

@@ -20,6 +20,7 @@ from .certificate import (
     MAX_SPLITS,
     certify,
     inherited_bounds,
+    segment_ends,
     segment_motion,
     short_pairs,
     uncertified,
@@ -473,9 +474,7 @@ class CollisionChecker:
             reference.path_states, reference.vertex_bounds, Q, self.motion_weights, move
         )
         short = uncertified(bound[:-1], bound[1:], move)
-        need = (bound <= 0.0).any(axis=1)
-        need[:-1] |= short.any(axis=1)
-        need[1:] |= short.any(axis=1)
+        need = (bound <= 0.0).any(axis=1) | segment_ends(short.any(axis=1))
         if need.any():
             R, p = placements
             spheres = self.lower_bounds(Q[need], near, (R[need], p[need]))

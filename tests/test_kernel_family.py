@@ -176,7 +176,7 @@ def test_the_quadrature_gradient_is_the_cost_gradient_with_the_speed_frozen():
     samples = workspace.evaluate(t, robot.joint_placements(Q))
     speed = np.full(t.size, np.linalg.norm(goal - start))
     rows = np.arange(t.size)
-    grads = quadrature_gradient(workspace, samples, rows, Q, w, speed, robot.create_data())
+    grads = quadrature_gradient(workspace, samples, rows, Q, w, speed)
     costly = np.flatnonzero(samples.cost.sum(axis=1) > 0)
     assert costly.size >= 3 and np.all(grads[samples.cost.sum(axis=1) == 0] == 0)
 

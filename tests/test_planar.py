@@ -50,7 +50,6 @@ def test_sphere_centres_and_jacobians_match_pinocchio(which, arm, point):
     Q = _random_configurations(robot, 5)
     C = robot.sphere_centers(Q)
     data = robot.model.createData()
-    scratch = robot.create_data()
     index = np.arange(len(robot.spheres))
     for q, c in zip(Q, C, strict=True):
         pin.framesForwardKinematics(robot.model, data, q)
@@ -58,7 +57,7 @@ def test_sphere_centres_and_jacobians_match_pinocchio(which, arm, point):
             frame = data.oMf[robot.model.getFrameId(link)]
             # link frames sit on their joints, so joint-frame centres are link-frame centres
             assert np.allclose(frame.act(robot.spheres.center[k]), c[k], atol=1e-12)
-        J = robot.sphere_jacobians(q, index, scratch)
+        J = robot.sphere_jacobians(q, index)
         eps = 1e-6
         for j in range(robot.dof):
             dq = np.zeros(robot.dof)

@@ -135,11 +135,10 @@ def test_sphere_centers_match_pinocchio_frames(spec, robot):
 
 
 def test_sphere_jacobians_match_finite_differences(robot):
-    data = robot.create_data()
     index = np.arange(len(robot.spheres))
     h = 1e-6
     for q in _random_configurations(robot, 3, seed=2):
-        J = robot.sphere_jacobians(q, index, data)
+        J = robot.sphere_jacobians(q, index)
         assert J.shape == (len(index), 3, robot.dof)
         steps = np.eye(robot.dof) * h
         plus = robot.sphere_centers(q + steps)  # (7, M, 3)
@@ -155,7 +154,7 @@ def test_sphere_jacobians_are_pinocchios(robot):
     model, data = robot.model, robot.model.createData()
     index = np.arange(len(robot.spheres))
     for q in _random_configurations(robot, 3, seed=5):
-        got = robot.sphere_jacobians(q, index, robot.create_data())
+        got = robot.sphere_jacobians(q, index)
         pin.computeJointJacobians(model, data, robot.full_configuration(q))
         for i, (j, c) in enumerate(zip(robot.spheres.joint, robot.spheres.center, strict=True)):
             J = pin.getJointJacobian(model, data, int(j), pin.LOCAL_WORLD_ALIGNED)[:, : robot.dof]

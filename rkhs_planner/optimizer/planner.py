@@ -294,7 +294,7 @@ class Planner:
         """The functional gradient's terms of the options' cost: (times, gradients (n, D))
         with the witness terms; the max cost records its support points in `run`."""
         options, robot, workspace = self.options, self.problem.robot, self.workspace
-        data, traj = self.data, run.traj
+        traj = run.traj
         costs, Q, t = evaluation.costs, evaluation.Q, evaluation.costs.t
         if options.cost == "max":
             points = evaluation.points
@@ -302,13 +302,13 @@ class Planner:
             if options.body_points == "all":
                 grads = np.array(
                     [
-                        workspace.gradient(costs, s, np.flatnonzero(costs.cost[s] > 0), Q[s], data)
+                        workspace.gradient(costs, s, np.flatnonzero(costs.cost[s] > 0), Q[s])
                         for s in points.sample
                     ]
                 ).reshape(-1, robot.dof)
             else:
                 rows = points.sample
-                grads = workspace.gradients(costs, rows, points.body, Q[rows], data)
+                grads = workspace.gradients(costs, rows, points.body, Q[rows])
             run.support_points += [
                 (float(t[s]), int(costs.first[s, m]))
                 for s, m in zip(points.sample, points.body, strict=True)
@@ -322,7 +322,6 @@ class Planner:
                 Q[evaluation.rows],
                 self.cost_weights,
                 evaluation.speed,
-                data,
             )
         else:
             rows, cost_times = evaluation.rows, self.cost_times
@@ -338,7 +337,6 @@ class Planner:
                 traj(cost_times, 1),
                 ddX,
                 self.cost_weights[0],
-                data,
             )
         return with_witness_terms(grad_times, grads, evaluation.witnesses)
 
