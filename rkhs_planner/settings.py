@@ -251,9 +251,11 @@ CERTIFICATE_TIGHTEN = 64
 # certificate queries the meshes only for a segment that this much more at both ends
 # would certify, and bisects the others at once (any bound it skips is only a tighter one
 # it does without: the certificate stays sound, a larger gain only queries more). Over
-# 4335 mesh queries of every 5th sample problem's plan the meshes' distance exceeded the
-# hulls' by 45 um at most (0 at the median; the Panda's collision meshes are nearly convex
-# where they come close): twice that.
+# the mesh queries of every 5th sample problem's plan the meshes' distance exceeded the
+# hulls' by 45 um at most on the tuning classes (2838 queries) and 26 um on the checking
+# ones (1497; 0 at the median in both: the Panda's collision meshes are nearly convex
+# where they come close): twice the tuning classes' largest. Mesh queries per plan, every
+# 4th problem: 41.0 -> 9.3 (tuning), 131.6 -> 25.0 (checking), the plans the same.
 CERTIFICATE_MESH_GAIN = 1e-4
 
 # --- refinement ---------------------------------------------------------------------------
