@@ -142,38 +142,64 @@ def constrain(traj: KernelTrajectory, targets: LimitTargets) -> KernelTrajectory
     goal closer to its limit leaves, growing to the full margin within LIMIT_RAMP of it)
     together with the 2 D endpoint equalities; repeated until no sample of the targets'
     grid is more than half its margin past its target, or LIMIT_ROUNDS rounds have passed.
+
+    Each round's minimum-norm correction lies at the active times, so the trajectory is
+    evaluated on the grid once: a round adds its correction's values there (grid by
+    active set, not grid by support), and the corrections join the expansion at the end.
     """
-    D = traj.dim
-    grid, hi, lo = targets.grid, targets.hi, targets.lo
-    tol_hi, tol_lo = targets.tol_hi, targets.tol_lo
     traj = meet_ends(traj, targets.ends)
-    t_act = j_act = v_act = None  # the active set, made at the first violation
-    for round_ in range(LIMIT_ROUNDS):
-        if round_:
-            traj = project(traj, t_act, j_act, v_act)
-        over, under = _excursions(traj, targets)
-        bad = (over > tol_hi) | (under > tol_lo)
+    over, under = _excursions(traj, targets)
+    bad = (over > targets.tol_hi) | (under > targets.tol_lo)
+    if not bad.any():
+        return traj
+    D, kernel = traj.dim, traj.kernel
+    times = np.concatenate([[0.0, 1.0], targets.grid])  # the ends, then the grid
+    Q = traj(times)
+    rows = np.repeat([0, 1], D)  # the active set: rows of `times`, joints, targets
+    joints = np.tile(np.arange(D), 2)
+    values = np.concatenate([traj.start, traj.goal])
+    weights = np.zeros(0)  # the corrections' sum, one weight per active constraint
+    for _ in range(LIMIT_ROUNDS - 1):
+        new_rows, new_joints, new_values = _worst_of_runs(over, under, bad, targets)
+        rows = np.concatenate([rows, new_rows + 2])
+        joints = np.concatenate([joints, new_joints])
+        values = np.concatenate([values, new_values])
+        at = times[rows]
+        residual = values - Q[rows, joints]
+        mu = np.linalg.lstsq(kernel.entries(at, joints), residual, rcond=None)[0]
+        weights = np.concatenate([weights, np.zeros(mu.size - weights.size)]) + mu
+        Q += kernel.apply(times, at, _on_joints(mu, joints, D))
+        over, under = Q[2:] - targets.hi, targets.lo - Q[2:]
+        bad = (over > targets.tol_hi) | (under > targets.tol_lo)
         if not bad.any():
             break
-        if t_act is None:  # the endpoint equalities first
-            t_act = np.repeat([0.0, 1.0], D)
-            j_act = np.tile(np.arange(D), 2)
-            v_act = np.concatenate([traj.start, traj.goal])
-        viol = np.maximum(over, under)
-        new_t, new_j, new_v = [], [], []
-        for j in np.flatnonzero(bad.any(axis=0)):
-            runs = np.flatnonzero(np.diff(np.concatenate([[0], (viol[:, j] > 0).astype(int), [0]])))
-            for a, b in zip(runs[::2], runs[1::2], strict=True):
-                if not bad[a:b, j].any():
-                    continue
-                k = a + int(np.argmax(viol[a:b, j]))
-                new_t.append(grid[k])
-                new_j.append(j)
-                new_v.append(hi[k, j] if over[k, j] > 0 else lo[k, j])
-        t_act = np.concatenate([t_act, new_t])
-        j_act = np.concatenate([j_act, np.asarray(new_j, dtype=int)])
-        v_act = np.concatenate([v_act, new_v])
-    return traj
+    return traj.added(times[rows], _on_joints(weights, joints, D))
+
+
+def _on_joints(weights: np.ndarray, joints: np.ndarray, D: int) -> np.ndarray:
+    """(c, D) coefficients e_{j_c} mu_c of the corrections at the active times."""
+    coeffs = np.zeros((weights.size, D))
+    coeffs[np.arange(weights.size), joints] = weights
+    return coeffs
+
+
+def _worst_of_runs(
+    over: np.ndarray, under: np.ndarray, bad: np.ndarray, targets: LimitTargets
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(grid indices, joints, targets) of the worst sample of each run of violation per
+    joint that has a sample past its tolerance (`bad`)."""
+    viol = np.maximum(over, under)
+    new_k, new_j, new_v = [], [], []
+    for j in np.flatnonzero(bad.any(axis=0)):
+        runs = np.flatnonzero(np.diff(np.concatenate([[0], (viol[:, j] > 0).astype(int), [0]])))
+        for a, b in zip(runs[::2], runs[1::2], strict=True):
+            if not bad[a:b, j].any():
+                continue
+            k = a + int(np.argmax(viol[a:b, j]))
+            new_k.append(k)
+            new_j.append(j)
+            new_v.append(targets.hi[k, j] if over[k, j] > 0 else targets.lo[k, j])
+    return np.asarray(new_k, dtype=int), np.asarray(new_j, dtype=int), np.asarray(new_v)
 
 
 def _excursions(traj: KernelTrajectory, targets: LimitTargets) -> tuple[np.ndarray, np.ndarray]:
