@@ -522,16 +522,22 @@ def _search(trees, columns, parents, sizes, link, turn, samples, step, lower, up
 @njit(cache=True, nogil=True)
 def _shortcut(path, attempts, *args):
     """Drop the vertices between two whose straight edge is free: greedily from the start
-    (each vertex to the farthest it sees), then `attempts` random pairs."""
+    (each vertex to the farthest it sees), then `attempts` random pairs. An edge found
+    blocked stays blocked (its two vertices are the same configurations wherever they
+    move in the array), so it is not checked again: on a path shortened to a few
+    vertices, most random pairs are ones already tried."""
     pts = path.copy()
     n = pts.shape[0]
+    ids = np.arange(n)  # each vertex's index in `path`
+    blocked = np.zeros((n, n), dtype=np.bool_)
     work = _work(*args)
     i = 0
     while i < n - 2:
         for j in range(n - 1, i + 1, -1):
-            if _edge(pts[i], pts[j], work, *args):
+            if _edge_once(pts, ids, blocked, i, j, work, *args):
                 gap = j - i - 1
                 pts[i + 1 : n - gap] = pts[j:n].copy()
+                ids[i + 1 : n - gap] = ids[j:n].copy()
                 n -= gap
                 break
         i += 1
@@ -543,11 +549,24 @@ def _shortcut(path, attempts, *args):
             i, j = j, i
         if j - i < 2:
             continue
-        if _edge(pts[i], pts[j], work, *args):
+        if _edge_once(pts, ids, blocked, i, j, work, *args):
             gap = j - i - 1
             pts[i + 1 : n - gap] = pts[j:n].copy()
+            ids[i + 1 : n - gap] = ids[j:n].copy()
             n -= gap
     return pts[:n].copy()
+
+
+@njit(cache=True)
+def _edge_once(pts, ids, blocked, i, j, work, *args):
+    """`_edge` from vertex i to vertex j, unless that edge was found blocked before."""
+    a, b = ids[i], ids[j]
+    if blocked[a, b]:
+        return False
+    if _edge(pts[i], pts[j], work, *args):
+        return True
+    blocked[a, b] = True
+    return False
 
 
 @njit(cache=True)
