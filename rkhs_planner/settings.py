@@ -505,7 +505,14 @@ SPHERE_DRAW_THREADS = 2
 # Not measured.
 SPHERE_RRT_SHORTCUTS = 200
 # count: partial shortcuts (two random points anywhere on the path joined straight) after
-# the vertex shortcuts. More cuts the sampler's corners closer to a locally shortest path.
+# the vertex shortcuts. More cuts the sampler's corners closer to a locally shortest path,
+# each cut costs an edge check (1.6-11 ms for the 200 on a found path). Swept side by side
+# on all 417 sample problems (scripts/compare_checkouts.py --every 1, full records: the
+# draws of the last resorts and of the refinement's shortcut and new way), chosen on the
+# tuning classes by the refinement's rule (a millisecond of planning for one of motion):
+# 100 cost 1.1 ms more planning per problem for 2.8 ms more motion (the shorter search's
+# longer paths take more optimizing), checking classes 5.6 ms less for 38.9 ms more; 400
+# cost 3.9 ms more for 0.6 ms less motion, checking 9.6 ms more for 8.0 ms more: 200 stays
 SPHERE_RRT_CORNER_CUTS = 200
 # m: a corner cut keeps this much clearance beyond the covering spheres (their radii grown
 # by it, the ends' own depths allowed as in the search). A shortest path grazes what it
