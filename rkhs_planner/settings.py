@@ -501,8 +501,12 @@ BACKGROUND_CHUNK = 256
 # MultiStartOptions.background_draws asks for them). Two let a failing draw (seconds)
 # and the next one run side by side; see background_draws for both counts' figures.
 SPHERE_DRAW_THREADS = 2
-# count: random shortcut attempts on a found path. More gives shorter paths at more time.
-# Not measured.
+# count: random shortcut attempts on a found path, after the greedy pass. More gives
+# shorter paths at more time (little now: an edge found blocked is not checked again).
+# Side by side on all 417 sample problems (scripts/compare_checkouts.py --every 1), 50
+# against 200 on the tuning classes: 1.6 ms more planning per problem for 1.5 ms less
+# motion, a wash by the refinement's rule; checking classes 3.8 ms more for 7.9 ms less.
+# 200 stays
 SPHERE_RRT_SHORTCUTS = 200
 # count: partial shortcuts (two random points anywhere on the path joined straight) after
 # the vertex shortcuts. More cuts the sampler's corners closer to a locally shortest path,
