@@ -470,11 +470,13 @@ def _nearest(columns, size, q, dist):
 
 
 @njit(cache=True)
-def _extend(tree, columns, parents, sizes, side, target, step, dist, work, *args):
-    """Grow tree `side` from its nearest node towards target by at most `step`: the new
-    node's index, or -1 when the edge is blocked; `reached` when it is the target."""
+def _extend(tree, columns, parents, sizes, side, target, step, dist, near, work, *args):
+    """Grow tree `side` from its nearest node towards target by at most `step` (from node
+    `near` where the caller knows it to be the nearest; -1: scan for it): the new node's
+    index, or -1 when the edge is blocked; `reached` when it is the target."""
     size = sizes[side]
-    near = _nearest(columns[side], size, target, dist)
+    if near < 0:
+        near = _nearest(columns[side], size, target, dist)
     q0 = tree[side, near]
     gap = math.sqrt(((target - q0) ** 2).sum())
     reached = gap <= step
@@ -505,12 +507,16 @@ def _search(trees, columns, parents, sizes, link, turn, samples, step, lower, up
         b = 1 - a
         turn[0] = b
         target = lower + np.random.random(dof) * (upper - lower)  # noqa: NPY002
-        new, _ = _extend(trees, columns, parents, sizes, a, target, step, dist, work, *args)
+        new, _ = _extend(trees, columns, parents, sizes, a, target, step, dist, -1, work, *args)
         if new < 0:
             continue
         q = trees[a, new].copy()
+        other = -1
         while True:
-            other, reached = _extend(trees, columns, parents, sizes, b, q, step, dist, work, *args)
+            # after a step towards q, the new node is the nearest to q: every other node is
+            # at least as far as the one it was grown from, which was `step` farther
+            other, reached = _extend(trees, columns, parents, sizes, b, q, step, dist, other,
+                                     work, *args)  # fmt: skip
             if other < 0:
                 break
             if reached:
