@@ -69,7 +69,7 @@ def via_point_seeds(planner: Planner, times: np.ndarray, configurations: np.ndar
     j = np.tile(np.arange(D), 2 + k)
     ends = np.broadcast_to(np.concatenate([line.start, line.goal]), (n, 2 * D))
     targets = np.concatenate([ends, configurations.reshape(n, k * D)], axis=1)
-    mu = correction_weights(line, t, j, targets)
+    mu = correction_weights(line, t, j, targets, definite=True)  # the ends and the via times
     support, row = np.unique(t, return_inverse=True)
     coeffs = np.zeros((n, support.size, D))
     coeffs[:, row, j] = mu.T  # each (time, joint) constrained once

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
+from scipy.linalg import LinAlgError, cho_factor, cho_solve
 
 from ..settings import (
     ENDS_ROUNDING,
@@ -44,12 +45,26 @@ def project_all(
 
 
 def correction_weights(
-    traj: KernelTrajectory, times: np.ndarray, joints: np.ndarray, targets: np.ndarray
+    traj: KernelTrajectory,
+    times: np.ndarray,
+    joints: np.ndarray,
+    targets: np.ndarray,
+    definite: bool = False,
 ) -> np.ndarray:
     """The weights mu (c, n) of `project_all`'s minimum-norm corrections, one column per
-    row of targets (n, c), from one least-squares solve on the constraints' Gram matrix."""
+    row of targets (n, c), from one least-squares solve on the constraints' Gram matrix.
+
+    `definite`: the caller knows the Gram matrix to be well conditioned (a few times far
+    apart against the kernel's width, each joint constrained once), so a Cholesky solve
+    does, at a tenth of the least-squares SVD's cost for 35 constraints; a matrix it
+    cannot factor falls back to least squares."""
     residual = targets - traj(times)[np.arange(times.size), joints]
     G = traj.kernel.entries(times, joints)
+    if definite:
+        try:
+            return cho_solve(cho_factor(G, check_finite=False), residual.T, check_finite=False)
+        except LinAlgError:
+            pass
     return np.linalg.lstsq(G, residual.T, rcond=None)[0]
 
 
