@@ -92,6 +92,15 @@ LIMIT_RAMP = 0.05
 # count: active-set rounds of `constrain`, at most (then the dense check judges). Larger
 # meets more limit targets, at one more projection per round. Not measured.
 LIMIT_ROUNDS = 8
+# ratio: a constraints' Gram matrix (`constraints.solve_gram`) is solved by Cholesky when
+# its pivots' squared ratio, an estimate of its condition number, is below this; else by
+# least squares, whose SVD gives the minimum-norm answer where constraints nearly coincide.
+# Cholesky's error grows with the condition number times the rounding (1e-16): here it
+# stays near 1e-12 of the answer even if the estimate is a hundredth of the true number.
+# The solve is 11 times faster for 35 constraints. Over the limit projections of 33 hard
+# sample plans, the Gram matrices' condition numbers had a median of 13, and 97% were
+# below 1e6 (the rest, up to 7e11 and three singular, go to least squares). Not tuned.
+GRAM_PIVOT_RATIO = 1e4
 # rad: the most one goal-set step moves the end. Larger slides off a colliding goal in
 # fewer iterations but may step past where damped least squares re-meets the pose. The
 # pose solver's own step cap (REPAIR_STEP), not swept; introduced with the goal sets

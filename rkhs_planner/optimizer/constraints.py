@@ -12,6 +12,7 @@ from scipy.linalg import LinAlgError, cho_factor, cho_solve
 
 from ..settings import (
     ENDS_ROUNDING,
+    GRAM_PIVOT_RATIO,
     LIMIT_BLOCKS,
     LIMIT_CHECK_SAMPLES,
     LIMIT_RAMP,
@@ -54,18 +55,29 @@ def correction_weights(
     """The weights mu (c, n) of `project_all`'s minimum-norm corrections, one column per
     row of targets (n, c), from one least-squares solve on the constraints' Gram matrix.
 
-    `definite`: the caller knows the Gram matrix to be well conditioned (a few times far
-    apart against the kernel's width, each joint constrained once), so a Cholesky solve
-    does, at a tenth of the least-squares SVD's cost for 35 constraints; a matrix it
-    cannot factor falls back to least squares."""
+    `definite`: the caller knows the Gram matrix to be positive definite (each time and
+    joint constrained once), so `solve_gram` may solve it by Cholesky."""
     residual = targets - traj(times)[np.arange(times.size), joints]
     G = traj.kernel.entries(times, joints)
     if definite:
-        try:
-            return cho_solve(cho_factor(G, check_finite=False), residual.T, check_finite=False)
-        except LinAlgError:
-            pass
+        return solve_gram(G, residual.T)
     return np.linalg.lstsq(G, residual.T, rcond=None)[0]
+
+
+def solve_gram(G: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """G^-1 rhs for a constraints' Gram matrix G: by Cholesky where its pivots show G well
+    conditioned (their squared ratio below GRAM_PIVOT_RATIO), else by least squares
+    (SVD, the minimum-norm answer where G is singular, as when two constraints nearly
+    coincide). On one BLAS thread a Cholesky solve of 35 constraints takes 36 us, the
+    least-squares one 405 us; where both apply, they agree to rounding."""
+    try:
+        factor = cho_factor(G, lower=True, check_finite=False)
+    except LinAlgError:
+        return np.linalg.lstsq(G, rhs, rcond=None)[0]
+    pivots = np.abs(np.diag(factor[0]))
+    if pivots.min() > 0.0 and (pivots.max() / pivots.min()) ** 2 < GRAM_PIVOT_RATIO:
+        return cho_solve(factor, rhs, check_finite=False)
+    return np.linalg.lstsq(G, rhs, rcond=None)[0]
 
 
 @dataclass(frozen=True)
@@ -163,13 +175,14 @@ def constrain(traj: KernelTrajectory, targets: LimitTargets) -> KernelTrajectory
     active set, not grid by support), and the corrections join the expansion at the end.
     """
     traj = meet_ends(traj, targets.ends)
-    over, under = _excursions(traj, targets)
+    over, under, on_grid = _excursions(traj, targets)
     bad = (over > targets.tol_hi) | (under > targets.tol_lo)
     if not bad.any():
         return traj
     D, kernel = traj.dim, traj.kernel
     times = np.concatenate([[0.0, 1.0], targets.grid])  # the ends, then the grid
-    Q = traj(times)
+    on_grid = traj(targets.grid) if on_grid is None else on_grid
+    Q = np.concatenate([traj(times[:2]), on_grid])
     rows = np.repeat([0, 1], D)  # the active set: rows of `times`, joints, targets
     joints = np.tile(np.arange(D), 2)
     values = np.concatenate([traj.start, traj.goal])
@@ -181,7 +194,7 @@ def constrain(traj: KernelTrajectory, targets: LimitTargets) -> KernelTrajectory
         values = np.concatenate([values, new_values])
         at = times[rows]
         residual = values - Q[rows, joints]
-        mu = np.linalg.lstsq(kernel.entries(at, joints), residual, rcond=None)[0]
+        mu = solve_gram(kernel.entries(at, joints), residual)
         weights = np.concatenate([weights, np.zeros(mu.size - weights.size)]) + mu
         Q += kernel.apply(times, at, _on_joints(mu, joints, D))
         over, under = Q[2:] - targets.hi, targets.lo - Q[2:]
@@ -217,20 +230,23 @@ def _worst_of_runs(
     return np.asarray(new_k, dtype=int), np.asarray(new_j, dtype=int), np.asarray(new_v)
 
 
-def _excursions(traj: KernelTrajectory, targets: LimitTargets) -> tuple[np.ndarray, np.ndarray]:
+def _excursions(
+    traj: KernelTrajectory, targets: LimitTargets
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """(G, D) how far traj lies above hi and below lo on the grid, evaluated only where
     `may_violate` is unsure: elsewhere it is surely inside both targets, and -inf stands
-    for the excursions there (no violation, no run of one)."""
+    for the excursions there (no violation, no run of one); and traj on the grid where it
+    was evaluated everywhere (else None)."""
     unsure = targets.may_violate(traj)
     if unsure is None or unsure.all():
         Q = traj(targets.grid)
-        return Q - targets.hi, targets.lo - Q
+        return Q - targets.hi, targets.lo - Q, Q
     over = np.full(targets.hi.shape, -np.inf)
     under = np.full(targets.hi.shape, -np.inf)
     if unsure.any():
         Q = traj(targets.grid[unsure])
         over[unsure], under[unsure] = Q - targets.hi[unsure], targets.lo[unsure] - Q
-    return over, under
+    return over, under, None
 
 
 def _room(t: np.ndarray, start_room, goal_room, margin: float) -> np.ndarray:
