@@ -97,9 +97,11 @@ LIMIT_ROUNDS = 8
 # least squares, whose SVD gives the minimum-norm answer where constraints nearly coincide.
 # Cholesky's error grows with the condition number times the rounding (1e-16): here it
 # stays near 1e-12 of the answer even if the estimate is a hundredth of the true number.
-# The solve is 11 times faster for 35 constraints. Over the limit projections of 33 hard
-# sample plans, the Gram matrices' condition numbers had a median of 13, and 97% were
-# below 1e6 (the rest, up to 7e11 and three singular, go to least squares). Not tuned.
+# The solve is 11 times faster for 35 constraints. Not tuned. The solves of 25 plans of
+# table_under_pick and bookshelf_tall (tuning classes, the limit projections of their
+# bold runs): 349, condition numbers of median 5.6, 92% below 1e6, the largest 7e11; 314
+# pass the pivots' test. Of 25 plans of cage and bookshelf_thin (checking classes): 26,
+# nearly all the via-point seeds' (2.8), all passing.
 GRAM_PIVOT_RATIO = 1e4
 # rad: the most one goal-set step moves the end. Larger slides off a colliding goal in
 # fewer iterations but may step past where damped least squares re-meets the pose. The
