@@ -92,7 +92,7 @@ LIMIT_RAMP = 0.05
 # count: active-set rounds of `constrain`, at most (then the dense check judges). Larger
 # meets more limit targets, at one more projection per round. Not measured.
 LIMIT_ROUNDS = 8
-# ratio: a constraints' Gram matrix (`constraints.solve_gram`) is solved by Cholesky when
+# ratio: a constraints' Gram matrix (`kernels.matrix.solve_gram`) is solved by Cholesky when
 # its pivots' squared ratio, an estimate of its condition number, is below this; else by
 # least squares, whose SVD gives the minimum-norm answer where constraints nearly coincide.
 # Cholesky's error grows with the condition number times the rounding (1e-16): here it

@@ -319,15 +319,16 @@ class CollisionChecker:
                 len(Q),
                 float(t[k]),
             )
-        placements = robot.joint_placements(Q)  # for the motion bounds and the spheres
         tested = np.zeros(len(Q), bool)  # states already found clear on the meshes
         if deepest_first and len(Q) > 2 * VERDICT_STRIDE:
             # every VERDICT_STRIDE-th state first: a refused candidate mostly collides over a
             # run of states, and one of them refuses it at a fraction of the spheres' cost
-            k, p = self._deepest_hit(Q, placements, np.arange(0, len(Q), VERDICT_STRIDE))
+            # (and of the placements': only those states' are needed to refuse it)
+            k, p = self._deepest_hit(Q[::VERDICT_STRIDE])
             if k is not None:
-                return self._collision_report(t, k, p, 0, None)
+                return self._collision_report(t, k * VERDICT_STRIDE, p, 0, None)
             tested[::VERDICT_STRIDE] = True  # the same unclear pairs below: not tested again
+        placements = robot.joint_placements(Q)  # for the motion bounds and the spheres
         move = reach = None
         if reference is None or not reference.inheritable_by(self.model):
             # the vertices first: one that collides needs no local motion bound, and the
@@ -417,27 +418,23 @@ class CollisionChecker:
             measured=measure,
         )
 
-    def _deepest_hit(
-        self, Q: np.ndarray, placements, states: np.ndarray
-    ) -> tuple[int | None, int | None]:
-        """A colliding (state, pair) among `states` (indices into Q), tested from the deepest
-        sphere penetration up (the spheres, then the hulls, then the meshes), or (None,
-        None). `placements`: the joint placements at Q."""
-        R, p = placements
-        bound = self.lower_bounds(Q[states], self.exact_below, (R[states], p[states]))
+    def _deepest_hit(self, Q: np.ndarray) -> tuple[int | None, int | None]:
+        """A colliding (state, pair) among the states Q, tested from the deepest sphere
+        penetration up (the spheres, then the hulls, then the meshes), or (None, None)."""
+        bound = self.lower_bounds(Q, self.exact_below)
         order = np.flatnonzero((bound <= 0.0).any(axis=1))
         order = order[np.argsort(bound[order].min(axis=1), kind="stable")]
         row, pair = np.nonzero(bound[order] <= 0.0)
-        hull = self.hull_bounds(Q[states], order[row], pair)
+        hull = self.hull_bounds(Q, order[row], pair)
         bound[order[row], pair] = np.maximum(bound[order[row], pair], hull)
         for k in order.tolist():
             unclear = np.flatnonzero(bound[k] <= 0.0)
             if not unclear.size:
                 continue
-            self.place(Q[states[k]])
+            self.place(Q[k])
             hit = next((p for p in unclear.tolist() if self.pair_hits(p)), None)
             if hit is not None:
-                return int(states[k]), int(hit)
+                return int(k), int(hit)
         return None, None
 
     def _collision_report(

@@ -8,11 +8,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
-from scipy.linalg import LinAlgError, cho_factor, cho_solve
 
+from ..kernels.matrix import solve_gram
 from ..settings import (
     ENDS_ROUNDING,
-    GRAM_PIVOT_RATIO,
     LIMIT_BLOCKS,
     LIMIT_CHECK_SAMPLES,
     LIMIT_RAMP,
@@ -62,22 +61,6 @@ def correction_weights(
     if definite:
         return solve_gram(G, residual.T)
     return np.linalg.lstsq(G, residual.T, rcond=None)[0]
-
-
-def solve_gram(G: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """G^-1 rhs for a constraints' Gram matrix G: by Cholesky where its pivots show G well
-    conditioned (their squared ratio below GRAM_PIVOT_RATIO), else by least squares
-    (SVD, the minimum-norm answer where G is singular, as when two constraints nearly
-    coincide). On one BLAS thread a Cholesky solve of 35 constraints takes 36 us, the
-    least-squares one 405 us; where both apply, they agree to rounding."""
-    try:
-        factor = cho_factor(G, lower=True, check_finite=False)
-    except LinAlgError:
-        return np.linalg.lstsq(G, rhs, rcond=None)[0]
-    pivots = np.abs(np.diag(factor[0]))
-    if pivots.min() > 0.0 and (pivots.max() / pivots.min()) ** 2 < GRAM_PIVOT_RATIO:
-        return cho_solve(factor, rhs, check_finite=False)
-    return np.linalg.lstsq(G, rhs, rcond=None)[0]
 
 
 @dataclass(frozen=True)

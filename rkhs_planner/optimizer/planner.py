@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable
+from functools import cached_property
 
 import numpy as np
 
@@ -52,7 +53,6 @@ class Planner:
         self.problem = problem
         self.options = options = options or _DEFAULTS
         robot, scene = problem.robot, problem.scene
-        self.data = robot.create_data()
         self.checker = checker or CollisionChecker(robot, scene)
         ends = (("start", problem.start),) + (
             (("goal", problem.goal),) if not problem.goal_set else ()
@@ -79,6 +79,12 @@ class Planner:
             self.cost_times, self.cost_weights = np.empty(0), np.empty(0)
         self.deadline: float | None = None  # time.perf_counter() value past which runs stop
         self.setup_time = time.perf_counter() - t0
+
+    @cached_property
+    def data(self):
+        """The robot's scratch data (pinocchio's), made on first use: only a witness
+        distance or a goal-set step needs it, and making it costs 0.2 ms a planner."""
+        return self.problem.robot.create_data()
 
     def late(self) -> bool:
         """Whether the deadline has passed."""
