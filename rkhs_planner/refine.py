@@ -29,7 +29,13 @@ no mesh query), refitted in the kernel and optimized until certified (`shortcut_
 kept where TOPP-RA finds it faster; one that detours even then takes a new way where it is
 faster (`redrawn`: another draw of the sphere sampler, refitted, optimized and certified):
 the sampler's draws on one problem differ by about 12% in length, and a detour is mostly
-the way a draw found. Whichever way is kept is then shrunk, joint by joint and as a whole.
+the way a draw found. That draw (compiled, no mesh query, the same path in any thread)
+starts on the other core as soon as the plan is found to detour, while the shortcut is
+refitted (`redraws_of`, `sphere_rrt.SphereDraws`); it is halted if the shortcut leaves no
+detour. Side by side on all 417 sample problems, one process each, every motion the same:
+30.1 -> 29.0 s of planning in all, 0.977-0.986 of the time per problem at the median of
+the plans won by a last resort, whose refinements draw. Whichever way is kept is then
+shrunk, joint by joint and as a whole.
 Shrinking only the way kept, not also the ways it replaces, gave on all 417 sample
 problems (one warm process, the old order beside it) mean motions 1.5449 s against 1.5477
 on the tuning classes for 26.2 against 28.7 ms of mean refinement, and 1.6184 against
@@ -390,7 +396,13 @@ def _detours(problem, traj: KernelTrajectory, options: RefineOptions, deadline) 
 
 
 def redrawn(
-    problem, traj: KernelTrajectory, duration: float, options: RefineOptions, checker, deadline
+    problem,
+    traj: KernelTrajectory,
+    duration: float,
+    options: RefineOptions,
+    checker,
+    deadline,
+    draws=None,
 ):
     """Another way for a plan that detours even after its shortcut: `options.redraws` paths
     of the sphere sampler (relaxed spheres, RNG seeds REDRAW_SEED on,
@@ -400,20 +412,18 @@ def redrawn(
     `duration` by `min_gain`, else None; nothing is optimized where no refitted path itself
     promises that gain. A detour is mostly the way the sampler happened to find (its paths
     differ by 12% in length between draws), not a corner the shrinks or the shortcut can
-    cut."""
+    cut. `draws` (`redraws_of`) may have drawn them ahead."""
     from .sampling import kernel_seed
-    from .sphere_rrt import RELAXED_SHRINK, sphere_model, sphere_rrt_connect
+    from .sphere_rrt import RELAXED_SHRINK
 
     if not options.redraws or not options.shortcut_iterations:
         return None
     if not _detours(problem, traj, options, deadline):
         return None
-    model = sphere_model(problem, RELAXED_SHRINK)
+    draws = draws or redraws_of(problem, options, deadline)
     best = None
     for k in range(options.redraws):
-        drawn = sphere_rrt_connect(
-            problem, REDRAW_SEED + k, options.redraw_samples, deadline, model
-        )
+        drawn = draws[k]
         if not drawn.found:
             continue
         try:
@@ -427,6 +437,16 @@ def redrawn(
         return None
     return _optimized(problem, best[1], True, options.shortcut_iterations, duration, options,
                       checker, deadline, grazes=RELAXED_SHRINK)  # fmt: skip
+
+
+def redraws_of(problem, options: RefineOptions, deadline):
+    """The new way's sphere-sampler draws (`redrawn`) of `problem`, not yet drawn: RNG seeds
+    REDRAW_SEED on, the relaxed spheres, `options.redraw_samples` each."""
+    from .sphere_rrt import RELAXED_SHRINK, SphereDraws
+
+    attempts = [(REDRAW_SEED + k, RELAXED_SHRINK, options.redraw_samples)
+                for k in range(options.redraws)]  # fmt: skip
+    return SphereDraws(problem, attempts, deadline)
 
 
 def repaired(
@@ -533,11 +553,24 @@ def shorten(
     before = optimal_duration(original, *_limits(robot))
     refined, duration, report = traj, before, result.validation
     taken = set()  # the other ways kept: the refitted shortcut, then a new path
-    for name, way in (("shortcut", shortcut_refit), ("redrawn", redrawn)):
-        found = way(problem, refined, duration, options, checker, deadline)
+    draws = redraws_of(problem, options, deadline)
+    if (
+        options.redraws
+        and options.shortcut_iterations
+        and _detours(problem, traj, options, deadline)
+    ):
+        draws.start()  # the new way's draws, on the other core while the shortcut runs
+    try:
+        found = shortcut_refit(problem, refined, duration, options, checker, deadline)
         if found is not None:
-            taken.add(name)
+            taken.add("shortcut")
             refined, duration, report = found[0].trajectory, found[1], found[0].validation
+        found = redrawn(problem, refined, duration, options, checker, deadline, draws)
+        if found is not None:
+            taken.add("redrawn")
+            refined, duration, report = found[0].trajectory, found[1], found[0].validation
+    finally:
+        draws.close()
     joint_factors, factor, duration, refined, report, checks, cut = _shrinks(
         problem, refined, duration, report, options, checker, deadline
     )

@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
+from concurrent.futures import CancelledError, Future, ThreadPoolExecutor, TimeoutError
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,7 +37,7 @@ from numba import njit
 from . import chain, sdf
 from .certificate import pair_weights
 from .problem import Problem
-from .settings import RANGE_SHARE, RELAX, WORKSPACE_STEP
+from .settings import BACKGROUND_CHUNK, RANGE_SHARE, RELAX, SPHERE_DRAW_THREADS, WORKSPACE_STEP
 from .settings import RELAXED_MIN_RADIUS as MIN_RADIUS
 from .settings import RELAXED_SHRINK as RELAXED_SHRINK  # the relaxed model's, named here
 from .settings import SPHERE_RRT_CHUNK as CHUNK
@@ -219,6 +221,68 @@ def sphere_rrt_connect(
     return SpherePath(
         False, np.empty((0, dof)), done, int(sizes.sum()), time.perf_counter() - t0, why
     )
+
+
+class SphereDraws:
+    """The sphere sampler's draws on one problem, one per (RNG seed, radius shrink (m),
+    samples) of `attempts`, in order, each computed once: in the caller's thread when
+    first asked for, or, from `start()` on, ahead in SPHERE_DRAW_THREADS background
+    threads (the compiled search releases the GIL, so it runs beside the optimizer on
+    another core). A draw is the same path in any thread (`sphere_rrt_connect`); each
+    stops at `deadline` (a time.perf_counter() value; None: none), and `close()` halts
+    them all. The multi-start's last resorts and the refinement's new way use it."""
+
+    def __init__(
+        self,
+        problem: Problem,
+        attempts: Sequence[tuple[int, float, int]],
+        deadline: float | None = None,
+    ):
+        self.problem, self.deadline = problem, deadline
+        self.attempts = tuple(attempts)
+        self._halt = np.zeros(1, dtype=np.bool_)
+        self._found: dict[int, SpherePath] = {}  # drawn in the caller's thread
+        self._pool: ThreadPoolExecutor | None = None
+        self._ahead: dict[int, Future] = {}  # drawn in the background
+
+    def _draw(self, k: int, chunk: int = CHUNK) -> SpherePath:
+        seed, shrink, samples = self.attempts[k]
+        model = sphere_model(self.problem, shrink)
+        return sphere_rrt_connect(
+            self.problem, seed, samples, self.deadline, model, halt=self._halt, chunk=chunk
+        )
+
+    def start(self) -> None:
+        """Draw the rest in the background, in order (once; none after `close`)."""
+        if self._pool is not None or self._halt[0]:
+            return
+        rest = [k for k in range(len(self.attempts)) if k not in self._found]
+        for k in rest:  # the shared models made here, not raced for by the threads
+            sphere_model(self.problem, self.attempts[k][1])
+        self._pool = ThreadPoolExecutor(SPHERE_DRAW_THREADS, thread_name_prefix="sphere-draws")
+        self._ahead = {k: self._pool.submit(self._draw, k, BACKGROUND_CHUNK) for k in rest}
+
+    def __getitem__(self, k: int) -> SpherePath:
+        """The k-th draw's SpherePath, waiting for the background thread that draws it
+        (at most until the deadline, then halting the draws)."""
+        if k in self._ahead:
+            wait = None if self.deadline is None else max(self.deadline - time.perf_counter(), 1e-6)
+            try:
+                return self._ahead[k].result(timeout=wait)
+            except (TimeoutError, CancelledError) as stopped:
+                self.close()
+                why = "time limit reached" if isinstance(stopped, TimeoutError) else "halted"
+                dof = self.problem.robot.dof
+                return SpherePath(False, np.empty((0, dof)), 0, 0, 0.0, why)
+        if k not in self._found:
+            self._found[k] = self._draw(k)
+        return self._found[k]
+
+    def close(self) -> None:
+        """Halt the background draws: a running one at its next sample, the rest unstarted."""
+        self._halt[0] = True
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
 
 
 def shortcut_path(

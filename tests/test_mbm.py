@@ -171,13 +171,14 @@ def test_background_draws_give_the_same_plan(mbm_dir):
 def test_closed_background_draws_halt_within_a_sample(mbm_dir):
     """bookshelf_tall/request0002's first relaxed draw finds no way in its 12000 samples:
     closed right after it starts in the background, it stops long before them."""
-    from rkhs_planner.multistart.last_resorts import _RELAXED, SphereDraws
+    from rkhs_planner.multistart.last_resorts import _RELAXED
+    from rkhs_planner.sphere_rrt import SphereDraws
 
     cls = mbm_dir / "bookshelf_tall"
     problem = load_problem(cls / "scene0002.yaml", cls / "request0002.yaml", finger=0.065)
-    full = SphereDraws(Planner(problem), [_RELAXED])[0]
+    full = SphereDraws(problem, [_RELAXED])[0]
     assert not full.found and full.samples == _RELAXED[2]
-    draws = SphereDraws(Planner(problem), [_RELAXED])
+    draws = SphereDraws(problem, [_RELAXED])
     draws.start()
     draws.close()
     halted = draws[0]

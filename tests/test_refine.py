@@ -135,6 +135,28 @@ def test_a_plan_that_still_detours_takes_a_new_way_when_it_is_faster(mbm_dir):
     assert motion < certified_timing(problem, kept).timed.duration
 
 
+def test_the_new_way_drawn_ahead_in_the_background_is_the_one_drawn_in_place(mbm_dir):
+    """The refinement starts the new way's draw on the other core while the shortcut is
+    refitted: table_under_pick 39's new way is then the same, to the bit, as when drawn in
+    the caller's thread."""
+    from rkhs_planner.refine import optimal_duration, redrawn, redraws_of
+    from rkhs_planner.validation import CollisionChecker
+
+    problem = _problem(mbm_dir, "table_under_pick", 39)
+    first = plan(problem, refine=False)
+    options, checker = RefineOptions(), CollisionChecker(problem.robot, problem.scene)
+    limits = problem.robot.velocity_limit, problem.robot.acceleration_limit
+    duration = optimal_duration(first.trajectory, *limits)
+    in_place = redrawn(problem, first.trajectory, duration, options, checker, None)
+    ahead = redraws_of(problem, options, None)
+    ahead.start()
+    drawn_ahead = redrawn(problem, first.trajectory, duration, options, checker, None, ahead)
+    ahead.close()
+    assert in_place is not None and drawn_ahead is not None
+    assert np.array_equal(in_place[0].trajectory.coeffs, drawn_ahead[0].trajectory.coeffs)
+    assert np.array_equal(in_place[0].trajectory.times, drawn_ahead[0].trajectory.times)
+
+
 def test_the_repair_shrinks_past_the_obstacle_that_stopped_the_shrink(mbm_dir):
     """table_pick 4's uniform shrink stops short of the line (at 0.875) where an obstacle
     is in the way: the repair halves the deformation and optimizes the parts that then

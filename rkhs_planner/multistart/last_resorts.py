@@ -19,7 +19,6 @@ are the same paths, there when the last resorts come.
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
-from concurrent.futures import CancelledError, Future, ThreadPoolExecutor, TimeoutError
 from dataclasses import replace
 
 import numpy as np
@@ -30,17 +29,15 @@ from ..settings import (
     APPROACH_BUDGET,
     APPROACH_DISTANCES,
     APPROACH_SAMPLES,
-    BACKGROUND_CHUNK,
     CHOMP_ITERATIONS,
     PATH_SAMPLES,
     RELAXED_SHRINK,
     ROOMIER_START,
     RRT_STATES,
-    SPHERE_DRAW_THREADS,
     SPHERE_RETRIES,
-    SPHERE_RRT_CHUNK,
     SPHERE_SAMPLES,
 )
+from ..sphere_rrt import SphereDraws
 from ..trajectory import KernelTrajectory
 from ..validation import CollisionChecker
 from .options import MultiStartOptions
@@ -124,65 +121,6 @@ def approach_path_seeds(
         yield "approach path", kernel_seed(problem, path, planner.kernel)
 
 
-class SphereDraws:
-    """The sphere sampler's draws on one planner's problem, one per (RNG seed, radius
-    shrink (m), samples) of `attempts`, in order, each computed once: in the caller's
-    thread when first asked for, or, from `start()` on, ahead in SPHERE_DRAW_THREADS
-    background threads (the compiled search releases the GIL, so it runs beside the
-    optimizer on another core). A draw is the same path in any thread
-    (`sphere_rrt_connect`); each stops at the planner's deadline, and `close()` halts
-    them all."""
-
-    def __init__(self, planner: Planner, attempts: Sequence[tuple[int, float, int]]):
-        self.planner = planner
-        self.attempts = tuple(attempts)
-        self._halt = np.zeros(1, dtype=np.bool_)
-        self._found: dict[int, object] = {}  # drawn in the caller's thread
-        self._pool: ThreadPoolExecutor | None = None
-        self._ahead: dict[int, Future] = {}  # drawn in the background
-
-    def _draw(self, k: int, chunk: int = SPHERE_RRT_CHUNK):
-        from ..sphere_rrt import sphere_model, sphere_rrt_connect
-
-        seed, shrink, samples = self.attempts[k]
-        problem, deadline = self.planner.problem, self.planner.deadline
-        model = sphere_model(problem, shrink)
-        return sphere_rrt_connect(
-            problem, seed, samples, deadline, model, halt=self._halt, chunk=chunk
-        )
-
-    def start(self) -> None:
-        """Draw the rest in the background, in order (once; none after `close`)."""
-        if self._pool is not None or self._halt[0]:
-            return
-        self._pool = ThreadPoolExecutor(SPHERE_DRAW_THREADS, thread_name_prefix="sphere-draws")
-        rest = [k for k in range(len(self.attempts)) if k not in self._found]
-        self._ahead = {k: self._pool.submit(self._draw, k, BACKGROUND_CHUNK) for k in rest}
-
-    def __getitem__(self, k: int):
-        """The k-th draw's SpherePath, waiting for the background thread that draws it
-        (at most until the planner's deadline, then halting the draws)."""
-        from ..sphere_rrt import SpherePath
-
-        if k in self._ahead:
-            try:
-                return self._ahead[k].result(timeout=self.planner.remaining())
-            except (TimeoutError, CancelledError) as stopped:
-                self.close()
-                why = "time limit reached" if isinstance(stopped, TimeoutError) else "halted"
-                dof = self.planner.problem.robot.dof
-                return SpherePath(False, np.empty((0, dof)), 0, 0, 0.0, why)
-        if k not in self._found:
-            self._found[k] = self._draw(k)
-        return self._found[k]
-
-    def close(self) -> None:
-        """Halt the background draws: a running one at its next sample, the rest unstarted."""
-        self._halt[0] = True
-        if self._pool is not None:
-            self._pool.shutdown(wait=False, cancel_futures=True)
-
-
 def sphere_path_seeds(
     planner: Planner,
     attempts: Sequence[tuple[int, float, int]] | None = None,
@@ -199,7 +137,9 @@ def sphere_path_seeds(
     solve."""
     from ..sampling import kernel_seed
 
-    draws = draws or SphereDraws(planner, attempts or (_COVERING, _RELAXED))
+    draws = draws or SphereDraws(
+        planner.problem, attempts or (_COVERING, _RELAXED), planner.deadline
+    )
     for k, (_, shrink, _) in enumerate(draws.attempts):
         if planner.late():
             return
@@ -217,7 +157,7 @@ class LastResorts(Iterator[tuple]):
 
     def __init__(self, planner: Planner, rrt_states: int, roomier: float):
         retries = [(3 + k, *_RELAXED[1:]) for k in range(SPHERE_RETRIES)]  # fresh RNG seeds
-        self.draws = SphereDraws(planner, (_COVERING, _RELAXED, *retries))
+        self.draws = SphereDraws(planner.problem, (_COVERING, _RELAXED, *retries), planner.deadline)
         self._seeds = _last_resorts(planner, self.draws, rrt_states, roomier)
 
     def __next__(self) -> tuple:
