@@ -72,6 +72,7 @@ from .settings import (
     REDRAW_SAMPLES,
     REDRAW_SEED,
     REFINE_REPAIR_SHRINK,
+    REFIT_VIA,
     SHORTCUT_ITERATIONS,
 )
 from .settings import SHRINK_FIRST_STEP as FIRST_STEP
@@ -378,7 +379,7 @@ def shortcut_refit(
         return None
     _, Q = traj.sample(64)
     try:
-        seed = kernel_seed(problem, shortcut_path(problem, Q), traj.kernel)
+        seed = kernel_seed(problem, shortcut_path(problem, Q), traj.kernel, REFIT_VIA)
     except PlanningInputError:
         return None
     return _optimized(problem, seed, True, options.shortcut_iterations, duration, options,
@@ -427,7 +428,7 @@ def redrawn(
         if not drawn.found:
             continue
         try:
-            seed = kernel_seed(problem, drawn.waypoints, traj.kernel)
+            seed = kernel_seed(problem, drawn.waypoints, traj.kernel, REFIT_VIA)
         except PlanningInputError:
             continue
         proxy = optimal_duration(seed, *_limits(problem.robot))

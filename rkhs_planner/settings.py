@@ -472,8 +472,27 @@ MOTION_RESOLUTION = 0.01
 MOTION_CHUNK = 128
 MOTION_FIRST_CHUNK = 8
 # count: via points evenly spaced along a sampled path (ends included) for its kernel
-# refit. More follows the path more closely at a larger refit. Not measured.
-N_VIA = 16
+# refit as a last resort's seed (`sampling.kernel_seed`). More follows the path more
+# closely; fewer smooths it (the Gaussian's width, 0.1 of the normalized time, against a
+# spacing of 1/(N_VIA - 1): nearer via points bend the refit back and forth between them).
+# Swept side by side on the 134 sample problems that reach the last resorts
+# (scripts/compare_checkouts.py --records docs/mbm/records.csv --min-seeds 5, the
+# refinement's refits with the same count), against 16: on the tuning classes 24 failed 2
+# plans and took 1.44 of the time per problem at the median; 12 took 0.971 of the time, mean
+# planning 3.8 ms less and mean motion 25.9 ms shorter; 10 11.0 ms more for 34.5 ms
+# shorter; 8 7.9 ms more for 50.3 ms shorter; 6 failed one plan, 81.5 ms more. On all 417
+# problems 8 raised the 99th percentile of planning time from 404 to 508 ms (refits that
+# miss a narrow way, more draws), so the last resorts take 12 and the refinement, whose
+# paths are already known free, its own REFIT_VIA. Both together, against 16 for both, all
+# 417 problems: tuning classes 0.4 ms less mean planning for 17.6 ms shorter mean motion,
+# checking classes (cage, bookshelf_thin) 4.6 ms less for 24.2 ms shorter.
+N_VIA = 12
+# count: the via points of the refinement's refits (`refine.shortcut_refit`, `redrawn`):
+# its shortcut and its new way, both drawn on free spheres, are refitted smoother. Alone
+# (the last resorts at 16), all 417 sample problems: tuning classes 1.9 ms more mean
+# planning for 12.2 ms shorter mean motion, checking classes 1.2 ms more for 34.6 ms
+# shorter; see N_VIA for both together.
+REFIT_VIA = 8
 # m: the most a sphere centre moves between the sphere sampler's checked states, below the
 # smallest radius. Larger checks fewer states and may step through a thin object. Not
 # measured.

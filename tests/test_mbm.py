@@ -329,7 +329,9 @@ def test_tight_shelf_goal_is_entered_through_its_backed_off_pose(mbm_dir):
     assert kind == "approach path" and run.status == "success"
     pre = problem.robot.retreat(problem.goal, 0.06)
     _, q = seed.sample(400)
-    assert np.abs(q - pre).max(axis=1).min() < 0.05  # it does pass the backed-off pose
+    # it does pass the backed-off pose, within what its refit through N_VIA via points
+    # (0.09 of the path apart) gives or takes
+    assert np.abs(q - pre).max(axis=1).min() < 0.06
 
 
 def test_a_backed_off_pose_the_own_seeds_miss_is_reached_through_the_sphere_sampler(

@@ -158,15 +158,17 @@ def test_the_new_way_drawn_ahead_in_the_background_is_the_one_drawn_in_place(mbm
 
 
 def test_the_repair_shrinks_past_the_obstacle_that_stopped_the_shrink(mbm_dir):
-    """table_pick 4's uniform shrink stops short of the line (at 0.875) where an obstacle
+    """table_pick 42's uniform shrink stops short of the line (at 0.9375) where an obstacle
     is in the way: the repair halves the deformation and optimizes the parts that then
     collide back out, and the timed motion is shorter than the shrink's by more than 2%,
     still certified; without repair iterations (the default) the refinement is the
-    shrink's."""
-    problem = _problem(mbm_dir, "table_pick", 4)
+    shrink's. The shrinks and the repair alone (no shortcut, no new way: here the shortcut
+    finds a way the repair does not better)."""
+    problem = _problem(mbm_dir, "table_pick", 42)
     first = plan(problem, refine=False)
-    shrunk = shorten(problem, first)
-    repaired = shorten(problem, first, RefineOptions(repair_iterations=8))
+    shrunk = shorten(problem, first, RefineOptions(shortcut_iterations=0))
+    repaired = shorten(problem, first, RefineOptions(shortcut_iterations=0, repair_iterations=8))
+    assert shrunk.refinement.factor > 0.0  # stopped short of the line
     assert not shrunk.refinement.repaired and repaired.refinement.repaired
     assert repaired.refinement.proxy_duration_s < shrunk.refinement.proxy_duration_s
     motion = _certified_motion(problem, repaired)
