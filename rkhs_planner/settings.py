@@ -491,7 +491,10 @@ N_VIA = 12
 # its shortcut and its new way, both drawn on free spheres, are refitted smoother. Alone
 # (the last resorts at 16), all 417 sample problems: tuning classes 1.9 ms more mean
 # planning for 12.2 ms shorter mean motion, checking classes 1.2 ms more for 34.6 ms
-# shorter; see N_VIA for both together.
+# shorter; see N_VIA for both together. Then 6 and 10 against 8 (N_VIA 12), all 417: on the
+# tuning classes 6 took 4.1 ms more mean planning for 11.8 ms longer mean motion, 10 3.6
+# ms more for 3.2 ms longer; the checking classes agree (6: +0.1 ms, +4.2 ms; 10: +1.7
+# ms, +19.2 ms): 8 stays.
 REFIT_VIA = 8
 # m: the most a sphere centre moves between the sphere sampler's checked states, below the
 # smallest radius. Larger checks fewer states and may step through a thin object. Not
