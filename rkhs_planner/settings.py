@@ -485,7 +485,10 @@ MOTION_FIRST_CHUNK = 8
 # miss a narrow way, more draws), so the last resorts take 12 and the refinement, whose
 # paths are already known free, its own REFIT_VIA. Both together, against 16 for both, all
 # 417 problems: tuning classes 0.4 ms less mean planning for 17.6 ms shorter mean motion,
-# checking classes (cage, bookshelf_thin) 4.6 ms less for 24.2 ms shorter.
+# checking classes (cage, bookshelf_thin) 4.6 ms less for 24.2 ms shorter. The approach
+# path alone at 16 (its entry into a slot), on the 134: tuning classes 12.3 ms more mean
+# planning for 2.0 ms longer mean motion, checking 0.5 ms less for 10.6 ms longer: one
+# count serves every last resort.
 N_VIA = 12
 # count: the via points of the refinement's refits (`refine.shortcut_refit`, `redrawn`):
 # its shortcut and its new way, both drawn on free spheres, are refitted smoother. Alone
