@@ -359,8 +359,11 @@ PROXY_SAMPLES = 400
 
 # --- timing -------------------------------------------------------------------------------
 
-# rad (joint-space norm): how far the timed path may leave the input path. Larger cuts
-# corners more (a shorter motion), farther from the certified path. Not measured.
+# rad (joint-space norm): how far the timed path may leave the input path. Larger could cut
+# corners more (a shorter motion), farther from the certified path. 3e-3 and 1e-2 (then
+# the tighter ones of TIMED_DEVIATIONS) timed every 4th sample plan (105) to the same
+# motion times to 1e-4 s: the kernel paths' spline fits are exact well within 1e-3, so it
+# is no lever on them.
 DEFAULT_MAX_DEVIATION = 1e-3
 # rad: deviations tried in turn where the timed samples fail the certificate, each about a
 # quarter of the one before: closer fits follow the certified path. Not measured.
