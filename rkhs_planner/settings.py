@@ -320,7 +320,10 @@ SHRINK_RESOLUTION = 1.0 / 16.0
 # for 22.9; the median refinement 15.6-16.4 ms at every value. By the rule, 1.2 gives 4.3
 # ms less motion for no more planning, 1.15 5.8 for 3.5 more: 1.2. The checking classes
 # agree (1.6294 s and 39.4 ms at 1.3; 1.2 1.6203 for 41.0, 1.15 1.6150 for 43.5, 1.5
-# 1.6421 for 37.0).
+# 1.6421 for 37.0). Again with the smoother refits (REFIT_VIA), 1.15 against 1.2, all 417
+# side by side (scripts/compare_checkouts.py --every 1): tuning classes 1.5 ms more mean
+# planning for 1.5 ms shorter mean motion (a wash), checking 1.5 ms less for 2.5 ms
+# shorter: 1.2 stays.
 DETOUR = 1.2
 # iterations, at most, of the optimizer run that certifies the refinement's refitted
 # shortcut and its new way (`RefineOptions.shortcut_iterations`). Swept once, every 2nd
