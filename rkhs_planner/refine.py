@@ -57,6 +57,7 @@ the refined and the original path and keeps the shorter motion.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from dataclasses import dataclass
 
@@ -554,24 +555,19 @@ def shorten(
     before = optimal_duration(original, *_limits(robot))
     refined, duration, report = traj, before, result.validation
     taken = set()  # the other ways kept: the refitted shortcut, then a new path
-    draws = redraws_of(problem, options, deadline)
-    if (
-        options.redraws
-        and options.shortcut_iterations
-        and _detours(problem, traj, options, deadline)
-    ):
+    if options.shortcut_iterations and _detours(problem, traj, options, deadline):
+        draws = redraws_of(problem, options, deadline)
         draws.start()  # the new way's draws, on the other core while the shortcut runs
-    try:
-        found = shortcut_refit(problem, refined, duration, options, checker, deadline)
-        if found is not None:
-            taken.add("shortcut")
-            refined, duration, report = found[0].trajectory, found[1], found[0].validation
-        found = redrawn(problem, refined, duration, options, checker, deadline, draws)
-        if found is not None:
-            taken.add("redrawn")
-            refined, duration, report = found[0].trajectory, found[1], found[0].validation
-    finally:
-        draws.close()
+        try:
+            for name, way in (("shortcut", shortcut_refit),
+                              ("redrawn", functools.partial(redrawn, draws=draws))):  # fmt: skip
+                found = way(problem, refined, duration, options, checker, deadline)
+                if found is not None:
+                    taken.add(name)
+                    refined, duration = found[0].trajectory, found[1]
+                    report = found[0].validation
+        finally:
+            draws.close()
     joint_factors, factor, duration, refined, report, checks, cut = _shrinks(
         problem, refined, duration, report, options, checker, deadline
     )

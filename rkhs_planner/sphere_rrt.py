@@ -36,6 +36,7 @@ from numba import njit
 
 from . import chain, sdf
 from .certificate import pair_weights
+from .optimizer.clock import seconds_left
 from .problem import Problem
 from .settings import BACKGROUND_CHUNK, RANGE_SHARE, RELAX, SPHERE_DRAW_THREADS, WORKSPACE_STEP
 from .settings import RELAXED_MIN_RADIUS as MIN_RADIUS
@@ -257,6 +258,8 @@ class SphereDraws:
         if self._pool is not None or self._halt[0]:
             return
         rest = [k for k in range(len(self.attempts)) if k not in self._found]
+        if not rest:
+            return
         for k in rest:  # the shared models made here, not raced for by the threads
             sphere_model(self.problem, self.attempts[k][1])
         self._pool = ThreadPoolExecutor(SPHERE_DRAW_THREADS, thread_name_prefix="sphere-draws")
@@ -266,9 +269,8 @@ class SphereDraws:
         """The k-th draw's SpherePath, waiting for the background thread that draws it
         (at most until the deadline, then halting the draws)."""
         if k in self._ahead:
-            wait = None if self.deadline is None else max(self.deadline - time.perf_counter(), 1e-6)
             try:
-                return self._ahead[k].result(timeout=wait)
+                return self._ahead[k].result(timeout=seconds_left(self.deadline))
             except (TimeoutError, CancelledError) as stopped:
                 self.close()
                 why = "time limit reached" if isinstance(stopped, TimeoutError) else "halted"
