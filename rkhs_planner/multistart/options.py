@@ -41,7 +41,13 @@ class MultiStartOptions:
     # a seed 6% longer as one penetrating about 1 m-sample more (short paths stay short)
     length_weight: float = 16.0
     quantum: int = 15  # iterations a seed gets in the first round: a seed that clears at
-    # all cleared within about 10 on the tuning classes; more wastes time on stuck ones
+    # all cleared within about 10 on the tuning classes; more wastes time on stuck ones.
+    # The last resorts get the same before the next is drawn. 30 and 45 for them alone,
+    # side by side on the 134 sample problems that reach the last resorts
+    # (scripts/compare_checkouts.py --records docs/mbm/records.csv --min-seeds 5): tuning
+    # -8.5 and +3.0 ms mean planning (noise) for 0.3 ms shorter motion; checking -3.3 and
+    # -4.4 ms for 45.8 and 20.9 ms longer motion (cage keeps a relaxed path that detours
+    # where a fresh draw finds a shorter one): 15 stays
     # runs carried into later rounds, lowest obstacle cost first: more hedge against a
     # misleading cost, each gets fewer of the later iterations
     keep: int = 4
