@@ -286,7 +286,10 @@ REFINE_MAX_SPLITS = 200
 # count: a verdict (`CollisionChecker.verdict`: a refinement's candidate, a path tried as
 # it is) first tests every VERDICT_STRIDE-th state of its grid, deepest penetration first,
 # before the spheres at every state: a refused candidate mostly collides over a run of
-# states. Speed only: the verdict is the same. Not swept.
+# states. Speed only: the verdict is the same. Side by side on all 417 sample problems
+# (scripts/compare_checkouts.py --every 1), every motion the same: 4 took 1.016 (tuning)
+# and 1.025 (checking) of 8's time per problem at the median, +1.7 and +1.6 ms mean; 16
+# 1.002 and 1.024, +1.6 and +4.9 ms: 8 stays.
 VERDICT_STRIDE = 8
 # share of the expansion: the search on the shrink factor r tries 1 - SHRINK_FIRST_STEP
 # first, then doubles the step toward the line while the certificate holds (0.75, 0.5, 0),
