@@ -230,7 +230,11 @@ ENDPOINT_TOL = 1e-6
 ENDS_ROUNDING = 1e-12
 # m: clearances below it are made exact, and it is the sphere bounds' default `near` (a link
 # whose ball is nearer has its spheres measured). Larger costs more exact distances per
-# check for a reported clearance that is exact over a wider range. Not measured.
+# check for a reported clearance that is exact over a wider range. Side by side on all 417
+# sample problems (scripts/compare_checkouts.py --every 1), every motion the same: 0.01
+# took 1.025 (tuning) and 1.029 (checking) of 0.02's time per problem at the median, +3.0
+# and +2.1 ms mean (the looser ball bounds bisect more); 0.04 0.978 and 0.995, -0.7 and
+# -0.4 ms (a wash): 0.02 stays.
 EXACT_BELOW = 0.02
 # count: collision models kept for reuse, those of the most recent (robot, scene) pairs.
 # More holds more memory, fewer rebuilds for a caller that alternates scenes. Not measured.
