@@ -562,7 +562,10 @@ SPHERE_DRAW_THREADS = 2
 # Side by side on all 417 sample problems (scripts/compare_checkouts.py --every 1), 50
 # against 200 on the tuning classes: 1.6 ms more planning per problem for 1.5 ms less
 # motion, a wash by the refinement's rule; checking classes 3.8 ms more for 7.9 ms less.
-# 200 stays
+# 200 stays. A relaxed path's vertices shortcut under the covering spheres instead of its
+# own relaxed ones (side by side on the 134 problems that reach the last resorts,
+# scripts/compare_checkouts.py --min-seeds 5): tuning classes +3.0 ms mean planning for
+# +5.7 ms mean motion, checking +5.0 ms for +156 ms (cage's ways stay long): its own stay
 SPHERE_RRT_SHORTCUTS = 200
 # count: partial shortcuts (two random points anywhere on the path joined straight) after
 # the vertex shortcuts. More cuts the sampler's corners closer to a locally shortest path,
