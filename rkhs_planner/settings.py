@@ -598,7 +598,12 @@ SPHERE_RRT_CUT_MARGIN = 0.02
 # the slack alone: tuning classes 89/89 both, 0.978 of the time per problem at the median,
 # 0.14 s less planning in all for 0.02 s more motion; checking classes 47/47, 0.984, 0.34 s
 # less for 0.28 s less motion. With pose goals, bookshelf_tall 2 took 0.7 s from a relaxed
-# path instead of 3.0 s from the exact-mesh RRT-Connect.
+# path instead of 3.0 s from the exact-mesh RRT-Connect. Swept on all 417 sample problems
+# side by side (scripts/compare_checkouts.py --every 1): 0.0075 took 1.005 (tuning) and
+# 1.025 (checking) of 0.01's time per problem at the median, +0.3 and +12.3 ms mean
+# planning for +0.8 and +16.1 ms mean motion; 0.015 1.016 and 1.017, tuning -7.0 ms for
+# +0.9 ms (its tail shorter, its median longer), checking +5.0 ms for +10.1 ms. The
+# checking classes disagree with the tuning classes' one gain: 0.01 stays.
 RELAXED_SHRINK = 0.01
 # m: no sphere of the relaxed model is smaller (half the smallest fitted).
 RELAXED_MIN_RADIUS = 0.01
