@@ -129,7 +129,12 @@ RRT_STATES = 300_000
 CHOMP_ITERATIONS = 100
 # m: how far the hand backs off a tight goal along its axis for an approach path, nearest
 # first. Farther leaves an easier pose to reach but a longer straight approach to certify.
-# Introduced with the approach path (scripts/bench_mbm.py); not swept.
+# Introduced with the approach path (scripts/bench_mbm.py). Swept once, side by side on the
+# 134 sample problems that reach the last resorts (scripts/compare_checkouts.py --records
+# docs/mbm/records.csv --min-seeds 5): (0.04, 0.08, 0.12) gave the tuning classes 7.9 ms
+# more mean planning for 12.2 ms shorter mean motion, the checking classes none for 8.8 ms
+# longer; (0.08, 0.12, 0.18) tuning 10.6 ms less for 8.7 ms longer, checking 1.3 ms less
+# for 12.5 ms longer. Neither gains on both: these stay.
 APPROACH_DISTANCES = (0.06, 0.1, 0.15)
 # iterations of the multi-start that plans to a backed-off pose, a quarter of a full
 # search's (MultiStartOptions.iteration_budget): the pose in front of a slot is the easy
