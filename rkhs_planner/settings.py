@@ -560,7 +560,12 @@ SPHERE_RRT_CHUNK = 32
 BACKGROUND_CHUNK = 256
 # count: background threads drawing the sphere sampler's paths ahead (SphereDraws, when
 # MultiStartOptions.background_draws asks for them). Two let a failing draw (seconds)
-# and the next one run side by side; see background_draws for both counts' figures.
+# and the next one run side by side; see background_draws for both counts' figures. With
+# background_draws off, only the refinement's one redraw (RefineOptions.redraws) is drawn
+# ahead, and 1 and 2 do the same work: side by side on all 417 sample problems
+# (scripts/compare_checkouts.py --every 1), 1 took 1.017 (tuning) and 1.034 (checking) of
+# 2's time per problem at the median, +2.5 and +5.0 ms mean, every motion the same: the
+# noise of one such run.
 SPHERE_DRAW_THREADS = 2
 # count: random shortcut attempts on a found path, after the greedy pass. More gives
 # shorter paths at more time (little now: an edge found blocked is not checked again).
