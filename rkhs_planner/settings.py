@@ -517,17 +517,6 @@ N_VIA = 12
 # ms more for 3.2 ms longer; the checking classes agree (6: +0.1 ms, +4.2 ms; 10: +1.7
 # ms, +19.2 ms): 8 stays.
 REFIT_VIA = 8
-# m: the most a sphere centre moves between the sphere sampler's checked states: twice the
-# smallest radius (RELAXED_MIN_RADIUS), so the spheres of two consecutive states touch
-# and none passes through an object between them unseen, however thin the object. Larger
-# checks fewer states and may step through a thin object. Side by side on all 417 sample
-# problems (scripts/compare_checkouts.py --every 1), twice, against 0.01 (below the
-# smallest radius, as before): tuning classes -3.9 and -2.5 ms mean planning for 0.7 ms
-# longer mean motion (bookshelf_small 44), checking classes -9.4 and -3.6 ms for none,
-# 0.956/0.990 and 0.944/0.996 of the time per problem at the median. 0.015 gained
-# nothing (+1.4 and +0.8 ms); 0.03 (past the touching bound) +0.9 ms for +0.9 ms (tuning),
-# -9.7 ms for +5.5 ms (checking)
-WORKSPACE_STEP = 0.02
 # rad (max-norm): within this of the start or goal a sphere may penetrate as deep as it does
 # there, fading to zero. Larger tolerates more overlap near a tight grasp. Not measured.
 RELAX = 0.3
@@ -617,3 +606,14 @@ SPHERE_RRT_CUT_MARGIN = 0.02
 RELAXED_SHRINK = 0.01
 # m: no sphere of the relaxed model is smaller (half the smallest fitted).
 RELAXED_MIN_RADIUS = 0.01
+# m: the most a sphere centre moves between the sphere sampler's checked states: twice the
+# smallest radius (RELAXED_MIN_RADIUS), so the spheres of two consecutive states touch
+# and none passes through an object between them unseen, however thin the object. Larger
+# checks fewer states and may step through a thin object. Side by side on all 417 sample
+# problems (scripts/compare_checkouts.py --every 1), twice, against 0.01 (below the
+# smallest radius, as before): tuning classes -3.9 and -2.5 ms mean planning for 0.7 ms
+# longer mean motion (bookshelf_small 44), checking classes -9.4 and -3.6 ms for none,
+# 0.956/0.990 and 0.944/0.996 of the time per problem at the median. 0.015 gained
+# nothing (+1.4 and +0.8 ms); 0.03 (past the touching bound) +0.9 ms for +0.9 ms (tuning),
+# -9.7 ms for +5.5 ms (checking). Derived, so a smaller relaxed radius checks finer.
+WORKSPACE_STEP = 2 * RELAXED_MIN_RADIUS
