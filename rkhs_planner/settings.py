@@ -136,18 +136,25 @@ CHOMP_ITERATIONS = 100
 # longer; (0.08, 0.12, 0.18) tuning 10.6 ms less for 8.7 ms longer, checking 1.3 ms less
 # for 12.5 ms longer. Neither gains on both: these stay.
 APPROACH_DISTANCES = (0.06, 0.1, 0.15)
-# iterations of the multi-start that plans to a backed-off pose, a quarter of a full
-# search's (MultiStartOptions.iteration_budget): the pose in front of a slot is the easy
-# part. More delays the later last resorts. Introduced with the iteration budget. Swept
-# once, side by side on the 139 sample problems that reach the last resorts
-# (scripts/compare_checkouts.py --min-seeds 5): 300 took 0.995 (tuning classes) and 0.994
-# (checking) of 600's time per problem at the median, sums 14.9 -> 15.0 s and 10.4 -> 10.2
-# s, bookshelf_small 15's motion 1.55 -> 1.61 s; 150 1.006 and 1.002, sums 14.4 -> 14.0 s
-# and 11.3 -> 11.2 s, bookshelf_small 15 1.55 -> 1.96 s (a sphere path instead: its
-# backed-off pose is reached by the 19th seed); every other motion the same. Only the two
-# plans to a backed-off pose that fail gain (bookshelf_tall 2 and 44: 0.46 and 0.75 s at
-# 600, 0.14 and 0.33 s at 150). Washes: 600 stays.
-APPROACH_BUDGET = 600
+# iterations of the multi-start that plans to a backed-off pose, all of them for its first
+# round (its own seeds and its covering sphere path; MultiStartOptions.explore_share 1):
+# no bold runs, no later rounds. The pose in front of a slot is the easy part, and a plan
+# to it that the first round does not find is no longer easy: the main plan's own sphere
+# paths come next. Every one of the sample's 58 plans to a backed-off pose that succeeded
+# did so in its first round (tuning classes 41, at most 15 seeds and 160 iterations,
+# bookshelf_small 15; checking classes 17, all in bookshelf_thin), as did the 7 of two
+# sets of problems nobody had planned (`make_cross_problems.py --shift 23` and 61; at most
+# 36 seeds and 275 iterations, --shift 61's bookshelf_tall 43, so the first round keeps
+# its 300); the three that failed (bookshelf_tall 2 and 44, --shift 23's box 7) spent
+# 0.24-0.33 s each in the bold runs and later rounds after it. Until this round the budget
+# was 600 with the default share 0.5: the same first round of 300 iterations. That budget
+# was swept then, side by side on the 139 sample problems that reach the last resorts
+# (scripts/compare_checkouts.py --min-seeds 5): 300 (a first round of 150) took 0.995
+# (tuning) and 0.994 (checking) of 600's time per problem at the median, bookshelf_small
+# 15's motion 1.55 -> 1.61 s; 150 1.006 and 1.002, bookshelf_small 15 1.55 -> 1.96 s (a
+# sphere path instead): a first round shorter than 300 loses the backed-off poses its
+# later seeds reach.
+APPROACH_BUDGET = 300
 # m: the approach path is tried first when the start's body spheres are at least this much
 # farther from the scene than the goal's (the goal is the tight end). Larger tries it first
 # on fewer problems. Introduced with this order of the last resorts (scripts/bench_mbm.py).

@@ -84,13 +84,14 @@ def approach_path_seeds(
     """Seeds for a tight goal entered along the hand's axis: for each distance, the
     configuration with the hand backed off the goal by that much (`Robot.retreat`); if the
     joint path from it to the goal passes the dense check, a multi-start plans from the
-    start to it (within `iteration_budget` iterations and the planner's deadline, with the
-    covering sphere sampler as its last resort, as the plan's own comes after its first
-    seeds), and that plan joined to the approach, refitted in this planner's kernel, is
-    the seed. Reaching a pose in front of a shelf slot is far
-    easier than threading the slot; the optimizer then only smooths the join. A generator:
-    each distance is tried only if the seed before did not solve, and none after a plan to
-    a backed-off pose fails (a farther one is not easier to reach)."""
+    start to it (its first round only, within `iteration_budget` iterations and the
+    planner's deadline, with the covering sphere sampler as its last resort, as the plan's
+    own comes after its first seeds: see APPROACH_BUDGET), and that plan joined to the
+    approach, refitted in this planner's kernel, is the seed. Reaching a pose in front of
+    a shelf slot is far easier than threading the slot; the optimizer then only smooths
+    the join. A generator: each distance is tried only if the seed before did not solve,
+    and none after a plan to a backed-off pose fails (a farther one is not easier to
+    reach)."""
     from ..sampling import kernel_seed
 
     problem = planner.problem
@@ -107,7 +108,7 @@ def approach_path_seeds(
             to_pre = plan_multistart(
                 replace(problem, goal=pre),
                 planner.options,
-                MultiStartOptions(iteration_budget=iteration_budget),
+                MultiStartOptions(iteration_budget=iteration_budget, explore_share=1.0),
                 extra_seeds=lambda other: sphere_path_seeds(other, (_COVERING,)),
                 time_limit=planner.remaining(),
             )
