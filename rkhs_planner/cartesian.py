@@ -16,17 +16,28 @@ from .robot import Robot
 from .settings import CARTESIAN_MAX_JOINT_STEP as MAX_JOINT_STEP
 from .settings import CARTESIAN_POSE_TOL as POSE_TOL
 from .settings import CARTESIAN_STEP as STEP
-from .settings import REACH_DAMPING, REACH_STEP
+from .settings import (
+    REACH_DAMPING,
+    REACH_STEP,
+    RETREAT_CHAIN_LENGTH,
+    RETREAT_CHAIN_STEP,
+    RETREAT_CHAIN_TOL,
+)
 
 
 def reach(
-    robot: Robot, q: np.ndarray, target: pin.SE3, frame: str, iterations: int = 100
+    robot: Robot,
+    q: np.ndarray,
+    target: pin.SE3,
+    frame: str,
+    iterations: int = 100,
+    tol: float = POSE_TOL,
 ) -> np.ndarray | None:
-    """A configuration near q with `frame` at `target` (within POSE_TOL): damped least
-    squares from q (`ik.damped_least_squares`), in steps of at most REACH_STEP rad (grasps
-    sit near wrist singularities, where undamped steps leap), held within the joint limits.
-    None if the pose is not reached, or once the error has stalled (on the MBM sample no
-    retreat that stalled so went on to converge)."""
+    """A configuration near q with `frame` at `target` (within `tol`, the norm of the 6-D
+    pose error): damped least squares from q (`ik.damped_least_squares`), in steps of at
+    most REACH_STEP rad (grasps sit near wrist singularities, where undamped steps leap),
+    held within the joint limits. None if the pose is not reached, or once the error has
+    stalled (on the MBM sample no retreat that stalled so went on to converge)."""
     if not robot.model.existFrame(frame):
         return None
     found = damped_least_squares(
@@ -34,12 +45,37 @@ def reach(
         np.array(q, dtype=float),
         target,
         frame,
-        lambda err: float(np.linalg.norm(err)) < POSE_TOL,
+        lambda err: float(np.linalg.norm(err)) < tol,
         REACH_DAMPING,
         REACH_STEP,
         iterations,
     )
     return found[0] if found is not None and found[1] else None
+
+
+def retreat_chain(
+    robot: Robot,
+    q: np.ndarray,
+    distance: float = RETREAT_CHAIN_LENGTH,
+    step: float = RETREAT_CHAIN_STEP,
+    frame: str = "panda_hand_tcp",
+) -> np.ndarray:
+    """Configurations (N, dof) from q (the first) with `frame` backed off along its own -z
+    (the approach axis of a grasp) by `step`, 2 `step`, ... up to `distance`, orientation
+    held to RETREAT_CHAIN_TOL, each solved from the one before: the poses reached, in
+    order, up to the first that is not (only q where the frame is missing). A cheap,
+    loose chain for a sampler's tree; `straight_path` is the exact straight motion."""
+    chain = [np.asarray(q, dtype=float)]
+    if not robot.model.existFrame(frame):
+        return np.array(chain)
+    M0 = robot.frame_pose(chain[0], frame)
+    for k in range(1, int(np.floor(distance / step + 1e-9)) + 1):
+        target = M0 * pin.SE3(np.eye(3), np.array([0.0, 0.0, -k * step]))
+        found = reach(robot, chain[-1], target, frame, tol=RETREAT_CHAIN_TOL)
+        if found is None:
+            break
+        chain.append(found)
+    return np.array(chain)
 
 
 def straight_path(

@@ -542,6 +542,33 @@ RELAX = 0.3
 # per problem at the median in two runs, checking 0.958 and 0.923. Shorter than 0.1 finds
 # ways sooner but not ones the optimizer certifies more often.
 RANGE_SHARE = 0.1
+# m: each tree of the sphere sampler starts as the chain of its end's hand backed off
+# along its approach axis (`cartesian.retreat_chain`), one pose every RETREAT_CHAIN_STEP
+# up to RETREAT_CHAIN_LENGTH, as far as the spheres clear the chain's edges: a goal (or
+# start) in a shelf slot or a box is left along the hand's axis, a coordinated motion of
+# all joints that uniform samples almost never find. The length is the farthest approach
+# distance (APPROACH_DISTANCES) rounded up to whole steps; steps of 4 cm, each pose one
+# short solve (0.2-0.8 ms), find as much as exact ones of 2 cm (below). Not swept;
+# measured against no chain. Samples until the first path over the draws in their order
+# (the covering one, then relaxed ones with RNG seeds 2-4; exact on any machine), on the
+# 134 sample problems that reach the last resorts: tuning classes 105568 -> 36960 in all,
+# median 128 -> 32, the covering draw finding a way on 78 of 87 instead of 67; checking
+# classes 64288 -> 55680, median 1184 -> 768, covering 24 of 47 instead of 17 (an exact
+# chain of 2 cm steps: 32704 and 54240, the same within the draws' luck, at five times the
+# solve time). Plans side by side on all 417 (scripts/compare_checkouts.py --every 1):
+# tuning classes 20.6 -> 18.4 s of planning in all (bookshelf_tall 44 1.49 s and 2 0.57 s
+# faster), mean planning -7.2 ms, mean motion +4.2 ms (57 ways changed: 24 shorter, 33
+# longer), 1.007 of the time per problem at the median; checking classes 13.0 -> 13.3 s,
+# +2.0 ms, motion +20.7 ms (31 ways changed, 14 shorter, 17 longer: cage's relaxed paths,
+# each +-0.4 to 0.95 s, so within their spread), 0.996. On problems nobody had planned,
+# --shift 61's box 29, which no earlier code planned (53 seeds, 6.2 s), is planned in 1.2
+# s.
+RETREAT_CHAIN_LENGTH = 0.16
+RETREAT_CHAIN_STEP = 0.04
+# norm of log6(error) (1 mm, 1 mrad): how closely each pose of the retreat chain is met. A
+# chain pose is a tree node whose edges the spheres judge, not a pose the plan must meet,
+# so a loose fit serves; 1e-4 stalls near the wrist singularity some grasps sit at.
+RETREAT_CHAIN_TOL = 1e-3
 # count: random samples before the sphere sampler gives up, when not given
 # (SPHERE_SAMPLES are the last resorts'). Not measured.
 SPHERE_RRT_MAX_SAMPLES = 20000

@@ -20,7 +20,10 @@ takes a little off every radius: narrow passages (into a cage) that the covering
 close open up, at the price of paths that may graze the meshes. Near a tight grasp the spheres
 (a few mm larger than the meshes) may overlap the scene where the meshes do not; within
 `RELAX` rad of the start or goal each sphere may penetrate as deep as it does there,
-fading to zero at that distance.
+fading to zero at that distance. Each tree starts as its end's retreat chain, the hand
+backed off along its approach axis (`end_chains`, settings.RETREAT_CHAIN_LENGTH): the way
+out of a shelf slot or a box is a motion of all joints at once that uniform samples
+almost never find.
 """
 
 from __future__ import annotations
@@ -148,8 +151,29 @@ class SphereModel:
         """Whether the straight motion qa -> qb is clear, checked at WORKSPACE_STEP."""
         return bool(_edge_free(np.asarray(qa, float), np.asarray(qb, float), *self.args()))
 
+    def clear_prefix(self, chain: np.ndarray) -> np.ndarray:
+        """The leading configurations of `chain` (its first is an end) joined by clear
+        edges: as far along it as the spheres let a tree grow."""
+        n = 1
+        while n < len(chain) and self.edge_free(chain[n - 1], chain[n]):
+            n += 1
+        return chain[:n]
+
 
 _models: Recent[SphereModel] = Recent()
+_chains: Recent[tuple] = Recent()
+
+
+def end_chains(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """The start's and the goal's retreat chains (`cartesian.retreat_chain`), solved once
+    per problem (a few milliseconds) and shared by its draws."""
+    from .cartesian import retreat_chain
+
+    def build() -> tuple:
+        robot = problem.robot
+        return problem, retreat_chain(robot, problem.start), retreat_chain(robot, problem.goal)
+
+    return _chains.get(id(problem), build)[1:]
 
 
 def sphere_model(problem: Problem, shrink: float = 0.0, allow_ends: bool = True) -> SphereModel:
@@ -175,7 +199,9 @@ def sphere_rrt_connect(
     """RRT-Connect from start to goal over the body spheres, then random shortcuts: of
     vertices under `model`, then partial ones (`_cut_corners`) under the covering spheres
     grown by CUT_MARGIN: a relaxed path keeps the narrow ways it found, and no cut takes
-    it nearer the meshes than that.
+    it nearer the meshes than that. Each tree starts as its end's retreat chain
+    (`end_chains`: the hand backed off along its approach axis, RETREAT_CHAIN_LENGTH), as
+    far as `model` clears its edges.
 
     Deterministic for a given `seed` (numba's random state is the calling thread's, so a
     draw in another thread finds the same path); `deadline` (time.perf_counter() value)
@@ -187,13 +213,6 @@ def sphere_rrt_connect(
     model = model or sphere_model(problem)
     dof = problem.robot.dof
     extent = float(np.linalg.norm(model.upper - model.lower))
-    n_max = max_samples + 2
-    trees = np.zeros((2, n_max, dof))
-    columns = np.zeros((2, dof, n_max))  # the trees' nodes by joint, for the nearest-node scan
-    parents = np.full((2, n_max), -1, dtype=np.int64)
-    trees[0, 0], trees[1, 0] = model.start, model.goal
-    columns[0, :, 0], columns[1, :, 0] = model.start, model.goal
-    sizes = np.ones(2, dtype=np.int64)
     args = model.args()
     _seed(seed)
     if not model.state_free(model.start) or not model.state_free(model.goal):
@@ -201,6 +220,16 @@ def sphere_rrt_connect(
     if model.edge_free(model.start, model.goal):
         path = np.array([model.start, model.goal])
         return SpherePath(True, path, 0, 2, time.perf_counter() - t0)
+    ends = [model.clear_prefix(c) for c in end_chains(problem)]
+    n_max = max_samples + 1 + max(len(c) for c in ends)
+    trees = np.zeros((2, n_max, dof))
+    columns = np.zeros((2, dof, n_max))  # the trees' nodes by joint, for the nearest-node scan
+    parents = np.full((2, n_max), -1, dtype=np.int64)
+    for side, nodes in enumerate(ends):  # each tree starts as its end's retreat chain
+        trees[side, : len(nodes)] = nodes
+        columns[side, :, : len(nodes)] = nodes.T
+        parents[side, 1 : len(nodes)] = np.arange(len(nodes) - 1)
+    sizes = np.array([len(c) for c in ends], dtype=np.int64)
     done, link, turn = 0, np.full(2, -1, dtype=np.int64), np.zeros(1, dtype=np.int64)
     step = RANGE_SHARE * extent
     halt = np.zeros(1, dtype=np.bool_) if halt is None else halt

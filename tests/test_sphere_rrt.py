@@ -199,3 +199,31 @@ def test_a_plans_shortcut_keeps_its_ends_and_is_shorter_and_deterministic(mbm_di
     for a, b in zip(short[:-1], short[1:], strict=True):
         piece = _on_polyline(0.5 * (a + b), Q) and _on_polyline(0.25 * a + 0.75 * b, Q)
         assert piece or relaxed.edge_free(a, b) or grown.edge_free(a, b)
+
+
+def test_each_tree_starts_as_its_ends_retreat_chain(mbm_dir):
+    """bookshelf_tall 44's goal sits deep in a shelf slot: the goal tree starts as the hand
+    backed off along its approach axis, pose by pose, orientation held, and with that head
+    start the covering spheres find a way within the last resorts' budget for them
+    (without it, RNG seeds 1 to 3 found none within 10000 samples)."""
+    from rkhs_planner.settings import RETREAT_CHAIN_STEP, RETREAT_CHAIN_TOL, SPHERE_SAMPLES
+
+    problem = _problem(mbm_dir, "bookshelf_tall", 44)
+    robot = problem.robot
+    _, goal_chain = sphere_rrt.end_chains(problem)
+    assert len(goal_chain) >= 3 and np.array_equal(goal_chain[0], problem.goal)
+    M0 = robot.frame_pose(problem.goal, "panda_hand_tcp")
+    for k, q in enumerate(goal_chain):
+        M = M0.actInv(robot.frame_pose(q, "panda_hand_tcp"))  # in the goal hand's frame
+        assert np.allclose(
+            M.translation, [0.0, 0.0, -k * RETREAT_CHAIN_STEP], atol=RETREAT_CHAIN_TOL
+        )
+        assert np.abs(M.rotation - np.eye(3)).max() < RETREAT_CHAIN_TOL
+    model = SphereModel(problem)
+    clear = model.clear_prefix(goal_chain)
+    assert len(clear) >= 2 and all(
+        model.edge_free(a, b) for a, b in zip(clear[:-1], clear[1:], strict=True)
+    )
+    found = sphere_rrt_connect(problem, seed=1, max_samples=SPHERE_SAMPLES[0], model=model)
+    assert found.found, found.message
+    assert np.allclose(found.waypoints[-1], problem.goal)
