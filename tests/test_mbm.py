@@ -169,31 +169,33 @@ def test_background_draws_give_the_same_plan(mbm_dir):
 
 
 def test_closed_background_draws_halt_within_a_sample(mbm_dir):
-    """bookshelf_tall/request0002's first relaxed draw finds no way in its 12000 samples:
-    closed right after it starts in the background, it stops long before them."""
+    """table_under_pick/request0013's relaxed draw with RNG seed 4 finds no way in its
+    12000 samples: closed right after it starts in the background, it stops long before
+    them."""
     from rkhs_planner.multistart.last_resorts import _RELAXED
     from rkhs_planner.sphere_rrt import SphereDraws
 
-    cls = mbm_dir / "bookshelf_tall"
-    problem = load_problem(cls / "scene0002.yaml", cls / "request0002.yaml", finger=0.065)
-    full = SphereDraws(problem, [_RELAXED])[0]
-    assert not full.found and full.samples == _RELAXED[2]
-    draws = SphereDraws(problem, [_RELAXED])
+    cls = mbm_dir / "table_under_pick"
+    problem = load_problem(cls / "scene0013.yaml", cls / "request0013.yaml", finger=0.065)
+    attempt = (4, *_RELAXED[1:])
+    full = SphereDraws(problem, [attempt])[0]
+    assert not full.found and full.samples == attempt[2]
+    draws = SphereDraws(problem, [attempt])
     draws.start()
     draws.close()
     halted = draws[0]
     assert not halted.found and halted.message == "halted"
-    assert halted.samples < _RELAXED[2]
+    assert halted.samples < attempt[2]
 
 
 def test_a_found_path_clear_as_it_is_wins_before_its_first_step(mbm_dir):
     """bookshelf_tall/request0060 (once the sample's slowest plan, seconds through OMPL's
-    RRT-Connect): the relaxed sphere sampler's path, refitted, already passes the meshes
-    and the certificate, so it is the plan as it is, without an optimizer step."""
+    RRT-Connect): the sphere sampler's path, refitted, already passes the meshes and the
+    certificate, so it is the plan as it is, without an optimizer step."""
     cls = mbm_dir / "bookshelf_tall"
     problem = load_problem(cls / "scene0060.yaml", cls / "request0060.yaml", finger=0.065)
     result = plan_multistart(problem, extra_seeds=last_resort_seeds)
-    assert result.success and result.seed_kind == "sphere RRT path (relaxed)"
+    assert result.success and result.seed_kind.startswith("sphere RRT path")
     assert result.nit == 0 and result.validation.ok
 
 

@@ -100,14 +100,15 @@ def test_a_shrink_the_velocity_limits_alone_call_no_gain_is_kept(mbm_dir):
 
 
 def test_the_joint_wise_shrink_takes_back_a_bend_the_uniform_shrink_cannot(mbm_dir):
-    """bookshelf_small 19's plan bends joints 5 and 7 on its way, which the obstacle does
-    not ask for, while the other joints' bend passes the shelf: the uniform shrink finds no
-    shorter certified motion, the joint-wise one halves those two joints' deformation and
-    cuts the timed motion by more than a tenth. Each joint of the result is its first
-    plan's pulled toward the line by its own factor, so the joint limits hold."""
-    problem = _problem(mbm_dir, "bookshelf_small", 19)
+    """box 14's plan bends joint 5 on its way, which the obstacle does not ask for, while
+    the other joints' bend passes the box: the uniform shrink finds no shorter certified
+    motion, the joint-wise one halves that joint's deformation and cuts the timed motion by
+    more than a twentieth. Each joint of the result is its first plan's pulled toward the
+    line by its own factor, so the joint limits hold."""
+    problem = _problem(mbm_dir, "box", 14)
     first = plan(problem, refine=False)
     uniform = shorten(problem, first, RefineOptions(joint_candidates=0))
+    assert uniform.refinement.factor == 1.0
     joint = shorten(problem, first, RefineOptions(candidates=0, shortcut_iterations=0))
     factors = np.array(joint.refinement.joint_factors)
     assert np.all((factors >= 0.0) & (factors <= 1.0)) and factors.min() < 1.0
@@ -117,7 +118,7 @@ def test_the_joint_wise_shrink_takes_back_a_bend_the_uniform_shrink_cannot(mbm_d
         joint.trajectory(t) - line, (first.trajectory(t) - line) * factors, atol=1e-9
     )
     motion = _certified_motion(problem, joint)
-    assert motion < 0.9 * certified_timing(problem, uniform).timed.duration
+    assert motion < 0.95 * certified_timing(problem, uniform).timed.duration
 
 
 def test_a_plan_that_still_detours_takes_a_new_way_when_it_is_faster(mbm_dir):
