@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Two checkouts of the planner side by side on the same problems, one warm process each.
 
-    git worktree add /tmp/before <commit>
-    python scripts/compare_checkouts.py /tmp/before . scenes/mbm_panda --every 3
+    git worktree add BEFORE <commit>
+    python scripts/compare_checkouts.py BEFORE . scenes/mbm_panda --every 3
 
 Each checkout plans in its own long-lived worker process (warmed up once, as a sweep's
 worker is), and the two take turns problem by problem, alternating which goes first, so

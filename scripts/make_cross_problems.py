@@ -1,8 +1,8 @@
 """Problems nobody has planned: each class's scene k with the start and goal of its problem
 k + shift (cyclically), written as a folder of classes that `bench_mbm.py` reads.
 
-    python scripts/make_cross_problems.py scenes/mbm_panda /tmp/cross --shift 1
-    python scripts/bench_mbm.py /tmp/cross --planners rkhs,rrtconnect --workers 1
+    python scripts/make_cross_problems.py scenes/mbm_panda CROSS --shift 1
+    python scripts/bench_mbm.py CROSS --planners rkhs,rrtconnect --workers 1
 
 A MotionBenchMaker class places the same kinds of objects differently in every scene, so
 a goal made for one scene is a new problem in another: often free, sometimes pressed
