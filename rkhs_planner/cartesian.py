@@ -5,6 +5,7 @@ certified like any trajectory."""
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 
 import numpy as np
 import pinocchio as pin
@@ -53,6 +54,22 @@ def reach(
     return found[0] if found is not None and found[1] else None
 
 
+def _along_axis(
+    robot: Robot, q0: np.ndarray, frame: str, axis: np.ndarray, distances, tol: float
+) -> Iterator[tuple[float, np.ndarray | None]]:
+    """(s, q) for each s of `distances` (m, increasing): q puts `frame` s along the unit
+    `axis` (in the frame's own coordinates at q0), orientation held, within `tol`
+    (`reach`), solved from the q before; None where that pose is not reached, and then no
+    more."""
+    M0 = robot.frame_pose(q0, frame)
+    q = q0
+    for s in distances:
+        q = reach(robot, q, M0 * pin.SE3(np.eye(3), s * axis), frame, tol=tol)
+        yield s, q
+        if q is None:
+            return
+
+
 def retreat_chain(
     robot: Robot,
     q: np.ndarray,
@@ -68,10 +85,11 @@ def retreat_chain(
     chain = [np.asarray(q, dtype=float)]
     if not robot.model.existFrame(frame):
         return np.array(chain)
-    M0 = robot.frame_pose(chain[0], frame)
-    for k in range(1, int(np.floor(distance / step + 1e-9)) + 1):
-        target = M0 * pin.SE3(np.eye(3), np.array([0.0, 0.0, -k * step]))
-        found = reach(robot, chain[-1], target, frame, tol=RETREAT_CHAIN_TOL)
+    n = int(np.floor(distance / step + 1e-9))
+    back = np.array([0.0, 0.0, -1.0])
+    for _, found in _along_axis(
+        robot, chain[0], frame, back, step * np.arange(1, n + 1), RETREAT_CHAIN_TOL
+    ):
         if found is None:
             break
         chain.append(found)
@@ -101,12 +119,10 @@ def straight_path(
         raise PlanningInputError(f"no frame {frame!r} in the robot model")
     q0 = robot.check_configuration(q0, "straight motion start")
     axis = axis / np.linalg.norm(axis)
-    M0 = robot.frame_pose(q0, frame)
     n = max(1, int(np.ceil(distance / step)))
     path = [q0]
-    for s in np.linspace(0.0, distance, n + 1)[1:]:
-        target = M0 * pin.SE3(np.eye(3), s * axis)
-        q = reach(robot, path[-1], target, frame)
+    distances = np.linspace(0.0, distance, n + 1)[1:]
+    for s, q in _along_axis(robot, q0, frame, axis, distances, POSE_TOL):
         if q is None:
             raise PlanningInputError(
                 f"{frame} cannot move {distance:g} m straight: the pose {s:.3f} m along is "

@@ -165,15 +165,18 @@ _chains: Recent[tuple] = Recent()
 
 
 def end_chains(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
-    """The start's and the goal's retreat chains (`cartesian.retreat_chain`), solved once
-    per problem (a few milliseconds) and shared by its draws."""
+    """The start's and the goal's retreat chains (`cartesian.retreat_chain`), each solved
+    once per robot and configuration (a few milliseconds) and shared by every draw that
+    starts or ends there: the problem's, and a plan to a backed-off pose from its start."""
     from .cartesian import retreat_chain
 
-    def build() -> tuple:
-        robot = problem.robot
-        return problem, retreat_chain(robot, problem.start), retreat_chain(robot, problem.goal)
+    robot = problem.robot
 
-    return _chains.get(id(problem), build)[1:]
+    def chain(q: np.ndarray) -> np.ndarray:
+        key = (id(robot), np.asarray(q, dtype=float).tobytes())
+        return _chains.get(key, lambda: (robot, retreat_chain(robot, q)))[1]
+
+    return chain(problem.start), chain(problem.goal)
 
 
 def sphere_model(problem: Problem, shrink: float = 0.0, allow_ends: bool = True) -> SphereModel:
