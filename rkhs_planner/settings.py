@@ -290,15 +290,27 @@ CERTIFICATE_MESH_GAIN = 1e-4
 # count: bisections within which the certificate must settle a candidate, else it is
 # rejected: it grazes an obstacle, and settling it could cost more than the whole
 # refinement. More accepts closer candidates at a higher cost. A work bound, so the outcome
-# does not depend on the machine's speed. The same bound holds for the trial of a path
-# found by another planner as it is, before its first step (both through
-# `CollisionChecker.verdict`; `Run.seed_failure_counts`: a grazing sphere path took 3 s to
-# settle there, table_pick 22). Swept against 50 and 100, every 3rd problem side by side
+# does not depend on the machine's speed. (The trial of a path found by another planner
+# has its own, TRIAL_MAX_SPLITS.) Swept against 50 and 100, every 3rd problem side by side
 # (`scripts/compare_checkouts.py --every 3`): 50 took 1.013 (tuning) and 0.996 (checking)
 # of the time per problem at the median, with 13 motions changed, 12 longer; 100 1.018 and
 # 1.006, 5 changed, 4 longer. A verdict that runs into the bound (18 ms on bookshelf_small
 # 9) is rare; fewer splits refuse candidates the certificate would settle. 200 stays.
 REFINE_MAX_SPLITS = 200
+# count: the same bound for the trial of a path found by another planner as it is, before
+# its first step (`CollisionChecker.verdict` through `Planner._check`;
+# `Run.seed_failure_counts`). Refusing a shrink costs nothing but its gain; refusing a
+# last resort's path that grazes costs at least a quantum of iterations, which may push
+# it into a collision near a grasp, and often the next draw (tens to hundreds of ms). A
+# split costs 30-40 us of mesh and sphere queries on the sample, so TRIAL_MAX_SPLITS
+# bounds a trial near 30-40 ms: about what one quantum and a short draw cost. Without a
+# bound a grazing sphere path took 3 s to settle (table_pick 22, an earlier round). At
+# REFINE_MAX_SPLITS (as before) the sample's plans had one trial refused undecided (cage
+# 20, 242 splits and 8.6 ms to settle; refused, four more draws, 0.6 s), the plans to its
+# pose goals six (bookshelf_small 5 and 53, cage 1, 23, 29, 37: 230 to 644 splits, 8.6 to
+# 26.7 ms; bookshelf_small 5 then took 5.5 s and the exact-mesh RRT-Connect). Every one
+# of them settles within 1000; no trial of either set needs more. Not swept further.
+TRIAL_MAX_SPLITS = 1000
 # count: a verdict (`CollisionChecker.verdict`: a refinement's candidate, a path tried as
 # it is) first tests every VERDICT_STRIDE-th state of its grid, deepest penetration first,
 # before the spheres at every state: a refused candidate mostly collides over a run of

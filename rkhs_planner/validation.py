@@ -254,14 +254,16 @@ class CollisionChecker:
         trajectory: Trajectory,
         ends: tuple[np.ndarray, np.ndarray] | None = None,
         deadline: float | None = None,
+        max_splits: int = REFINE_MAX_SPLITS,
     ) -> ValidationReport:
         """`check` of a candidate that may simply be refused (a refinement's shrink, a path
         found by another planner tried as it is): only the verdict counts, so a collision
         is refused at the deepest state first, and a path the certificate cannot settle
-        within REFINE_MAX_SPLITS bisections (it grazes an obstacle) is refused rather than
-        settled at any cost."""
+        within `max_splits` bisections (it grazes an obstacle) is refused rather than
+        settled at any cost (REFINE_MAX_SPLITS for a shrink, TRIAL_MAX_SPLITS for a
+        path tried as it is)."""
         return self.check(
-            trajectory, deadline=deadline, ends=ends, max_splits=REFINE_MAX_SPLITS,
+            trajectory, deadline=deadline, ends=ends, max_splits=max_splits,
             deepest_first=True,
         )  # fmt: skip
 

@@ -86,6 +86,34 @@ def test_the_relaxed_model_opens_a_way_the_covering_spheres_close(mbm_dir):
     assert result.certified_clearance > 0
 
 
+def test_a_grazing_sphere_path_is_tried_as_it_is_within_its_own_split_bound(mbm_dir):
+    """cage 20's first relaxed sphere path grazes a bar: within the refinement's bound on
+    bisections (REFINE_MAX_SPLITS) its certificate stays undecided, and a refused path cost
+    four more draws (0.6 s); within the trial's bound (TRIAL_MAX_SPLITS) the certificate
+    settles it, and the plan passes it as it is, before a step."""
+    from rkhs_planner import plan
+    from rkhs_planner.optimizer import Planner
+    from rkhs_planner.sampling import kernel_seed
+    from rkhs_planner.settings import REFINE_MAX_SPLITS, SPHERE_SAMPLES, TRIAL_MAX_SPLITS
+    from rkhs_planner.sphere_rrt import RELAXED_SHRINK
+
+    problem = _problem(mbm_dir, "cage", 20)
+    found = sphere_rrt_connect(
+        problem, seed=2, max_samples=SPHERE_SAMPLES[1], model=SphereModel(problem, RELAXED_SHRINK)
+    )
+    assert found.found, found.message
+    planner = Planner(problem)
+    seed = kernel_seed(problem, found.waypoints, planner.kernel)
+    ends = problem.ends(seed)
+    refused = planner.checker.verdict(seed, ends, max_splits=REFINE_MAX_SPLITS)
+    assert not refused.ok and "could not be certified" in refused.reason
+    tried = planner.checker.verdict(seed, ends, max_splits=TRIAL_MAX_SPLITS)
+    assert tried.ok and REFINE_MAX_SPLITS < tried.splits <= TRIAL_MAX_SPLITS
+    result = plan(problem, refine=False)
+    assert result.success and result.seed_kind == "sphere RRT path (relaxed)"
+    assert result.nit == 0 and result.seeds_tried == 5
+
+
 def test_an_edge_is_judged_as_its_states_at_the_workspace_step_are(mbm_dir):
     """Conservative advancement skips the states a checked state's clearance covers; the
     verdict on an edge is still that of checking every state WORKSPACE_STEP apart."""

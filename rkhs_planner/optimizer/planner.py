@@ -21,7 +21,7 @@ from ..cost import (
 from ..errors import PlanningInputError
 from ..problem import Problem
 from ..result import PlanResult
-from ..settings import WITNESS_RUNS
+from ..settings import TRIAL_MAX_SPLITS, WITNESS_RUNS
 from ..threads import one_blas_thread
 from ..trajectory import KernelTrajectory
 from ..validation import CollisionChecker, ValidationReport
@@ -224,10 +224,11 @@ class Planner:
     ) -> ValidationReport:
         """The dense check and certificate of traj against this problem's start and goal
         (with a goal set: its own end, which must meet the pose); `verdict_only` (a trial
-        of a seed as it is): `CollisionChecker.verdict`, no collisions collected."""
+        of a seed as it is): `CollisionChecker.verdict` within TRIAL_MAX_SPLITS, no
+        collisions collected."""
         problem, ends = self.problem, self.problem.ends(traj)
         if verdict_only:
-            report = self.checker.verdict(traj, ends, self.deadline)
+            report = self.checker.verdict(traj, ends, self.deadline, TRIAL_MAX_SPLITS)
         else:
             report = self.checker.check(traj, collect=collect, deadline=self.deadline, ends=ends)
         if report.ok and not problem.goal_reached(traj.goal):
