@@ -46,10 +46,10 @@ def reach(
         np.array(q, dtype=float),
         target,
         frame,
-        lambda err: float(np.linalg.norm(err)) < tol,
         REACH_DAMPING,
         REACH_STEP,
         iterations,
+        pose_tol=tol,
     )
     return found[0] if found is not None and found[1] else None
 

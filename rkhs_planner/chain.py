@@ -116,15 +116,19 @@ def point_jacobians(Q, joint, local, dof, iq, parent, R0, p0, kind, axis):
         while a > 0:
             c = iq[a]
             if c < dof:
-                w0 = R[a, 0, 0] * axis[a, 0] + R[a, 0, 1] * axis[a, 1] + R[a, 0, 2] * axis[a, 2]
-                w1 = R[a, 1, 0] * axis[a, 0] + R[a, 1, 1] * axis[a, 1] + R[a, 1, 2] * axis[a, 2]
-                w2 = R[a, 2, 0] * axis[a, 0] + R[a, 2, 1] * axis[a, 1] + R[a, 2, 2] * axis[a, 2]
-                if kind[a] == PRISMATIC:
-                    J[i, 0, c], J[i, 1, c], J[i, 2, c] = w0, w1, w2
-                else:
-                    d0, d1, d2 = x[0] - p[a, 0], x[1] - p[a, 1], x[2] - p[a, 2]
-                    J[i, 0, c] = w1 * d2 - w2 * d1
-                    J[i, 1, c] = w2 * d0 - w0 * d2
-                    J[i, 2, c] = w0 * d1 - w1 * d0
+                J[i, 0, c], J[i, 1, c], J[i, 2, c], _, _, _ = joint_column(R, p, kind, axis, a, x)
             a = parent[a]
     return J
+
+
+@njit(cache=True, inline="always")
+def joint_column(R, p, kind, axis, a, x):
+    """Joint a's Jacobian column at the world point x, in world coordinates: (linear,
+    angular) = (w x (x - o_a), w) for its world axis w and origin o_a, (w, 0) if prismatic."""
+    w0 = R[a, 0, 0] * axis[a, 0] + R[a, 0, 1] * axis[a, 1] + R[a, 0, 2] * axis[a, 2]
+    w1 = R[a, 1, 0] * axis[a, 0] + R[a, 1, 1] * axis[a, 1] + R[a, 1, 2] * axis[a, 2]
+    w2 = R[a, 2, 0] * axis[a, 0] + R[a, 2, 1] * axis[a, 1] + R[a, 2, 2] * axis[a, 2]
+    if kind[a] == PRISMATIC:
+        return w0, w1, w2, 0.0, 0.0, 0.0
+    d0, d1, d2 = x[0] - p[a, 0], x[1] - p[a, 1], x[2] - p[a, 2]
+    return w1 * d2 - w2 * d1, w2 * d0 - w0 * d2, w0 * d1 - w1 * d0, w0, w1, w2

@@ -228,13 +228,11 @@ def _solve(robot: Robot, goal: PoseGoal, q0: np.ndarray) -> np.ndarray | None:
         np.clip(q0, robot.lower, robot.upper),
         goal.frame_target,
         goal.frame,
-        lambda err: bool(
-            np.linalg.norm(err[:3]) < 0.2 * POSITION_TOL
-            and np.abs(err[3:]).max() < 0.2 * ROTATION_TOL
-        ),
         IK_DAMPING,
         IK_STEP,
         IK_ITERATIONS,
+        position_tol=0.2 * POSITION_TOL,
+        rotation_tol=0.2 * ROTATION_TOL,
     )
     if found is None:
         return None

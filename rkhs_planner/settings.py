@@ -560,7 +560,8 @@ RANGE_SHARE = 0.1
 # start) in a shelf slot or a box is left along the hand's axis, a coordinated motion of
 # all joints that uniform samples almost never find. The length is the farthest approach
 # distance (APPROACH_DISTANCES) rounded up to whole steps; steps of 4 cm, each pose one
-# short solve (0.2-0.8 ms), find as much as exact ones of 2 cm (below). Not swept;
+# short solve (0.07 ms at the median with the compiled `ik`, 0.3 ms before it), find as
+# much as exact ones of 2 cm (below). Not swept;
 # measured against no chain. Samples until the first path over the draws in their order
 # (the covering one, then relaxed ones with RNG seeds 2-4; exact on any machine), on the
 # 134 sample problems that reach the last resorts: tuning classes 105568 -> 36960 in all,
