@@ -50,14 +50,14 @@ def load_problem(
 
 @cache
 def warm_up(finger: float = DEFAULT_FINGER) -> None:
-    """Plan the counter-top problem once and draw one sphere-sampler path, with the Panda's
-    fingers at `finger`, once per process. The first plan in a process loads numba's
-    compiled kernels from its on-disk cache as it first calls them (compiles them, on a
-    fresh machine) and imports the last resorts' modules: about 0.1-0.3 s that are not
-    that plan's own, which would count in its planning time and run past a short time
-    limit (`rkhs-plan` calls this first). Plans are the same with or without it. Best
-    effort: a counter-top problem these fingers cannot plan only leaves the loading to the
-    first plan."""
+    """Plan the counter-top problem once, draw one sphere-sampler path and back its hand
+    off its goal (the compiled IK), with the Panda's fingers at `finger`, once per process.
+    The first plan in a process loads numba's compiled kernels from its on-disk cache as
+    it first calls them (compiles them, on a fresh machine) and imports the last resorts'
+    modules: about 0.1-0.3 s that are not that plan's own, which would count in its
+    planning time and run past a short time limit (`rkhs-plan` calls this first). Plans
+    are the same with or without it. Best effort: a counter-top problem these fingers
+    cannot plan only leaves the loading to the first plan."""
     from .sphere_rrt import sphere_rrt_connect
 
     try:
@@ -66,6 +66,7 @@ def warm_up(finger: float = DEFAULT_FINGER) -> None:
             problem = load_problem(finger=finger)
         plan(problem)
         sphere_rrt_connect(problem)
+        problem.robot.retreat(problem.goal, 0.01)
     except PlanningInputError:
         return
 
