@@ -480,13 +480,24 @@ def _optimized(problem, seed, anchored: bool, iterations: int, duration: float, 
     and the new way's paths are drawn on the relaxed spheres. Side by side with none, all
     417 sample problems (scripts/compare_checkouts.py --every 1): every tuning-class plan
     the same; on the checking classes 10 motions changed, 1.17 s less motion in all for
-    0.04 s more planning."""
+    0.04 s more planning. Such a seed is first tried as it is, as the multi-start tries a
+    last resort's path (`Run.seed_failure_counts`): a path drawn on smaller spheres may
+    already clear the meshes, where the run's steps, before its first check (the
+    options' `slack_after`), push it off the shortest way. Side by side against its
+    first check after `slack_after` steps, all 417 (--every 1): tuning classes 2.4 ms less
+    mean planning for 0.3 ms longer mean motion, checking classes 3.2 ms less for 0.7 ms
+    shorter (cage 1's shortcut certified before a step, 12 steps sooner); 0.951 and 0.964
+    of the time per problem at the median, 35 motions changed."""
     from .optimizer import Planner
 
     try:
         planner = Planner(problem, None, checker)
         planner.deadline = deadline
-        run = planner.advance(planner.start(seed, anchored=anchored, grazes=grazes), iterations)
+        run = planner.start(seed, anchored=anchored, grazes=grazes)
+        if grazes:  # a path drawn on smaller spheres may already clear the meshes
+            run.judge_seed_above = -planner.slack(run)
+            run.seed_failure_counts = False
+        run = planner.advance(run, iterations)
     except PlanningInputError:
         return None
     if cleared_only and run.status != "success":

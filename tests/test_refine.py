@@ -83,6 +83,27 @@ def test_a_detouring_plan_is_shortcut_refitted_and_certified(mbm_dir):
     assert motion < 0.67 * certified_timing(problem, first).timed.duration
 
 
+def test_a_shortcut_that_already_clears_the_meshes_is_certified_before_a_step(mbm_dir):
+    """cage 1's first plan follows a relaxed sphere path that detours. Its shortcut, drawn
+    on the relaxed spheres, already clears the meshes: it is certified as it is, before the
+    steps that would come ahead of its first check (`slack_after`) push it off the
+    shortest way, and it is faster than the plan."""
+    from rkhs_planner.refine import shortcut_refit
+
+    folder = mbm_dir / "cage"
+    problem = load_problem(folder / "scene0001.yaml", folder / "request0001.yaml", finger=0.065)
+    first = plan(problem, refine=False)
+    assert first.seed_kind == "sphere RRT path (relaxed)"
+    robot = problem.robot
+    before = optimal_duration(first.trajectory, robot.velocity_limit, robot.acceleration_limit)
+    checker = CollisionChecker(robot, problem.scene)
+    found = shortcut_refit(problem, first.trajectory, before, RefineOptions(), checker, None)
+    assert found is not None
+    result, duration = found
+    assert result.success and result.nit == 0 and duration < before
+    assert checker.check(result.trajectory, ends=(problem.start, problem.goal)).ok
+
+
 def test_a_shrink_the_velocity_limits_alone_call_no_gain_is_kept(mbm_dir):
     """bookshelf_tall 11's bend moves only joints that are not the slowest: at full speed
     under the velocity limits its path is no slower than the line, but the bend costs
