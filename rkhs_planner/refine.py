@@ -486,7 +486,7 @@ def _optimized(problem, seed, anchored: bool, iterations: int, duration: float, 
     options' `slack_after`), push it off the shortest way. Side by side against its
     first check after `slack_after` steps, all 417 (--every 1): tuning classes 2.4 ms less
     mean planning for 0.3 ms longer mean motion, checking classes 3.2 ms less for 0.7 ms
-    shorter (cage 1's shortcut certified before a step, 12 steps sooner); 0.951 and 0.964
+    shorter (cage 1's shortcut, then, certified before a step, 12 steps sooner); 0.951 and 0.964
     of the time per problem at the median, 35 motions changed."""
     from .optimizer import Planner
 

@@ -57,6 +57,24 @@ WITNESS_CLEAR = 0.001
 # count: colliding runs the mesh check reports per validation. Larger gives more witnesses
 # per check, each a distance query per iteration from then on. Set with WITNESS_MARGIN.
 WITNESS_RUNS = 8
+
+# --- optimizer ------------------------------------------------------------------------------
+
+# ratio: an anchored run (a path found otherwise, refitted: its seed is its prior) divides
+# its obstacle step by a divisor that doubles after a step that raised the obstacle cost
+# and halves back toward 1 after one that lowered it, up to this (`Planner._update`; 1
+# turns it off). The max reduce steps only at the sections' worst points, and in a tight
+# passage a relaxed sphere path's run swung between two sets of them for its whole quantum
+# (cage 51: costs 0.088, 0.135, 0.077, 0.156, ...; damped, its first relaxed path is
+# certified, 0.32 -> 0.13 s). Side by side on all 417 sample problems
+# (scripts/compare_checkouts.py --every 1; times corrected by the ratio of the unchanged
+# plans, the run's control): at 8, on the tuning classes 19 plans changed, 3.21 -> 3.12 s
+# of planning, 0.04 s less motion in all; checking classes 21, 4.35 -> 4.18 s, 0.91 s
+# less. At 2, tuning 17 changed, 0.02 s more planning, 0.19 s more motion; checking 0.07 s
+# less, 0.86 s less. Own seeds damped too (at 8): tuning classes 1.1 ms less mean
+# planning (uncorrected) for 5.6 ms more mean motion, a loss by the refinement's rule:
+# they stay undamped.
+ANCHORED_DAMPING_MAX = 8.0
 # decimals of m (10 um): witness distances, points and normals are rounded to this. coal's
 # GJK/EPA answers vary by ~1e-11 with the queries made before in the process (CHOMP
 # amplified it); more decimals would let a plan depend on what was planned before it.

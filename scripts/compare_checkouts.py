@@ -10,11 +10,15 @@ the machine's drift reaches both alike. Each plan is the benchmark's rkhs record
 (`benchmark.run_task`: the multi-start with its last resorts, the refinement, the certified
 timing). Prints, for the tuning classes, the checking classes and all: successes, median
 and 95th-percentile planning time, the sum, the median motion time, the median of the
-per-problem time ratios (second / first) and how many plans kept their motion time to
-1e-9 s (problems whose request is rejected are left out); then every problem whose motion
-time changed. `--every N` takes every Nth problem
-of each class; `--records CSV --min-seeds K` only those a sweep's records show needed K
-seeds or more (the problems a change to the last resorts can reach).
+per-problem time ratios (second / first), how many plans kept their motion time to
+1e-9 s, and the median time ratio of those alone (problems whose request is rejected are
+left out); then every problem whose motion time changed. The last is a control where a
+change leaves most plans as they were: two warm processes can differ by a few percent for
+the whole run (each settles on a core of its own, and the cores of this shared machine
+are not equally fast: 0.956 to 1.006 on unchanged plans, in five runs of one day).
+`--every N` takes every Nth problem of each class; `--records CSV --min-seeds K` only those
+a sweep's records show needed K seeds or more (the problems a change to the last resorts
+can reach).
 """
 
 from __future__ import annotations
@@ -95,8 +99,8 @@ def summary(pairs: list, names: tuple[str, str]) -> str:
     """The table of both checkouts by group of classes."""
     lines = [
         "| classes | checkout | success | median (ms) | p95 (ms) | sum (s) | median motion (s) "
-        "| time ratio, median | same motion |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| time ratio, median | same motion | its time ratio |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for group, member in CLASS_GROUPS.items():
         mine = [
@@ -107,13 +111,15 @@ def summary(pairs: list, names: tuple[str, str]) -> str:
         if not mine:
             continue
         ratio = np.median([b["time"] / a["time"] for a, b in mine])
-        same = sum(abs(a["motion"] - b["motion"]) <= 1e-9 for a, b in mine)
+        kept = [b["time"] / a["time"] for a, b in mine if abs(a["motion"] - b["motion"]) <= 1e-9]
+        same = len(kept)
+        control = f"{np.median(kept):.3f}" if kept else "-"
         for k, name in enumerate(names):
             recs = [pair[k] for pair in mine]
             t = np.array([r["time"] for r in recs]) * 1e3
             ok = [r for r in recs if r["status"] == "success"]
             motion = np.median([r["motion"] for r in ok]) if ok else float("nan")
-            extra = f"{ratio:.3f} | {same}/{len(mine)}" if k else " | "
+            extra = f"{ratio:.3f} | {same}/{len(mine)} | {control}" if k else " | | "
             lines.append(
                 f"| {group} | {name} | {len(ok)}/{len(recs)} | {np.median(t):.1f} "
                 f"| {np.percentile(t, 95):.0f} | {t.sum() / 1e3:.1f} | {motion:.3f} | {extra} |"

@@ -93,24 +93,23 @@ def test_a_zero_quaternion_and_an_unreachable_pose_are_refused(tmp_path):
 def test_a_pose_whose_nearest_ik_solution_is_unreachable_is_planned_to_another(
     mbm_dir, monkeypatch
 ):
-    """bookshelf_small 54 as a pose goal: the collision-free IK solution nearest the start
-    sits where only a lucky draw of the sphere sampler reaches it (the last link against
-    the shelf top). With those extra draws off, after every budget the plan goes to the
-    next solution of the pose, which it reaches, within the request's time limit and the
-    pose's tolerances."""
+    """cage 13 as a pose goal: the collision-free IK solution nearest the start sits where
+    only a lucky draw of the sphere sampler reaches it (inside the cage). With those
+    extra draws off, after every budget the plan goes to the next solution of the pose,
+    which it reaches, within the request's time limit and the pose's tolerances."""
     from rkhs_planner.benchmark import as_pose_goal
     from rkhs_planner.multistart import last_resorts
 
     monkeypatch.setattr(last_resorts, "SPHERE_RETRIES", 0)
 
-    folder = mbm_dir / "bookshelf_small"
+    folder = mbm_dir / "cage"
     problem, _ = as_pose_goal(
-        load_problem(folder / "scene0054.yaml", folder / "request0054.yaml", finger=0.065)
+        load_problem(folder / "scene0013.yaml", folder / "request0013.yaml", finger=0.065)
     )
     result = plan(problem)
     assert result.success, result.message
     assert "IK solution 2" in result.message
-    assert np.abs(result.trajectory.goal - problem.goal).max() > 1.0  # another solution
+    assert np.abs(result.trajectory.goal - problem.goal).max() > 0.1  # another solution
     assert problem.pose_goal.met_by(problem.robot, result.trajectory.goal)
     assert result.planning_time <= problem.time_limit + 0.02
     from rkhs_planner.timing import certified_timing

@@ -84,14 +84,14 @@ def test_a_detouring_plan_is_shortcut_refitted_and_certified(mbm_dir):
 
 
 def test_a_shortcut_that_already_clears_the_meshes_is_certified_before_a_step(mbm_dir):
-    """cage 1's first plan follows a relaxed sphere path that detours. Its shortcut, drawn
+    """cage 2's first plan follows a relaxed sphere path that detours. Its shortcut, drawn
     on the relaxed spheres, already clears the meshes: it is certified as it is, before the
     steps that would come ahead of its first check (`slack_after`) push it off the
     shortest way, and it is faster than the plan."""
     from rkhs_planner.refine import shortcut_refit
 
     folder = mbm_dir / "cage"
-    problem = load_problem(folder / "scene0001.yaml", folder / "request0001.yaml", finger=0.065)
+    problem = load_problem(folder / "scene0002.yaml", folder / "request0002.yaml", finger=0.065)
     first = plan(problem, refine=False)
     assert first.seed_kind == "sphere RRT path (relaxed)"
     robot = problem.robot

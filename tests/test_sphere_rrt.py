@@ -114,6 +114,21 @@ def test_a_grazing_sphere_path_is_tried_as_it_is_within_its_own_split_bound(mbm_
     assert result.nit == 0 and result.seeds_tried == 5
 
 
+def test_an_anchored_run_that_swings_is_damped_until_certified(mbm_dir):
+    """cage 51's first relaxed sphere path: the max reduce's worst points switch between
+    two sets and its run's obstacle cost swings. Each rise doubles the divisor of the next
+    step (settings.ANCHORED_DAMPING_MAX), and the run is certified within its quantum,
+    where undamped it swung for the whole quantum and three more draws were needed."""
+    from rkhs_planner import plan
+    from rkhs_planner.multistart import MultiStartOptions
+
+    result = plan(_problem(mbm_dir, "cage", 51), refine=False)
+    assert result.success and result.seed_kind == "sphere RRT path (relaxed)"
+    assert result.seeds_tried == 5 and result.nit <= MultiStartOptions().quantum
+    costs = result.obstacle_cost
+    assert np.any(np.diff(costs) > 0.0)
+
+
 def test_an_edge_is_judged_as_its_states_at_the_workspace_step_are(mbm_dir):
     """Conservative advancement skips the states a checked state's clearance covers; the
     verdict on an edge is still that of checking every state WORKSPACE_STEP apart."""

@@ -21,7 +21,7 @@ from ..cost import (
 from ..errors import PlanningInputError
 from ..problem import Problem
 from ..result import PlanResult
-from ..settings import TRIAL_MAX_SPLITS, WITNESS_RUNS
+from ..settings import ANCHORED_DAMPING_MAX, TRIAL_MAX_SPLITS, WITNESS_RUNS
 from ..threads import one_blas_thread
 from ..trajectory import KernelTrajectory
 from ..validation import CollisionChecker, ValidationReport
@@ -369,10 +369,24 @@ class Planner:
         traj = traj.scaled(1.0 - beta / lam)
         if run.prior is not None:
             traj = traj.added(run.prior.times, beta / lam * run.prior.coeffs)
-        traj = traj.added(grad_times, -grads / lam)
+        if run.prior is not None:
+            _damp(run)
+        traj = traj.added(grad_times, -grads / (lam * run.damping))
         run.traj = constrain(traj, self.limits)
         run.nit += 1
         run.clock.lap("update")
+
+
+def _damp(run: Run) -> None:
+    """An anchored run's divisor of its obstacle step (ANCHORED_DAMPING_MAX): doubled after
+    a step that raised the obstacle cost, halved back toward 1 after one that lowered it."""
+    costs = run.history["obstacle"]
+    if len(costs) < 2 or costs[-1] == costs[-2]:
+        return
+    if costs[-1] > costs[-2]:
+        run.damping = min(2.0 * run.damping, ANCHORED_DAMPING_MAX)
+    else:
+        run.damping = max(0.5 * run.damping, 1.0)
 
 
 @one_blas_thread

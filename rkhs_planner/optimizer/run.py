@@ -32,6 +32,7 @@ class Run:
     # m: how deep the seed's spheres may penetrate by design (`Planner.start`); the meshes
     # also judge the run once its spheres penetrate less than `Planner.slack` of it
     grazes: float = 0.0
+    damping: float = 1.0  # divides an anchored run's obstacle step (ANCHORED_DAMPING_MAX)
     nit: int = 0  # updates made
     status: str = "running"  # then success, collision or invalid
     message: str = ""
