@@ -481,7 +481,7 @@ def _optimized(problem, seed, anchored: bool, iterations: int, duration: float, 
     417 sample problems (scripts/compare_checkouts.py --every 1): every tuning-class plan
     the same; on the checking classes 10 motions changed, 1.17 s less motion in all for
     0.04 s more planning. Such a seed is first tried as it is, as the multi-start tries a
-    last resort's path (`Run.seed_failure_counts`): a path drawn on smaller spheres may
+    last resort's path (`Planner.tried_as_is`): a path drawn on smaller spheres may
     already clear the meshes, where the run's steps, before its first check (the
     options' `slack_after`), push it off the shortest way. Side by side against its
     first check after `slack_after` steps, all 417 (--every 1): tuning classes 2.4 ms less
@@ -494,10 +494,7 @@ def _optimized(problem, seed, anchored: bool, iterations: int, duration: float, 
         planner = Planner(problem, None, checker)
         planner.deadline = deadline
         run = planner.start(seed, anchored=anchored, grazes=grazes)
-        if grazes:  # a path drawn on smaller spheres may already clear the meshes
-            run.judge_seed_above = -planner.slack(run)
-            run.seed_failure_counts = False
-        run = planner.advance(run, iterations)
+        run = planner.advance(planner.tried_as_is(run) if grazes else run, iterations)
     except PlanningInputError:
         return None
     if cleared_only and run.status != "success":

@@ -142,8 +142,7 @@ class Schedule:
                 self._paused = True
                 return False
             run = self.planner.start(traj, anchored=True, grazes=grazes[0] if grazes else 0.0)
-            run.judge_seed_above = -self.planner.slack(run)
-            run.seed_failure_counts = False
+            run = self.planner.tried_as_is(run)
             if self.attempt(kind, run, ms.run_iterations if final else ms.quantum):
                 return True
             if self.planner.late():

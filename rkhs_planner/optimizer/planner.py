@@ -139,6 +139,14 @@ class Planner:
             traj = constrain(seed, self.limits)
         return Run(traj, prior=traj if anchored else None, step=step, grazes=grazes)
 
+    def tried_as_is(self, run: Run) -> Run:
+        """`run`, its seed first judged by the meshes as it is where its spheres penetrate
+        less than its `slack`, only a pass counting (`Run.seed_failure_counts`): a path
+        found otherwise (drawn on smaller spheres) may already clear the meshes."""
+        run.judge_seed_above = -self.slack(run)
+        run.seed_failure_counts = False
+        return run
+
     def slack(self, run: Run) -> float:
         """How deep (m) run's spheres may still penetrate when the meshes judge it: the
         options' `validate_slack`, plus the depth its seed grazes by design."""
@@ -369,7 +377,6 @@ class Planner:
         traj = traj.scaled(1.0 - beta / lam)
         if run.prior is not None:
             traj = traj.added(run.prior.times, beta / lam * run.prior.coeffs)
-        if run.prior is not None:
             _damp(run)
         traj = traj.added(grad_times, -grads / (lam * run.damping))
         run.traj = constrain(traj, self.limits)
