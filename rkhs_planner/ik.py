@@ -79,10 +79,10 @@ def frame_jacobian(robot: Robot, q: np.ndarray, frame: str) -> np.ndarray:
     iq, parent, R0, p0, kind, axis = robot._chain
     R, p = np.empty((parent.size, 3, 3)), np.empty((parent.size, 3))
     chain.place(robot.full_configuration(q), iq, parent, R0, p0, kind, axis, R, p)
-    Rf = R[f.parentJoint] @ f.placement.rotation
-    pf = R[f.parentJoint] @ f.placement.translation + p[f.parentJoint]
+    fj, Rf, pf = int(f.parentJoint), np.empty((3, 3)), np.empty(3)
+    _frame_placement(R, p, fj, f.placement.rotation, f.placement.translation, Rf, pf)
     J = np.zeros((6, robot.dof))
-    _jacobian(int(f.parentJoint), iq, parent, kind, axis, R, p, Rf, pf, J)
+    _jacobian(fj, iq, parent, kind, axis, R, p, Rf, pf, J)
     return J
 
 
@@ -106,13 +106,7 @@ def _solve(
     for k in range(iterations):
         q9[:dof] = q
         chain.place(q9, iq, parent, R0, p0, kind, axis, R, p)
-        for u in range(3):
-            pf[u] = p[fj, u]
-            for v in range(3):
-                pf[u] += R[fj, u, v] * pfl[v]
-                Rf[u, v] = 0.0
-                for w in range(3):
-                    Rf[u, v] += R[fj, u, w] * Rfl[w, v]
+        _frame_placement(R, p, fj, Rfl, pfl, Rf, pf)
         for u in range(3):  # M^-1 target, in the frame's coordinates
             pe[u] = 0.0
             for v in range(3):
@@ -146,6 +140,19 @@ def _solve(
         for j in range(dof):
             q[j] = min(max(q[j] + scale * step[j], lower[j]), upper[j])
     return STEPS_DONE
+
+
+@njit(cache=True)
+def _frame_placement(R, p, fj, Rfl, pfl, Rf, pf):
+    """(Rf, pf) = the world placement of a frame fixed to joint fj at (Rfl, pfl) in that
+    joint's frame, from the joint placements (R, p)."""
+    for u in range(3):
+        pf[u] = p[fj, u]
+        for v in range(3):
+            pf[u] += R[fj, u, v] * pfl[v]
+            Rf[u, v] = 0.0
+            for w in range(3):
+                Rf[u, v] += R[fj, u, w] * Rfl[w, v]
 
 
 @njit(cache=True)
