@@ -621,6 +621,17 @@ BACKGROUND_CHUNK = 256
 # 2's time per problem at the median, +2.5 and +5.0 ms mean, every motion the same: the
 # noise of one such run.
 SPHERE_DRAW_THREADS = 2
+# count: the sphere sampler's next draws started in the background while one is drawn in
+# the caller's thread or awaited (`SphereDraws.__getitem__`): the covering draw fails on
+# most problems that reach it in a cage, and the relaxed draw after it is then under way
+# on the other core (the compiled search releases the GIL). Each draw is the same path in
+# any thread, so every plan is the same. Side by side on the 134 sample problems that
+# reach the last resorts (scripts/compare_checkouts.py --records docs/mbm/records.csv
+# --min-seeds 5, one warm process each), against none: 0.980 (tuning) and 0.962
+# (checking) of the time per problem at the median, sums 8.1 -> 7.6 s and 8.1 -> 7.3 s,
+# p95 313 -> 239 ms, every motion the same. 2 against 1 (three compiled threads on two
+# cores): 1.032 and 1.085, so 1.
+SPHERE_PREFETCH = 1
 # count: random shortcut attempts on a found path, after the greedy pass. More gives
 # shorter paths at more time (little now: an edge found blocked is not checked again).
 # Side by side on all 417 sample problems (scripts/compare_checkouts.py --every 1), 50

@@ -41,7 +41,14 @@ from . import chain, sdf
 from .certificate import pair_weights
 from .optimizer.clock import seconds_left
 from .problem import Problem
-from .settings import BACKGROUND_CHUNK, RANGE_SHARE, RELAX, SPHERE_DRAW_THREADS, WORKSPACE_STEP
+from .settings import (
+    BACKGROUND_CHUNK,
+    RANGE_SHARE,
+    RELAX,
+    SPHERE_DRAW_THREADS,
+    SPHERE_PREFETCH,
+    WORKSPACE_STEP,
+)
 from .settings import RELAXED_MIN_RADIUS as MIN_RADIUS
 from .settings import RELAXED_SHRINK as RELAXED_SHRINK  # the relaxed model's, named here
 from .settings import SPHERE_RRT_CHUNK as CHUNK
@@ -259,9 +266,9 @@ def sphere_rrt_connect(
 class SphereDraws:
     """The sphere sampler's draws on one problem, one per (RNG seed, radius shrink (m),
     samples) of `attempts`, in order, each computed once: in the caller's thread when
-    first asked for, or, from `start()` on, ahead in SPHERE_DRAW_THREADS background
-    threads (the compiled search releases the GIL, so it runs beside the optimizer on
-    another core). A draw is the same path in any thread (`sphere_rrt_connect`); each
+    first asked for (the next SPHERE_PREFETCH then start ahead), or, from `start()` on,
+    all ahead in SPHERE_DRAW_THREADS background threads (the compiled search releases
+    the GIL, so it runs beside the optimizer on another core). A draw is the same path in any thread (`sphere_rrt_connect`); each
     stops at `deadline` (a time.perf_counter() value; None: none), and `close()` halts
     them all. The multi-start's last resorts and the refinement's new way use it."""
 
@@ -287,19 +294,29 @@ class SphereDraws:
 
     def start(self) -> None:
         """Draw the rest in the background, in order (once; none after `close`)."""
-        if self._pool is not None or self._halt[0]:
+        if self._halt[0]:
             return
         rest = [k for k in range(len(self.attempts)) if k not in self._found]
-        if not rest:
+        for k in rest:
+            self._draw_ahead(k)
+
+    def _draw_ahead(self, k: int) -> None:
+        """Start draw k in a background thread, unless it is drawn, drawing, or there is
+        none (or the draws are closed)."""
+        if k >= len(self.attempts) or k in self._found or k in self._ahead or self._halt[0]:
             return
-        for k in rest:  # the shared models made here, not raced for by the threads
-            sphere_model(self.problem, self.attempts[k][1])
-        self._pool = ThreadPoolExecutor(SPHERE_DRAW_THREADS, thread_name_prefix="sphere-draws")
-        self._ahead = {k: self._pool.submit(self._draw, k, BACKGROUND_CHUNK) for k in rest}
+        sphere_model(self.problem, self.attempts[k][1])  # the shared model made here
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(SPHERE_DRAW_THREADS, thread_name_prefix="sphere-draws")
+        self._ahead[k] = self._pool.submit(self._draw, k, BACKGROUND_CHUNK)
 
     def __getitem__(self, k: int) -> SpherePath:
         """The k-th draw's SpherePath, waiting for the background thread that draws it
-        (at most until the deadline, then halting the draws)."""
+        (at most until the deadline, then halting the draws). The next SPHERE_PREFETCH
+        draws start in the background first: while this one is drawn or awaited, the
+        caller's core is in compiled code or idle, and the other core is free."""
+        for ahead in range(k + 1, k + 1 + SPHERE_PREFETCH):
+            self._draw_ahead(ahead)
         if k in self._ahead:
             try:
                 return self._ahead[k].result(timeout=seconds_left(self.deadline))

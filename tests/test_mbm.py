@@ -168,6 +168,23 @@ def test_background_draws_give_the_same_plan(mbm_dir):
     assert np.array_equal(plans[0].trajectory.coeffs, plans[1].trajectory.coeffs)
 
 
+def test_the_next_draw_started_ahead_gives_the_same_plan(mbm_dir, monkeypatch):
+    """cage/request0009's relaxed draw starts in the background while the covering one is
+    drawn (`settings.SPHERE_PREFETCH`): the plan is the one drawn one draw at a time, to
+    the bit."""
+    from rkhs_planner import sphere_rrt
+
+    cls = mbm_dir / "cage"
+    problem = load_problem(cls / "scene0009.yaml", cls / "request0009.yaml", finger=0.065)
+    ahead = plan_multistart(problem, extra_seeds=last_resort_seeds)
+    assert sphere_rrt.SPHERE_PREFETCH >= 1
+    monkeypatch.setattr(sphere_rrt, "SPHERE_PREFETCH", 0)
+    plans = [plan_multistart(problem, extra_seeds=last_resort_seeds), ahead]
+    assert all(p.success and p.seed_kind == "sphere RRT path (relaxed)" for p in plans)
+    assert np.array_equal(plans[0].trajectory.times, plans[1].trajectory.times)
+    assert np.array_equal(plans[0].trajectory.coeffs, plans[1].trajectory.coeffs)
+
+
 def test_closed_background_draws_halt_within_a_sample(mbm_dir):
     """table_under_pick/request0013's relaxed draw with RNG seed 4 finds no way in its
     12000 samples: closed right after it starts in the background, it stops long before

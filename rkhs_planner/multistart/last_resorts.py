@@ -11,9 +11,10 @@ reached: on the 54 sample problems a sweep needed eight seeds or more for, it ra
 (those whose sphere paths had failed), failed on 15 at 0.2-0.7 s each and won one
 (table_pick 32, which the later rounds solve too: 1.49 s of motion against 1.60); moved
 after them, those 54 took 0.86 of the planning time in all. All stop at the planner's
-deadline. The sphere sampler's draws may run ahead in a background thread, on the other
-core, while the own seeds are still tried (`SphereDraws`, `LastResorts.prepare`): they
-are the same paths, there when the last resorts come.
+deadline. While one of the sphere sampler's draws is drawn or awaited, the next runs ahead
+in a background thread on the other core (settings.SPHERE_PREFETCH); all may run ahead
+while the own seeds are still tried (`SphereDraws`, `LastResorts.prepare`, off by
+default). They are the same paths in any thread, there when the last resorts come.
 """
 
 from __future__ import annotations
