@@ -268,9 +268,10 @@ class SphereDraws:
     samples) of `attempts`, in order, each computed once: in the caller's thread when
     first asked for (the next SPHERE_PREFETCH then start ahead), or, from `start()` on,
     all ahead in SPHERE_DRAW_THREADS background threads (the compiled search releases
-    the GIL, so it runs beside the optimizer on another core). A draw is the same path in any thread (`sphere_rrt_connect`); each
-    stops at `deadline` (a time.perf_counter() value; None: none), and `close()` halts
-    them all. The multi-start's last resorts and the refinement's new way use it."""
+    the GIL, so it runs beside the optimizer on another core). A draw is the same path
+    in any thread (`sphere_rrt_connect`); each stops at `deadline` (a
+    time.perf_counter() value; None: none), and `close()` halts them all. The
+    multi-start's last resorts and the refinement's new way use it."""
 
     def __init__(
         self,
