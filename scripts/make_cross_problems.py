@@ -2,12 +2,15 @@
 k + shift (cyclically), written as a folder of classes that `bench_mbm.py` reads.
 
     python scripts/make_cross_problems.py scenes/mbm_panda CROSS --shift 1
+    python scripts/make_cross_problems.py scenes/mbm_panda REVERSED --shift 0 --reverse
     python scripts/bench_mbm.py CROSS --planners rkhs,rrtconnect --workers 1
 
 A MotionBenchMaker class places the same kinds of objects differently in every scene, so
 a goal made for one scene is a new problem in another: often free, sometimes pressed
 against an object where its own scene had room (the sweep rejects a start or goal in
-collision, with the reason). Nothing was tuned on these. The files are copied unchanged.
+collision, with the reason). Nothing was tuned on these. The files are copied unchanged,
+except with `--reverse`: each request's start and joint goal are swapped, so the arm leaves
+the shelf, box or cage it reached into (every sample problem starts at the same home pose).
 """
 
 from __future__ import annotations
@@ -17,12 +20,34 @@ import shutil
 import sys
 from pathlib import Path
 
+import yaml
+
 from rkhs_planner.benchmark import find_problems
 from rkhs_planner.errors import PlanningInputError
+from rkhs_planner.yamlio import read_yaml
 
 
-def write_cross(folder: Path, out: Path, shift: int) -> int:
-    """Write the crossed problems of every class in `folder` into `out`; how many."""
+def reversed_request(request: Path) -> str:
+    """The request's YAML with its start and its joint goal swapped: the arm joints of the
+    start state take the goal's values (the other joints, the fingers, stay), and the goal
+    the start's."""
+    data = read_yaml(request, "request")
+    try:
+        joints = data["goal_constraints"][0]["joint_constraints"]
+        goal = {c["joint_name"]: c["position"] for c in joints}
+        state = data["start_state"]["joint_state"]
+        start = dict(zip(state["name"], state["position"], strict=True))
+        state["position"] = [goal.get(name, start[name]) for name in state["name"]]
+        for c in joints:
+            c["position"] = start[c["joint_name"]]
+    except (KeyError, IndexError, TypeError, ValueError) as exc:
+        raise PlanningInputError(f"{request}: no joint start and goal to swap ({exc})") from exc
+    return yaml.safe_dump(data)
+
+
+def write_cross(folder: Path, out: Path, shift: int, reverse: bool = False) -> int:
+    """Write the crossed problems of every class in `folder` into `out` (`reverse`: each
+    with its start and goal swapped); how many."""
     by_class: dict[str, list[tuple[Path, Path]]] = {}
     for klass, scene, request in find_problems([folder]):
         by_class.setdefault(klass, []).append((scene, request))
@@ -33,7 +58,10 @@ def write_cross(folder: Path, out: Path, shift: int) -> int:
         for k, (scene, _) in enumerate(pairs):
             request = pairs[(k + shift) % len(pairs)][1]
             shutil.copyfile(scene, target / f"scene{k + 1:04d}.yaml")
-            shutil.copyfile(request, target / f"request{k + 1:04d}.yaml")
+            if reverse:
+                (target / f"request{k + 1:04d}.yaml").write_text(reversed_request(request))
+            else:
+                shutil.copyfile(request, target / f"request{k + 1:04d}.yaml")
             written += 1
     return written
 
@@ -43,11 +71,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("folder", type=Path, help="folder of problem classes (sceneNNNN, requestNNNN)")
     p.add_argument("out", type=Path, help="where to write the crossed classes")
     p.add_argument("--shift", type=int, default=1, help="request k + shift goes with scene k")
+    p.add_argument("--reverse", action="store_true", help="swap each request's start and goal")
     args = p.parse_args(argv)
-    if args.shift == 0:
-        p.error("--shift 0 gives the problems themselves")
+    if args.shift == 0 and not args.reverse:
+        p.error("--shift 0 gives the problems themselves (unless --reverse)")
     try:
-        n = write_cross(args.folder, args.out, args.shift)
+        n = write_cross(args.folder, args.out, args.shift, args.reverse)
     except (PlanningInputError, OSError) as exc:
         print(f"make_cross_problems: {exc}", file=sys.stderr)
         return 2

@@ -65,3 +65,26 @@ def test_dask_local_cluster_gives_the_same_records_as_local_workers():
         return [{k: v for k, v in asdict(r).items() if k not in TIMING_FIELDS} for r in records]
 
     assert strip(local) == strip(remote)
+
+
+def test_reversed_problems_swap_each_start_and_goal(mbm_dir, tmp_path):
+    """`make_cross_problems.py --shift 0 --reverse`: each problem's goal becomes its start
+    and its start (the home pose) its goal, in the same scene."""
+    import importlib.util
+
+    import numpy as np
+
+    from rkhs_planner import load_problem
+
+    script = SCENES_DIR.parent / "scripts" / "make_cross_problems.py"
+    spec = importlib.util.spec_from_file_location("make_cross_problems", script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.main([str(mbm_dir), str(tmp_path), "--shift", "0", "--reverse"]) == 0
+    for klass, n in (("box", 1), ("cage", 33)):
+        original, swapped = (
+            load_problem(root / klass / f"scene{n:04d}.yaml", root / klass / f"request{n:04d}.yaml")
+            for root in (mbm_dir, tmp_path)
+        )
+        np.testing.assert_array_equal(swapped.start, original.goal)
+        np.testing.assert_array_equal(swapped.goal, original.start)
