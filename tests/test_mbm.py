@@ -185,6 +185,33 @@ def test_the_next_draw_started_ahead_gives_the_same_plan(mbm_dir, monkeypatch):
     assert np.array_equal(plans[0].trajectory.coeffs, plans[1].trajectory.coeffs)
 
 
+def test_a_draw_started_ahead_stops_with_the_seeds_that_started_it(mbm_dir):
+    """table_under_pick/request0013: the first sphere draw (covering spheres, RNG seed 2)
+    finds a way while the next, started ahead (relaxed, RNG seed 4: none in its 12000
+    samples, about 0.4 s), runs on; closing the seeds halts it within a sample, so no draw
+    outlives the plan that started it."""
+    import threading
+    import time
+
+    from rkhs_planner.multistart import sphere_path_seeds
+    from rkhs_planner.multistart.last_resorts import _RELAXED
+    from rkhs_planner.optimizer import Planner
+
+    def drawing() -> bool:
+        return any(t.name.startswith("sphere-draws") for t in threading.enumerate())
+
+    cls = mbm_dir / "table_under_pick"
+    problem = load_problem(cls / "scene0013.yaml", cls / "request0013.yaml", finger=0.065)
+    seeds = sphere_path_seeds(Planner(problem), [(2, 0.0, 768), (4, *_RELAXED[1:])])
+    kind, _, grazes = next(seeds)
+    assert kind == "sphere RRT path" and grazes == 0.0 and drawing()
+    seeds.close()
+    stop = time.perf_counter() + 0.2
+    while drawing() and time.perf_counter() < stop:
+        time.sleep(0.005)
+    assert not drawing()
+
+
 def test_closed_background_draws_halt_within_a_sample(mbm_dir):
     """table_under_pick/request0013's relaxed draw with RNG seed 4 finds no way in its
     12000 samples: closed right after it starts in the background, it stops long before

@@ -136,19 +136,25 @@ def sphere_path_seeds(
     SphereDraws (then `attempts` are its own), may have drawn them ahead. Each seed comes
     with its shrink as the depth its spheres may penetrate by design (`Planner.start`'s
     `grazes`). A generator: each attempt is asked for only if the path before did not
-    solve."""
+    solve; draws it made itself (no `draws` given) are halted when it is closed or done,
+    so a draw started ahead does not outlive the plan."""
     from ..sampling import kernel_seed
 
+    own = draws is None
     draws = draws or SphereDraws(
         planner.problem, attempts or (_COVERING, _RELAXED), planner.deadline
     )
-    for k, (_, shrink, _) in enumerate(draws.attempts):
-        if planner.late():
-            return
-        found = draws[k]
-        if found.found:
-            kind = "sphere RRT path" + (" (relaxed)" if shrink else "")
-            yield kind, kernel_seed(planner.problem, found.waypoints, planner.kernel), shrink
+    try:
+        for k, (_, shrink, _) in enumerate(draws.attempts):
+            if planner.late():
+                return
+            found = draws[k]
+            if found.found:
+                kind = "sphere RRT path" + (" (relaxed)" if shrink else "")
+                yield kind, kernel_seed(planner.problem, found.waypoints, planner.kernel), shrink
+    finally:
+        if own:
+            draws.close()
 
 
 class LastResorts(Iterator[tuple]):
