@@ -64,6 +64,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import PlanningInputError
+from .optimizer.clock import is_past
 from .optimizer.constraints import meet_ends
 from .result import PlanResult
 from .settings import (
@@ -245,6 +246,8 @@ def _shrunk(
     ends_inverse = traj.kernel.ends_inverse
     best = (1.0, duration, traj, report)
     lo, hi, cut, checks = None, 1.0, False, 0  # lo: the largest factor that failed
+    if is_past(deadline):
+        return (*best, checks, True)
     if optimal_duration(traj.scaled(0.0), *limits) >= best[1] * (1.0 - options.min_gain):
         return (*best, checks, cut)
     while checks < options.candidates:
@@ -293,7 +296,7 @@ def _shrinks(problem, traj: KernelTrajectory, duration: float, report, options, 
 def _judged(problem, traj: KernelTrajectory, candidate, checker, deadline):
     """The verdict on a candidate for traj's place; None where the deadline has passed
     before or during it."""
-    if deadline is not None and time.perf_counter() > deadline:
+    if is_past(deadline):
         return None
     verdict = checker.verdict(candidate, problem.ends(traj), deadline)
     return None if verdict.timed_out else verdict
@@ -317,6 +320,8 @@ def _joint_shrunk(
     plan's and the line's. (factors, proxy duration, trajectory, report, certificates
     spent, cut by the deadline); factors None and traj itself where none is certified."""
     best = (None, duration, traj, report)
+    if is_past(deadline):
+        return (*best, 0, True)
     if not options.joint_candidates or not traj.support_size:
         return (*best, 0, False)
     try:
@@ -380,7 +385,10 @@ def shortcut_refit(
         return None
     _, Q = traj.sample(64)
     try:
-        seed = kernel_seed(problem, shortcut_path(problem, Q), traj.kernel, REFIT_VIA)
+        short = shortcut_path(problem, Q, deadline=deadline)
+        if is_past(deadline):
+            return None
+        seed = kernel_seed(problem, short, traj.kernel, REFIT_VIA)
     except PlanningInputError:
         return None
     return _optimized(problem, seed, True, options.shortcut_iterations, duration, options,
@@ -390,7 +398,7 @@ def shortcut_refit(
 def _detours(problem, traj: KernelTrajectory, options: RefineOptions, deadline) -> bool:
     """Whether traj takes more than `options.detour` times the line's time at full speed
     (`velocity_duration`), on a problem with one goal and before the deadline."""
-    if problem.goal_set or (deadline is not None and time.perf_counter() > deadline):
+    if problem.goal_set or is_past(deadline):
         return False
     vlim = problem.robot.velocity_limit
     line = KernelTrajectory.straight(traj.start, traj.goal, traj.kernel)
@@ -426,6 +434,8 @@ def redrawn(
     best = None
     for k in range(options.redraws):
         drawn = draws[k]
+        if is_past(deadline):
+            return None
         if not drawn.found:
             continue
         try:
@@ -461,7 +471,7 @@ def repaired(
     optimized where the shrunk candidate itself does not promise that gain."""
     if not options.repair_iterations or problem.goal_set or not traj.support_size:
         return None
-    if deadline is not None and time.perf_counter() > deadline:
+    if is_past(deadline):
         return None
     seed = meet_ends(traj.scaled(REFINE_REPAIR_SHRINK), traj.kernel.ends_inverse)
     if optimal_duration(seed, *_limits(problem.robot)) >= duration * (1.0 - options.min_gain):
@@ -490,6 +500,8 @@ def _optimized(problem, seed, anchored: bool, iterations: int, duration: float, 
     of the time per problem at the median, 35 motions changed."""
     from .optimizer import Planner
 
+    if is_past(deadline):
+        return None
     try:
         planner = Planner(problem, None, checker)
         planner.deadline = deadline

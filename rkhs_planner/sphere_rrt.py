@@ -29,6 +29,7 @@ almost never find.
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Sequence
 from concurrent.futures import CancelledError, Future, ThreadPoolExecutor, TimeoutError
@@ -250,14 +251,17 @@ def sphere_rrt_connect(
             *args,
         )  # fmt: skip
         done += n
-        if found:
-            path = _shortcuts(problem, _join(trees, parents, link), model)
+        late = deadline is not None and time.perf_counter() > deadline
+        if found and not late:
+            path = _shortcuts(problem, _join(trees, parents, link), model, halt)
             return SpherePath(True, path, done, int(sizes.sum()), time.perf_counter() - t0)
-        if deadline is not None and time.perf_counter() > deadline:
+        if found or late:  # out of time, or a path found too late to be shortcut and used
             break
     why = f"no path in {max_samples} samples"
-    if done < max_samples:
-        why = "halted" if halt[0] else "time limit reached"
+    if deadline is not None and time.perf_counter() > deadline:
+        why = "time limit reached"
+    elif done < max_samples:
+        why = "halted"
     return SpherePath(
         False, np.empty((0, dof)), done, int(sizes.sum()), time.perf_counter() - t0, why
     )
@@ -282,11 +286,14 @@ class SphereDraws:
         self.problem, self.deadline = problem, deadline
         self.attempts = tuple(attempts)
         self._halt = np.zeros(1, dtype=np.bool_)
+        self._alarm: threading.Timer | None = None  # sets `_halt` at the deadline
+        self._arming = threading.Lock()  # draws in two threads arm it once
         self._found: dict[int, SpherePath] = {}  # drawn in the caller's thread
         self._pool: ThreadPoolExecutor | None = None
         self._ahead: dict[int, Future] = {}  # drawn in the background
 
     def _draw(self, k: int, chunk: int = CHUNK) -> SpherePath:
+        self._arm()
         seed, shrink, samples = self.attempts[k]
         model = sphere_model(self.problem, shrink)
         return sphere_rrt_connect(
@@ -330,31 +337,67 @@ class SphereDraws:
             self._found[k] = self._draw(k)
         return self._found[k]
 
+    def _arm(self) -> None:
+        """Halt the draws at the deadline, once: a search checks the clock only between
+        its chunks, the flag at every sample and in its shortcuts, so a draw in any
+        thread stops within a sample of the deadline."""
+        with self._arming:
+            if self._alarm is not None or self.deadline is None or self._halt[0]:
+                return
+            self._alarm = alarm_at(self.deadline, self._halt)
+
     def close(self) -> None:
         """Halt the background draws: a running one at its next sample, the rest unstarted."""
+        if self._alarm is not None:
+            self._alarm.cancel()
         self._halt[0] = True
         if self._pool is not None:
             self._pool.shutdown(wait=False, cancel_futures=True)
 
 
 def shortcut_path(
-    problem: Problem, path: np.ndarray, shrink: float = RELAXED_SHRINK, seed: int = 1
+    problem: Problem,
+    path: np.ndarray,
+    shrink: float = RELAXED_SHRINK,
+    seed: int = 1,
+    deadline: float | None = None,
 ) -> np.ndarray:
     """`path` shortened as the sampler shortens its own, compiled and without mesh queries
     (`_shortcuts`, vertices under the spheres of `shrink`): a seed, certified once refitted.
-    Deterministic for a given `seed`."""
+    Deterministic for a given `seed`; at `deadline` (a time.perf_counter() value) it stops
+    with the path as far as shortened."""
     _seed(seed)
-    return _shortcuts(
-        problem, np.ascontiguousarray(path, dtype=float), sphere_model(problem, shrink)
-    )
+    halt = np.zeros(1, dtype=np.bool_)
+    alarm = alarm_at(deadline, halt)
+    try:
+        return _shortcuts(
+            problem, np.ascontiguousarray(path, dtype=float), sphere_model(problem, shrink), halt
+        )
+    finally:
+        if alarm is not None:
+            alarm.cancel()
 
 
-def _shortcuts(problem: Problem, path: np.ndarray, model: SphereModel) -> np.ndarray:
+def alarm_at(deadline: float | None, halt: np.ndarray) -> threading.Timer | None:
+    """A started timer that sets `halt[0]` at `deadline` (None without one): the compiled
+    searches and shortcuts read the flag at every sample, not the clock."""
+    if deadline is None:
+        return None
+    alarm = threading.Timer(seconds_left(deadline), halt.fill, (True,))
+    alarm.daemon = True
+    alarm.start()
+    return alarm
+
+
+def _shortcuts(
+    problem: Problem, path: np.ndarray, model: SphereModel, halt: np.ndarray | None = None
+) -> np.ndarray:
     """Vertices dropped where `model` clears the straight edge that replaces them, then
     corners cut where the covering spheres grown by CUT_MARGIN clear the cut (numba's
-    random state as it is)."""
-    path = _shortcut(path, SHORTCUTS, *model.args())
-    return _cut_corners(path, CORNER_CUTS, *sphere_model(problem, -CUT_MARGIN).args())
+    random state as it is); both stop, the path as far as shortened, once `halt[0]` is set."""
+    halt = np.zeros(1, dtype=np.bool_) if halt is None else halt
+    path = _shortcut(path, SHORTCUTS, halt, *model.args())
+    return _cut_corners(path, CORNER_CUTS, halt, *sphere_model(problem, -CUT_MARGIN).args())
 
 
 def _join(trees: np.ndarray, parents: np.ndarray, link: np.ndarray) -> np.ndarray:
@@ -642,7 +685,7 @@ def _search(trees, columns, parents, sizes, link, turn, samples, step, lower, up
 
 
 @njit(cache=True, nogil=True)
-def _shortcut(path, attempts, *args):
+def _shortcut(path, attempts, halt, *args):
     """Drop the vertices between two whose straight edge is free: greedily from the start
     (each vertex to the farthest it sees), then `attempts` random pairs. An edge found
     blocked stays blocked (its two vertices are the same configurations wherever they
@@ -654,7 +697,7 @@ def _shortcut(path, attempts, *args):
     blocked = np.zeros((n, n), dtype=np.bool_)
     work = _work(*args)
     i = 0
-    while i < n - 2:
+    while i < n - 2 and not halt[0]:
         for j in range(n - 1, i + 1, -1):
             if _edge_once(pts, ids, blocked, i, j, work, *args):
                 gap = j - i - 1
@@ -664,7 +707,7 @@ def _shortcut(path, attempts, *args):
                 break
         i += 1
     for _ in range(attempts):
-        if n <= 2:
+        if n <= 2 or halt[0]:
             break
         i, j = np.random.randint(0, n), np.random.randint(0, n)  # noqa: NPY002
         if i > j:
@@ -698,7 +741,7 @@ def _along(pts, length, k, s):
 
 
 @njit(cache=True, nogil=True)
-def _cut_corners(path, attempts, *args):
+def _cut_corners(path, attempts, halt, *args):
     """OMPL's partial shortcuts: two points drawn uniformly by arc length, on different
     segments, are joined straight where that edge is free, and the path between them is
     dropped. Vertex shortcuts leave the sampler's corners at its nodes; these cut them, so
@@ -710,7 +753,7 @@ def _cut_corners(path, attempts, *args):
     pts[:n] = path
     length = np.zeros(cap)
     for _ in range(attempts):
-        if n <= 2:
+        if n <= 2 or halt[0]:
             break
         for k in range(1, n):
             length[k] = length[k - 1] + math.sqrt(((pts[k] - pts[k - 1]) ** 2).sum())

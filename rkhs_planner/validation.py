@@ -10,6 +10,7 @@ meshes. The smallest clearance is exact when below `exact_below`.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -239,7 +240,12 @@ class CollisionChecker:
         `check_step`; the path a user executes, written to the trajectory file). The
         trajectory is a `Trajectory`: callable (t, order=0) -> (len(t), dof), with `start`
         and `goal`. It must meet `ends`, the problem's start and goal; without `ends`, its
-        own `start` and `goal` are taken for them."""
+        own `start` and `goal` are taken for them. Past `deadline`, nothing is checked:
+        the report is undecided (`timed_out`)."""
+        if deadline is not None and time.perf_counter() > deadline:
+            return ValidationReport(
+                False, "time limit reached before the check", 0, 0, timed_out=True
+            )
         try:
             t, Q = self.dense_grid(trajectory, max_step)
         except OverflowError as exc:

@@ -270,3 +270,24 @@ def test_each_tree_starts_as_its_ends_retreat_chain(mbm_dir):
     found = sphere_rrt_connect(problem, seed=1, max_samples=SPHERE_SAMPLES[0], model=model)
     assert found.found, found.message
     assert np.allclose(found.waypoints[-1], problem.goal)
+
+
+def test_a_draw_stops_within_a_sample_of_its_deadline(mbm_dir):
+    """table_under_pick 13's relaxed draw with RNG seed 4 finds nothing in 12000 samples
+    (about 0.4 s). In one compiled chunk of all its samples, the clock is never read; the
+    alarm (`sphere_rrt.alarm_at`) sets its halt flag at the deadline, 30 ms on, and the
+    search stops within a sample of it."""
+    import time
+
+    from rkhs_planner.sphere_rrt import RELAXED_SHRINK, alarm_at, sphere_model
+
+    problem = _problem(mbm_dir, "table_under_pick", 13)
+    model = sphere_model(problem, RELAXED_SHRINK)
+    sphere_rrt_connect(problem, 4, 32, model=model)  # the ends' retreat chains, solved once
+    halt = np.zeros(1, dtype=np.bool_)
+    deadline = time.perf_counter() + 0.03
+    alarm_at(deadline, halt)
+    found = sphere_rrt_connect(problem, 4, 12000, deadline, model, halt=halt, chunk=12000)
+    assert not found.found and found.message == "time limit reached"
+    assert found.samples == 12000  # one chunk, counted whole
+    assert time.perf_counter() - deadline < 0.01

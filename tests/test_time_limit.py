@@ -92,3 +92,22 @@ PHASES = [
     "later rounds",
     "final last resorts",
 ]
+
+
+def test_a_check_asked_for_past_its_deadline_is_undecided_at_once(mbm_dir):
+    """The dense check and certificate of a path are not begun once the deadline has
+    passed: the report is undecided (`timed_out`), not a verdict."""
+    import time
+
+    from rkhs_planner.optimizer import PlannerOptions, make_kernel
+    from rkhs_planner.trajectory import KernelTrajectory
+    from rkhs_planner.validation import CollisionChecker
+
+    problem = load_problem(*_hard(mbm_dir), finger=0.065)
+    checker = CollisionChecker(problem.robot, problem.scene)
+    kernel = make_kernel(problem, PlannerOptions())
+    line = KernelTrajectory.straight(problem.start, problem.goal, kernel)
+    decided = checker.check(line)
+    assert not decided.ok and not decided.timed_out  # the line crosses the cage
+    late = checker.check(line, deadline=time.perf_counter() - 1e-3)
+    assert not late.ok and late.timed_out and late.states == 0

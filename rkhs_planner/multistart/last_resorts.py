@@ -72,7 +72,9 @@ def waypoint_seeds(
     if not result.success or planner.late():
         return
     _, q = result.trajectory.sample(PATH_SAMPLES)
-    short = shortcut_path(problem, q)
+    short = shortcut_path(problem, q, deadline=planner.deadline)
+    if planner.late():
+        return
     yield "CHOMP path (shortened)", kernel_seed(problem, short, planner.kernel)
     yield "CHOMP path", kernel_seed(problem, q, planner.kernel)
 
@@ -115,7 +117,7 @@ def approach_path_seeds(
             )
         except PlanningInputError:  # the backed-off pose is in collision
             continue
-        if not to_pre.success:
+        if not to_pre.success or planner.late():
             return
         path = np.vstack(
             [to_pre.trajectory.sample(PATH_SAMPLES)[1], approach.sample(APPROACH_SAMPLES)[1][1:]]
@@ -149,6 +151,8 @@ def sphere_path_seeds(
             if planner.late():
                 return
             found = draws[k]
+            if planner.late():
+                return
             if found.found:
                 kind = "sphere RRT path" + (" (relaxed)" if shrink else "")
                 yield kind, kernel_seed(planner.problem, found.waypoints, planner.kernel), shrink
@@ -216,5 +220,5 @@ def _last_resorts(
             checker=planner.checker,
             max_states=rrt_states,
         )
-        if found.solved:
+        if found.solved and not planner.late():
             yield "RRT-Connect path", kernel_seed(planner.problem, found.waypoints, planner.kernel)
