@@ -40,7 +40,7 @@ from numba import njit
 
 from . import chain, sdf
 from .certificate import pair_weights
-from .optimizer.clock import seconds_left
+from .optimizer.clock import is_past, seconds_left
 from .problem import Problem
 from .settings import (
     BACKGROUND_CHUNK,
@@ -251,14 +251,14 @@ def sphere_rrt_connect(
             *args,
         )  # fmt: skip
         done += n
-        late = deadline is not None and time.perf_counter() > deadline
+        late = is_past(deadline)
         if found and not late:
             path = _shortcuts(problem, _join(trees, parents, link), model, halt)
             return SpherePath(True, path, done, int(sizes.sum()), time.perf_counter() - t0)
         if found or late:  # out of time, or a path found too late to be shortcut and used
             break
     why = f"no path in {max_samples} samples"
-    if deadline is not None and time.perf_counter() > deadline:
+    if is_past(deadline):
         why = "time limit reached"
     elif done < max_samples:
         why = "halted"

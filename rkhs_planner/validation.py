@@ -10,7 +10,6 @@ meshes. The smallest clearance is exact when below `exact_below`.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -27,6 +26,7 @@ from .certificate import (
     uncertified,
 )
 from .collision import EXACT_BELOW
+from .optimizer.clock import is_past
 from .robot import Robot
 from .scene import Scene
 from .settings import CHECK_LIMIT_TOL as LIMIT_TOL
@@ -242,7 +242,7 @@ class CollisionChecker:
         and `goal`. It must meet `ends`, the problem's start and goal; without `ends`, its
         own `start` and `goal` are taken for them. Past `deadline`, nothing is checked:
         the report is undecided (`timed_out`)."""
-        if deadline is not None and time.perf_counter() > deadline:
+        if is_past(deadline):
             return ValidationReport(
                 False, "time limit reached before the check", 0, 0, timed_out=True
             )
