@@ -3,6 +3,8 @@
 import csv
 from dataclasses import asdict
 
+import pytest
+
 from rkhs_planner.benchmark import OVERVIEW_COLUMNS, SUMMARY_COLUMNS, find_problems, run
 from rkhs_planner.problem import SCENES_DIR
 from rkhs_planner.sweep import main as sweep
@@ -67,20 +69,25 @@ def test_dask_local_cluster_gives_the_same_records_as_local_workers():
     assert strip(local) == strip(remote)
 
 
-def test_reversed_problems_swap_each_start_and_goal(mbm_dir, tmp_path):
-    """`make_cross_problems.py --shift 0 --reverse`: each problem's goal becomes its start
-    and its start (the home pose) its goal, in the same scene."""
+def _make_cross_problems(*args: str) -> int:
+    """`scripts/make_cross_problems.py` run with `args`; its exit code."""
     import importlib.util
-
-    import numpy as np
-
-    from rkhs_planner import load_problem
 
     script = SCENES_DIR.parent / "scripts" / "make_cross_problems.py"
     spec = importlib.util.spec_from_file_location("make_cross_problems", script)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    assert module.main([str(mbm_dir), str(tmp_path), "--shift", "0", "--reverse"]) == 0
+    return module.main(list(args))
+
+
+def test_reversed_problems_swap_each_start_and_goal(mbm_dir, tmp_path):
+    """`make_cross_problems.py --shift 0 --reverse`: each problem's goal becomes its start
+    and its start (the home pose) its goal, in the same scene."""
+    import numpy as np
+
+    from rkhs_planner import load_problem
+
+    assert _make_cross_problems(str(mbm_dir), str(tmp_path), "--shift", "0", "--reverse") == 0
     for klass, n in (("box", 1), ("cage", 33)):
         original, swapped = (
             load_problem(root / klass / f"scene{n:04d}.yaml", root / klass / f"request{n:04d}.yaml")
@@ -88,3 +95,40 @@ def test_reversed_problems_swap_each_start_and_goal(mbm_dir, tmp_path):
         )
         np.testing.assert_array_equal(swapped.start, original.goal)
         np.testing.assert_array_equal(swapped.goal, original.start)
+
+
+def test_moved_scenes_keep_each_problem_and_move_its_objects_together(mbm_dir, tmp_path):
+    """`make_cross_problems.py --shift 0 --jitter 0.01`: the same start and goal, every
+    object of a scene moved by one offset of at most 1 cm along each axis, a new offset for
+    each scene; the same seed writes the same scenes."""
+    import numpy as np
+
+    from rkhs_planner import load_problem
+
+    sample = tmp_path / "sample"  # two classes of the sample, to write fewer files
+    for klass in ("box", "cage"):
+        (sample / klass).mkdir(parents=True)
+        for f in (mbm_dir / klass).glob("*.yaml"):
+            (sample / klass / f.name).symlink_to(f)
+    out = [tmp_path / "a", tmp_path / "b"]
+    for folder in out:
+        args = (str(sample), str(folder), "--shift", "0", "--jitter", "0.01", "--seed", "3")
+        assert _make_cross_problems(*args) == 0
+    offsets = []
+    for klass, n in (("box", 1), ("cage", 33), ("cage", 34)):
+        name = f"{klass}/scene{n:04d}.yaml"
+        assert (out[0] / name).read_text() == (out[1] / name).read_text()
+        original, moved = (
+            load_problem(root / name, root / f"{klass}/request{n:04d}.yaml")
+            for root in (mbm_dir, out[0])
+        )
+        np.testing.assert_array_equal(moved.start, original.start)
+        np.testing.assert_array_equal(moved.goal, original.goal)
+        pairs = zip(original.scene.objects, moved.scene.objects, strict=True)
+        shift = np.array([b.translation - a.translation for a, b in pairs])
+        np.testing.assert_allclose(shift, np.broadcast_to(shift[0], shift.shape), atol=1e-12)
+        assert 0.0 < np.abs(shift[0]).max() <= 0.01
+        offsets.append(shift[0])
+    assert not np.allclose(offsets[1], offsets[2])
+    with pytest.raises(SystemExit):
+        _make_cross_problems(str(sample), str(tmp_path / "c"), "--shift", "0", "--jitter", "-1")
