@@ -245,6 +245,14 @@ OUTPUT_SAMPLES = 100
 # took 0.954 of 0.01's time per problem at the median (checking classes 0.950), with
 # 133/138 motions the same; 0.04 took 1.007 of 0.02's (checking 1.031).
 CHECK_MAX_STEP = 0.02
+# count: fewest states of the dense check's grid (uniform in time, refined until no joint
+# step exceeds CHECK_MAX_STEP); 9 in 10 sample plans keep this many. Fewer measure fewer
+# states where the step allows it, but bound each segment's motion more loosely. Side by
+# side on every 2nd sample problem (`scripts/compare_checkouts.py --every 2`), 200/207
+# motions the same each time: 128 took 0.949 and then 0.985 (tuning classes) and 0.972 and
+# 0.998 (checking) of 256's time per problem at the median in two runs, 64 0.994 and 1.000:
+# within the two processes' drift, so the first version's 256 stays.
+CHECK_MIN_STATES = 256
 # count: a trajectory that needs more dense states than this fails the check. Larger admits
 # faster-varying trajectories at a longer check. Not measured: a guard against runaways.
 CHECK_MAX_STATES = 20000

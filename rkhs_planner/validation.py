@@ -31,6 +31,7 @@ from .robot import Robot
 from .scene import Scene
 from .settings import CHECK_LIMIT_TOL as LIMIT_TOL
 from .settings import CHECK_MAX_STATES as MAX_STATES
+from .settings import CHECK_MIN_STATES as MIN_STATES
 from .settings import ENDPOINT_TOL, REFINE_MAX_SPLITS, VERDICT_STRIDE
 from .trajectory import Trajectory
 
@@ -211,7 +212,7 @@ class CollisionChecker:
         OverflowError past MAX_STATES."""
         if max_step is None:
             max_step = self.robot.check_step
-        n = 256
+        n = MIN_STATES
         while True:
             t = np.linspace(0.0, 1.0, n)
             Q = trajectory(t)
