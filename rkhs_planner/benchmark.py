@@ -25,7 +25,6 @@ from .multistart import RRT_TIME
 from .optimizer import chomp_options
 from .progress import progress
 from .robot import DEFAULT_FINGER
-from .trajectory import waypoint_smoothness
 
 PLANNERS = ("rkhs", "chomp", "rrtconnect")
 
@@ -192,7 +191,7 @@ def run_task(task: tuple) -> Record:
         traj = result.trajectory
         Q = traj(np.linspace(0.0, 1.0, 1000))
         record["path_length"] = float(np.linalg.norm(np.diff(Q, axis=0), axis=1).sum())
-        record["smoothness"] = waypoint_smoothness(traj.sample(100)[1])
+        record["smoothness"] = result.final_smoothness()
     return Record(**record)
 
 
