@@ -390,12 +390,11 @@ def alarm_at(deadline: float | None, halt: np.ndarray) -> threading.Timer | None
 
 
 def _shortcuts(
-    problem: Problem, path: np.ndarray, model: SphereModel, halt: np.ndarray | None = None
+    problem: Problem, path: np.ndarray, model: SphereModel, halt: np.ndarray
 ) -> np.ndarray:
     """Vertices dropped where `model` clears the straight edge that replaces them, then
     corners cut where the covering spheres grown by CUT_MARGIN clear the cut (numba's
     random state as it is); both stop, the path as far as shortened, once `halt[0]` is set."""
-    halt = np.zeros(1, dtype=np.bool_) if halt is None else halt
     path = _shortcut(path, SHORTCUTS, halt, *model.args())
     return _cut_corners(path, CORNER_CUTS, halt, *sphere_model(problem, -CUT_MARGIN).args())
 
