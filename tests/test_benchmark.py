@@ -2,6 +2,7 @@
 
 import csv
 from dataclasses import asdict
+from pathlib import Path
 
 import pytest
 
@@ -80,6 +81,16 @@ def _make_cross_problems(*args: str) -> int:
     return module.main(list(args))
 
 
+def _two_classes(mbm_dir: Path, tmp_path: Path) -> Path:
+    """A folder holding two classes of the sample (box, cage), linked: fewer files to write."""
+    sample = tmp_path / "sample"
+    for klass in ("box", "cage"):
+        (sample / klass).mkdir(parents=True)
+        for f in (mbm_dir / klass).glob("*.yaml"):
+            (sample / klass / f.name).symlink_to(f)
+    return sample
+
+
 def test_reversed_problems_swap_each_start_and_goal(mbm_dir, tmp_path):
     """`make_cross_problems.py --shift 0 --reverse`: each problem's goal becomes its start
     and its start (the home pose) its goal, in the same scene."""
@@ -105,11 +116,7 @@ def test_moved_scenes_keep_each_problem_and_move_its_objects_together(mbm_dir, t
 
     from rkhs_planner import load_problem
 
-    sample = tmp_path / "sample"  # two classes of the sample, to write fewer files
-    for klass in ("box", "cage"):
-        (sample / klass).mkdir(parents=True)
-        for f in (mbm_dir / klass).glob("*.yaml"):
-            (sample / klass / f.name).symlink_to(f)
+    sample = _two_classes(mbm_dir, tmp_path)
     out = [tmp_path / "a", tmp_path / "b"]
     for folder in out:
         args = (str(sample), str(folder), "--shift", "0", "--jitter", "0.01", "--seed", "3")
@@ -132,3 +139,38 @@ def test_moved_scenes_keep_each_problem_and_move_its_objects_together(mbm_dir, t
     assert not np.allclose(offsets[1], offsets[2])
     with pytest.raises(SystemExit):
         _make_cross_problems(str(sample), str(tmp_path / "c"), "--shift", "0", "--jitter", "-1")
+
+
+def test_turned_scenes_move_as_one_rigid_body(mbm_dir, tmp_path):
+    """`make_cross_problems.py --shift 0 --turn 3`: each scene turned about the vertical by
+    one yaw of at most 3 degrees, every object alike (their gaps to each other and their
+    heights kept), a different yaw for each scene; the start and goal unchanged."""
+    import numpy as np
+
+    from rkhs_planner import load_problem
+
+    sample = _two_classes(mbm_dir, tmp_path)
+    args = (str(sample), str(tmp_path / "out"), "--shift", "0", "--turn", "3", "--seed", "1")
+    assert _make_cross_problems(*args) == 0
+    yaws = []
+    for klass, n in (("box", 2), ("cage", 5), ("cage", 6)):
+        original, turned = (
+            load_problem(root / f"{klass}/scene{n:04d}.yaml", root / f"{klass}/request{n:04d}.yaml")
+            for root in (mbm_dir, tmp_path / "out")
+        )
+        np.testing.assert_array_equal(turned.start, original.start)
+        np.testing.assert_array_equal(turned.goal, original.goal)
+        before = [(o.rotation, o.translation) for o in original.scene.objects]
+        after = [(o.rotation, o.translation) for o in turned.scene.objects]
+        turns = [Ra @ Rb.T for (Rb, _), (Ra, _) in zip(before, after, strict=True)]
+        np.testing.assert_allclose(turns, np.broadcast_to(turns[0], (len(turns), 3, 3)), atol=1e-9)
+        yaw = np.arctan2(turns[0][1, 0], turns[0][0, 0])
+        np.testing.assert_allclose(turns[0][2], (0, 0, 1), atol=1e-12)
+        assert 0.0 < abs(yaw) <= np.radians(3.0)
+        p0, p1 = np.array([t for _, t in before]), np.array([t for _, t in after])
+        np.testing.assert_allclose(p1 - p1[0], (p0 - p0[0]) @ turns[0].T, atol=1e-9)
+        np.testing.assert_allclose(p1[:, 2], p0[:, 2], atol=1e-12)
+        yaws.append(yaw)
+    assert not np.isclose(yaws[1], yaws[2])
+    with pytest.raises(SystemExit):
+        _make_cross_problems(str(sample), str(tmp_path / "c"), "--shift", "0", "--turn", "nan")
