@@ -1,3 +1,7 @@
+import importlib.util
+from pathlib import Path
+from types import ModuleType
+
 import pytest
 
 from rkhs_planner.problem import DEFAULT_SCENE, MBM_DIR
@@ -19,3 +23,13 @@ def countertop():
 def mbm_dir():
     """The MotionBenchMaker sample the repo ships (scenes/mbm_panda)."""
     return MBM_DIR
+
+
+@pytest.fixture(scope="session")
+def cross_problems() -> ModuleType:
+    """scripts/make_cross_problems.py, loaded as a module: problems nobody has planned."""
+    path = Path(__file__).resolve().parent.parent / "scripts" / "make_cross_problems.py"
+    spec = importlib.util.spec_from_file_location("make_cross_problems", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

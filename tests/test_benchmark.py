@@ -70,17 +70,6 @@ def test_dask_local_cluster_gives_the_same_records_as_local_workers():
     assert strip(local) == strip(remote)
 
 
-def _make_cross_problems(*args: str) -> int:
-    """`scripts/make_cross_problems.py` run with `args`; its exit code."""
-    import importlib.util
-
-    script = SCENES_DIR.parent / "scripts" / "make_cross_problems.py"
-    spec = importlib.util.spec_from_file_location("make_cross_problems", script)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.main(list(args))
-
-
 def _two_classes(mbm_dir: Path, tmp_path: Path) -> Path:
     """A folder holding two classes of the sample (box, cage), linked: fewer files to write."""
     sample = tmp_path / "sample"
@@ -91,14 +80,14 @@ def _two_classes(mbm_dir: Path, tmp_path: Path) -> Path:
     return sample
 
 
-def test_reversed_problems_swap_each_start_and_goal(mbm_dir, tmp_path):
+def test_reversed_problems_swap_each_start_and_goal(mbm_dir, tmp_path, cross_problems):
     """`make_cross_problems.py --shift 0 --reverse`: each problem's goal becomes its start
     and its start (the home pose) its goal, in the same scene."""
     import numpy as np
 
     from rkhs_planner import load_problem
 
-    assert _make_cross_problems(str(mbm_dir), str(tmp_path), "--shift", "0", "--reverse") == 0
+    assert cross_problems.main([str(mbm_dir), str(tmp_path), "--shift", "0", "--reverse"]) == 0
     for klass, n in (("box", 1), ("cage", 33)):
         original, swapped = (
             load_problem(root / klass / f"scene{n:04d}.yaml", root / klass / f"request{n:04d}.yaml")
@@ -108,7 +97,9 @@ def test_reversed_problems_swap_each_start_and_goal(mbm_dir, tmp_path):
         np.testing.assert_array_equal(swapped.goal, original.start)
 
 
-def test_moved_scenes_keep_each_problem_and_move_its_objects_together(mbm_dir, tmp_path):
+def test_moved_scenes_keep_each_problem_and_move_its_objects_together(
+    mbm_dir, tmp_path, cross_problems
+):
     """`make_cross_problems.py --shift 0 --jitter 0.01`: the same start and goal, every
     object of a scene moved by one offset of at most 1 cm along each axis, a new offset for
     each scene; the same seed writes the same scenes."""
@@ -120,7 +111,7 @@ def test_moved_scenes_keep_each_problem_and_move_its_objects_together(mbm_dir, t
     out = [tmp_path / "a", tmp_path / "b"]
     for folder in out:
         args = (str(sample), str(folder), "--shift", "0", "--jitter", "0.01", "--seed", "3")
-        assert _make_cross_problems(*args) == 0
+        assert cross_problems.main(list(args)) == 0
     offsets = []
     for klass, n in (("box", 1), ("cage", 33), ("cage", 34)):
         name = f"{klass}/scene{n:04d}.yaml"
@@ -138,10 +129,10 @@ def test_moved_scenes_keep_each_problem_and_move_its_objects_together(mbm_dir, t
         offsets.append(shift[0])
     assert not np.allclose(offsets[1], offsets[2])
     with pytest.raises(SystemExit):
-        _make_cross_problems(str(sample), str(tmp_path / "c"), "--shift", "0", "--jitter", "-1")
+        cross_problems.main([str(sample), str(tmp_path / "c"), "--shift", "0", "--jitter", "-1"])
 
 
-def test_turned_scenes_move_as_one_rigid_body(mbm_dir, tmp_path):
+def test_turned_scenes_move_as_one_rigid_body(mbm_dir, tmp_path, cross_problems):
     """`make_cross_problems.py --shift 0 --turn 3`: each scene turned about the vertical by
     one yaw of at most 3 degrees, every object alike (their gaps to each other and their
     heights kept), a different yaw for each scene; the start and goal unchanged."""
@@ -151,7 +142,7 @@ def test_turned_scenes_move_as_one_rigid_body(mbm_dir, tmp_path):
 
     sample = _two_classes(mbm_dir, tmp_path)
     args = (str(sample), str(tmp_path / "out"), "--shift", "0", "--turn", "3", "--seed", "1")
-    assert _make_cross_problems(*args) == 0
+    assert cross_problems.main(list(args)) == 0
     yaws = []
     for klass, n in (("box", 2), ("cage", 5), ("cage", 6)):
         original, turned = (
@@ -173,4 +164,4 @@ def test_turned_scenes_move_as_one_rigid_body(mbm_dir, tmp_path):
         yaws.append(yaw)
     assert not np.isclose(yaws[1], yaws[2])
     with pytest.raises(SystemExit):
-        _make_cross_problems(str(sample), str(tmp_path / "c"), "--shift", "0", "--turn", "nan")
+        cross_problems.main([str(sample), str(tmp_path / "c"), "--shift", "0", "--turn", "nan"])

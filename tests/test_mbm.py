@@ -146,6 +146,56 @@ def test_a_stalled_first_quantum_yields_its_rest_and_stays_alive(mbm_dir):
     assert full.nit == MultiStartOptions().quantum
 
 
+def test_the_later_rounds_go_on_with_every_drawn_way_beside_the_cheapest_own_runs(mbm_dir):
+    """bookshelf_tall/request0002, whose seeds do not clear in a few iterations: in a later
+    round every live run of a path drawn on smaller spheres (`Run.grazes`, its obstacle
+    cost up by design; here two via-point seeds marked so) gets iterations, whatever its
+    cost, and of the other runs only the `keep` of lowest cost (one here)."""
+    from rkhs_planner.multistart.schedule import Schedule
+    from rkhs_planner.settings import RELAXED_SHRINK
+
+    cls = mbm_dir / "bookshelf_tall"
+    problem = load_problem(cls / "scene0002.yaml", cls / "request0002.yaml", finger=0.065)
+    ms = MultiStartOptions(keep=1)
+    schedule = Schedule(Planner(problem), ms, None)
+    for k in range(1, 5):
+        assert not schedule.attempt_seed(k, 1)
+    planner = schedule.planner
+    drawn = [planner.start(schedule.own[k], anchored=True, grazes=RELAXED_SHRINK) for k in (5, 6)]
+    for n, run in enumerate(drawn):
+        assert not schedule.attempt(f"drawn #{n}", run, 1)
+    runs = [run for _, run in schedule.tried]
+    assert all(run.status == "running" for run in runs)
+    own = [run for run in runs if not run.grazes]
+    cheapest = min(own, key=lambda r: r.obstacle)
+    before = {id(run): run.nit for run in runs}
+    schedule.options = MultiStartOptions(
+        keep=1, iteration_budget=schedule.used + 3 * 2 * ms.quantum
+    )
+    schedule.later_rounds()
+    moved = {id(run) for run in runs if run.nit > before[id(run)]}
+    assert moved == {id(run) for run in drawn} | {id(cheapest)}
+
+
+def test_a_drawn_way_a_few_iterations_short_is_certified_in_the_later_rounds(
+    mbm_dir, tmp_path, cross_problems
+):
+    """bookshelf_tall/request0002 in its scene moved by (16, -19, -8) mm (a problem nobody
+    had planned): the relaxed sphere sampler finds ways in, none certified within its
+    first quantum, and the own runs stuck in local minima cost less. Continued in the
+    later rounds, a drawn way is certified there; ranked with the own runs by cost, none
+    was, and the plan failed after every last resort (5 s)."""
+    cls = mbm_dir / "bookshelf_tall"
+    scene = tmp_path / "scene0002.yaml"
+    offset = np.array([0.0162, -0.0193, -0.0079])
+    scene.write_text(cross_problems.moved_scene(cls / "scene0002.yaml", offset))
+    problem = load_problem(scene, cls / "request0002.yaml", finger=0.065)
+    result = plan_multistart(problem, extra_seeds=last_resort_seeds)
+    assert result.success, result.message
+    assert result.seed_kind == "sphere RRT path (relaxed)" and "later rounds" in result.phases
+    assert "final last resorts" not in result.phases
+
+
 @pytest.mark.parametrize("changes", [{"stall_after": -1}, {"stall_ratio": 1.5}])
 def test_impossible_stall_settings_are_refused(changes):
     with pytest.raises(PlanningInputError, match="impossible multi-start settings"):

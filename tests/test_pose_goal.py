@@ -93,20 +93,23 @@ def test_a_zero_quaternion_and_an_unreachable_pose_are_refused(tmp_path):
 def test_a_pose_whose_nearest_ik_solution_is_unreachable_is_planned_to_another(
     mbm_dir, monkeypatch
 ):
-    """cage 13 as a pose goal: the collision-free IK solution nearest the start sits where
-    only a lucky draw of the sphere sampler reaches it (inside the cage). With those
-    extra draws off, after every budget the plan goes to the next solution of the pose,
-    which it reaches, within the request's time limit and the pose's tolerances."""
+    """bookshelf_tall 5 as a pose goal: the straight line to the collision-free IK solution
+    nearest the start passes through the shelf. With a multi-start of that line alone (no
+    via-point seeds, bold runs or last resorts, 15 iterations), that solution is not
+    reached after every budget, and the plan goes to the next solution of the pose, whose
+    line is clear, within the request's time limit and the pose's tolerances."""
+    from rkhs_planner import multistart
     from rkhs_planner.benchmark import as_pose_goal
-    from rkhs_planner.multistart import last_resorts
 
-    monkeypatch.setattr(last_resorts, "SPHERE_RETRIES", 0)
-
-    folder = mbm_dir / "cage"
+    monkeypatch.setattr(multistart, "last_resort_seeds", lambda planner, *_: iter(()))
+    folder = mbm_dir / "bookshelf_tall"
     problem, _ = as_pose_goal(
-        load_problem(folder / "scene0013.yaml", folder / "request0013.yaml", finger=0.065)
+        load_problem(folder / "scene0005.yaml", folder / "request0005.yaml", finger=0.065)
     )
-    result = plan(problem)
+    line_only = multistart.MultiStartOptions(
+        n_seeds=0, n_bends=0, bold_steps=(), run_iterations=15, iteration_budget=15
+    )
+    result = plan(problem, multistart=line_only, rrt_time=0)
     assert result.success, result.message
     assert "IK solution 2" in result.message
     assert np.abs(result.trajectory.goal - problem.goal).max() > 0.1  # another solution

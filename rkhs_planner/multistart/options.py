@@ -48,7 +48,8 @@ class MultiStartOptions:
     # -8.5 and +3.0 ms mean planning (noise) for 0.3 ms shorter motion; checking -3.3 and
     # -4.4 ms for 45.8 and 20.9 ms longer motion (cage keeps a relaxed path that detours
     # where a fresh draw finds a shorter one): 15 stays
-    # runs carried into later rounds, lowest obstacle cost first: more hedge against a
+    # own runs carried into later rounds, lowest obstacle cost first (beside every run of a
+    # path drawn on smaller spheres, `Schedule.later_rounds`): more hedge against a
     # misleading cost, each gets fewer of the later iterations
     keep: int = 4
     run_iterations: int = 120  # most iterations of one run: past ~100 none cleared

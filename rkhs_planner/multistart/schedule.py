@@ -234,8 +234,12 @@ class Schedule:
         return False
 
     def later_rounds(self) -> bool:
-        """The `keep` live runs of lowest obstacle cost, their iterations doubled each round,
-        until the budget is spent."""
+        """The live runs of paths drawn on smaller spheres, and the `keep` other live runs
+        of lowest obstacle cost, their iterations doubled each round, until the budget is
+        spent. A drawn path grazes the covering spheres by design (`Run.grazes`), so its
+        obstacle cost stays up where its way is clear of the meshes, while an own seed
+        stuck in a local minimum may cost less: ranked together, the drawn ways were
+        dropped a few iterations short of their certificate."""
         ms = self.options
         done = False
         quantum = 2 * ms.quantum
@@ -245,7 +249,9 @@ class Schedule:
             ]
             if not alive:
                 break
-            for run in sorted(alive, key=lambda r: r.obstacle)[: ms.keep]:
+            drawn = [r for r in alive if r.grazes > 0.0]
+            others = sorted((r for r in alive if r.grazes == 0.0), key=lambda r: r.obstacle)
+            for run in drawn + others[: ms.keep]:
                 if self.attempt("", run, quantum) or self.spent():
                     done = run.status == "success"
                     break
@@ -305,8 +311,9 @@ def plan_multistart(
 
     A seed that clears at all clears within a few iterations; one that does not is usually
     stuck in a local minimum, so later rounds continue only the `keep` runs of lowest
-    obstacle cost, doubling their iterations each round, until `iteration_budget`
-    iterations (all runs together) are spent. Then come the extra seeds after LATER_ROUNDS.
+    obstacle cost, and every run of a path drawn on smaller spheres (whose cost stays up by
+    design), doubling their iterations each round, until `iteration_budget` iterations
+    (all runs together) are spent. Then come the extra seeds after LATER_ROUNDS.
 
     Budgets of iterations and seeds decide the search, so it is deterministic for a given
     `multistart.rng_seed`. `time_limit` (s; and the problem's own, the request's
