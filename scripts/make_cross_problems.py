@@ -67,12 +67,13 @@ def moved_scene(scene: Path, offset: np.ndarray, yaw: float = 0.0) -> str:
         if not poses:
             return yaml.safe_dump(data)
         positions = np.array([pose["position"] for pose in poses], dtype=float)
-        moved = positions + offset
         if yaw:
             pivot = positions.mean(axis=0) * (1.0, 1.0, 0.0)
             c, s = np.cos(yaw), np.sin(yaw)
             turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
             moved = (positions - pivot) @ turn.T + pivot + offset
+        else:  # not turned about the pivot: each position exactly its own plus the offset
+            moved = positions + offset
         for pose, position in zip(poses, moved, strict=True):
             pose["position"] = [float(v) for v in position]
             if yaw:
