@@ -50,8 +50,9 @@ def load_problem(
 
 @cache
 def warm_up(finger: float = DEFAULT_FINGER) -> None:
-    """Plan the counter-top problem once, draw one sphere-sampler path and back its hand
-    off its goal (the compiled IK), with the Panda's fingers at `finger`, once per process.
+    """Plan the counter-top problem once, draw one sphere-sampler path, back its hand
+    off its goal (the compiled IK) and measure its spheres' scene distances there (a pose
+    goal's repair), with the Panda's fingers at `finger`, once per process.
     The first plan in a process loads numba's compiled kernels from its on-disk cache as
     it first calls them (compiles them, on a fresh machine) and imports the last resorts'
     modules: about 0.1-0.3 s that are not that plan's own, which would count in its
@@ -67,6 +68,8 @@ def warm_up(finger: float = DEFAULT_FINGER) -> None:
         plan(problem)
         sphere_rrt_connect(problem)
         problem.robot.retreat(problem.goal, 0.01)
+        centres = problem.robot.sphere_centers(problem.goal[None])[0]  # a pose goal's repair
+        problem.scene.sphere_distances(centres, problem.robot.spheres.radius)
     except PlanningInputError:
         return
 

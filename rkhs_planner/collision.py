@@ -186,9 +186,9 @@ class CollisionModel:
         own, centre, radius = robot.geometry_balls
         C = robot.points((R, p), own, centre)
         kind, axis = robot._chain[4], robot._chain[5]
-        pair_a, pair_b = (self.pair_a, self.pair_b) if pairs is None else (
-            self.pair_a[pairs], self.pair_b[pairs]
-        )  # fmt: skip
+        if pairs is None:  # an index copy, as for a subset: one set of array flags to compile
+            pairs = np.arange(len(self.pair_a))
+        pair_a, pair_b = self.pair_a[pairs], self.pair_b[pairs]
         return local_segment_motion(
             np.ascontiguousarray(Q, dtype=float), C, R, p, kind, axis, radius,
             robot.motion_radii, pair_a, pair_b, self.n_robot,

@@ -240,8 +240,10 @@ class Scene:
         call, and a trajectory has thousands of sphere-object pairs per iteration.
         """
         shape = centers.shape[:-1]
-        C = np.ascontiguousarray(centers, dtype=float).reshape(-1, 3)
-        r = np.ascontiguousarray(np.broadcast_to(radii, shape), dtype=float).reshape(-1)
+        # Copies, always writable: one set of array flags for numba to compile (a
+        # read-only radius array, such as a frozen robot's, compiled a second version).
+        C = np.array(centers, dtype=float).reshape(-1, 3)
+        r = np.broadcast_to(radii, shape).astype(float).reshape(-1)
         N, n_obj = len(C), len(self.objects)
         if pairs is None:
             pairs = np.repeat(np.arange(N), n_obj), np.tile(np.arange(n_obj), N)

@@ -151,9 +151,15 @@ class KernelTrajectory:
         return uniform_samples(self, n)
 
     def freeze(self) -> None:
-        """Make its arrays read-only: a certified trajectory stays the one certified."""
-        for array in (self.start, self.goal, self.times, self.coeffs):
+        """Give it read-only copies of its arrays: a certified trajectory stays the one
+        certified, and the arrays it shared (the problem's start and goal, a seed's support)
+        stay writable for their owners. (Flagging the shared ones read-only made the
+        problem's start read-only halfway through a plan, so numba compiled its kernels
+        again, once per process, for that mix of flags.)"""
+        for name in ("start", "goal", "times", "coeffs"):
+            array = np.array(getattr(self, name))
             array.flags.writeable = False
+            object.__setattr__(self, name, array)
 
 
 class PolylineTrajectory:
