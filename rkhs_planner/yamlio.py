@@ -9,6 +9,10 @@ import yaml
 from .errors import PlanningInputError
 from .settings import MAX_FILE_BYTES as MAX_BYTES
 
+# libyaml's parser where PyYAML was built with it: the same documents, about ten times
+# faster than the pure-Python one (a MotionBenchMaker scene of 0.2 MB: see read_yaml).
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 
 def read_yaml(path: str | Path, what: str):
     """Parse a YAML file; unreadable, oversized (MAX_BYTES) or malformed files raise
@@ -24,7 +28,7 @@ def read_yaml(path: str | Path, what: str):
             f"{what} file {path} is larger than {MAX_BYTES // 2**20} MB; refused"
         )
     try:
-        return yaml.safe_load(data.decode("utf-8"))
+        return yaml.load(data.decode("utf-8"), Loader=_LOADER)
     except UnicodeDecodeError as exc:
         raise PlanningInputError(f"{what} file {path} is not UTF-8 text: {exc.reason}") from exc
     except yaml.YAMLError as exc:
