@@ -274,6 +274,27 @@ def test_the_compiled_reachability_pass_finds_toppras_profile(planned, limits):
         assert rest_to_rest_duration(grid, ours) == pytest.approx(expected, rel=1e-6)
 
 
+def test_the_spline_path_s_derivatives_are_scipy_s(planned):
+    """The compiled Taylor evaluation gives what scipy's B-spline gives (to rounding, which
+    grows with the order), at knots, ends, outside [0, 1] (held at the ends) and between,
+    for every order the timing uses, one order at a time or all at once."""
+    from rkhs_planner.timing.spline_fit import smooth_path
+
+    spline = smooth_path(planned[1].trajectory, DEFAULT_MAX_DEVIATION, 1000)[0]
+    reference = spline.spline
+    s = np.concatenate([np.random.default_rng(0).uniform(0.0, 1.0, 500), spline.knots, [-0.5, 1.5]])
+    together = spline.derivatives(s)
+    for order in range(4):
+        expected = (
+            reference.derivative(order)(np.clip(s, 0.0, 1.0))
+            if order
+            else reference(np.clip(s, 0.0, 1.0))
+        )
+        scale = np.abs(expected).max()
+        assert np.abs(spline(s, order) - expected).max() <= 1e-9 * scale  # rounding
+        assert np.array_equal(together[order], spline(s, order))
+
+
 def test_a_plan_and_its_timing_leave_toppra_and_pyplot_unimported():
     """A fresh process plans and times without importing toppra, whose import brings
     matplotlib's pyplot (about a second of every command line run); toppra's own solver is

@@ -135,11 +135,11 @@ def _smoothed(scaling: _Scaling, w: float, path: SplinePath):
         I0, s0, v0, a0 = scaling(t - w)
         S = (I1 - I0) / w
         Sd, Sdd, Sddd = ((x1 - x0)[:, None] / w for x1, x0 in ((s1, s0), (v1, v0), (a1, a0)))
-        p1, p2, p3 = path(S, 1), path(S, 2), path(S, 3)
+        p0, p1, p2, p3 = path.derivatives(S)
         v = p1 * Sd
         a = p2 * Sd**2 + p1 * Sdd
         j = p3 * Sd**3 + 3.0 * p2 * Sd * Sdd + p1 * Sddd
-        return S, path(S), v, a, j
+        return S, p0, v, a, j
 
     return evaluate
 
@@ -241,7 +241,7 @@ def time_parameterize(
         return _minimum_jerk(path, W[0], W[-1], vlim, alim, jlim, dt)
 
     grid = path_gridpoints(spline)
-    sd = path_velocities(spline(grid, 1), spline(grid, 2), grid, vlim, alim)
+    sd = path_velocities(*spline.derivatives(grid, 1, 2), grid, vlim, alim)
     if sd is None:  # toppra's own LPs decide where the compiled pass finds no profile
         sd = _toppra_velocities(spline, grid, vlim, alim)
     scaling = _Scaling.from_toppra(grid, sd)

@@ -31,16 +31,34 @@ class SplinePath:
     It keeps toppra's geometric-path protocol (`AbstractGeometricPath`: a call with an
     order, `dof`, `path_interval`, `waypoints`, `eval`, `evald`, `evaldd`) without deriving
     from it: importing toppra imports matplotlib's pyplot, about 1.3 s of every fresh
-    process, and toppra itself runs only where the compiled pass finds no profile."""
+    process, and toppra itself runs only where the compiled pass finds no profile.
+
+    It is evaluated from its Taylor coefficients on each knot interval (`_taylor`,
+    compiled), every derivative asked for in one pass (`derivatives`): the timing evaluates
+    the path and its first three derivatives at the same thousands of path positions for
+    each averaging window, which were four B-spline evaluations."""
 
     waypoints = None  # toppra's protocol: not a waypoint path
 
     def __init__(self, spline: BSpline):
-        self._d = [spline] + [spline.derivative(k) for k in range(1, 4)]
+        self.spline = spline
+        breaks = np.unique(spline.t)
+        k = spline.k
+        taylor = np.stack([spline(breaks[:-1], nu=j) / math.factorial(j) for j in range(k + 1)])
+        # derivative m's coefficient of h^(j - m) on each interval: taylor[j] j! / (j - m)!
+        falling = np.array([[math.perm(j, m) for j in range(k + 1)] for m in range(4)], float)
+        self._breaks = breaks
+        self._coef = np.ascontiguousarray(falling[:, :, None, None] * taylor[None])
+
+    def derivatives(self, path_positions, first: int = 0, last: int = 3) -> np.ndarray:
+        """(last - first + 1, n, dof): the path's derivatives of orders first..last (0: the
+        positions; at most 3) at n positions."""
+        s = np.clip(np.asarray(path_positions, dtype=float).reshape(-1), 0.0, 1.0)
+        return _taylor(self._breaks, self._coef, s, first, last)
 
     def __call__(self, path_positions, order: int = 0) -> np.ndarray:
-        s = np.clip(np.asarray(path_positions, dtype=float), 0.0, 1.0)
-        return self._d[order](s)
+        s = np.asarray(path_positions, dtype=float)
+        return self.derivatives(s, order, order)[0].reshape(s.shape + (self.dof,))
 
     def eval(self, path_positions) -> np.ndarray:
         """Positions p(s) (toppra's protocol)."""
@@ -57,7 +75,7 @@ class SplinePath:
     @property
     def dof(self) -> int:
         """Number of joints."""
-        return int(self._d[0].c.shape[1])
+        return int(self._coef.shape[3])
 
     @property
     def path_interval(self) -> np.ndarray:
@@ -67,7 +85,26 @@ class SplinePath:
     @property
     def knots(self) -> np.ndarray:
         """Distinct breakpoints of the spline."""
-        return np.unique(self._d[0].t)
+        return self._breaks
+
+
+@njit(cache=True)
+def _taylor(breaks, coef, s, first, last):
+    """Derivatives first..last (last <= 3) at positions s of the piecewise polynomial whose
+    derivative m on interval i (from breaks[i], right-continuous, the last one closed) is
+    sum_j coef[m, j, i] h^(j - m), h = s - breaks[i]."""
+    n_coef, n_int, dof = coef.shape[1], coef.shape[2], coef.shape[3]
+    out = np.empty((last - first + 1, s.size, dof))
+    for q in range(s.size):
+        i = min(max(np.searchsorted(breaks, s[q], side="right") - 1, 0), n_int - 1)
+        h = s[q] - breaks[i]
+        for m in range(first, last + 1):
+            for d in range(dof):
+                acc = coef[m, n_coef - 1, i, d]
+                for j in range(n_coef - 2, m - 1, -1):  # Horner in h
+                    acc = acc * h + coef[m, j, i, d]
+                out[m - first, q, d] = acc
+    return out
 
 
 def _clamped_knots(intervals: int) -> np.ndarray:
