@@ -295,6 +295,27 @@ def test_the_spline_path_s_derivatives_are_scipy_s(planned):
         assert np.array_equal(together[order], spline(s, order))
 
 
+def test_the_spline_fit_holds_its_ends_and_is_least_squares():
+    """The compiled banded normal equations give the dense least-squares fit with the
+    first and last control points held at the path's ends."""
+    from scipy.interpolate import BSpline
+
+    from rkhs_planner.timing.spline_fit import DEGREE, _clamped_knots, _held_ends_fit
+
+    s = np.linspace(0.0, 1.0, 401)
+    Q = np.sin(np.outer(s, np.arange(1.0, 8.0))) + 0.01 * np.random.default_rng(1).normal(
+        size=(s.size, 7)
+    )
+    for intervals in (8, 32, 100):
+        knots = _clamped_knots(intervals)
+        control = _held_ends_fit(knots, s, Q)
+        assert np.array_equal(control[0], Q[0]) and np.array_equal(control[-1], Q[-1])
+        B = BSpline.design_matrix(s, knots, DEGREE).toarray()
+        held = B[:, [0, -1]] @ Q[[0, -1]]
+        inner = np.linalg.lstsq(B[:, 1:-1], Q - held, rcond=None)[0]
+        assert np.abs(control[1:-1] - inner).max() < 1e-10
+
+
 def test_a_plan_and_its_timing_leave_toppra_and_pyplot_unimported():
     """A fresh process plans and times without importing toppra, whose import brings
     matplotlib's pyplot (about a second of every command line run); toppra's own solver is

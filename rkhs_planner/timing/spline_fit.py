@@ -16,6 +16,7 @@ from collections.abc import Callable
 import numpy as np
 from numba import njit
 from scipy.interpolate import BSpline
+from scipy.linalg import solveh_banded
 
 from ..settings import CALLABLE_SAMPLES, DEFAULT_MAX_DEVIATION, FIT_FLOOR
 from ..settings import FIT_MIN_INTERVALS as MIN_INTERVALS
@@ -130,16 +131,12 @@ def fit_callable(
     prev, intervals = None, MIN_INTERVALS
     while intervals <= max(MIN_INTERVALS, (samples - 1) // 4):
         knots = _clamped_knots(intervals)
-        B = BSpline.design_matrix(s, knots, DEGREE).tocsc()
-        ends = B[:, [0, -1]] @ np.vstack([Q[0], Q[-1]])
-        Bi = B[:, 1:-1]  # normal equations: the B-spline basis is well conditioned
-        inner = np.linalg.solve((Bi.T @ Bi).toarray(), Bi.T @ (Q - ends))
-        spline = BSpline(knots, np.vstack([Q[0], inner, Q[-1]]), DEGREE)
+        spline = SplinePath(BSpline(knots, _held_ends_fit(knots, s, Q), DEGREE))
         err = max(
             float(np.linalg.norm(spline(s) - Q, axis=1).max()),
             float(np.linalg.norm(spline(mid) - Q_mid, axis=1).max()),
         )
-        fit = (SplinePath(spline), err)
+        fit = (spline, err)
         if err <= FIT_FLOOR:
             return fit
         if prev is not None and err * SMOOTH_GAIN > prev[1]:  # slow: kinked at this scale
@@ -149,6 +146,53 @@ def fit_callable(
                 return fit
         prev, intervals = fit, 2 * intervals
     return prev
+
+
+def _held_ends_fit(knots: np.ndarray, s: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """The control points of the degree-DEGREE B-spline on `knots` nearest Q (N, D) at s
+    in least squares, the first and last held at Q[0] and Q[-1]: the normal equations,
+    banded (the B-spline basis is well conditioned), built in one compiled pass
+    (`_normal_equations`) and solved by banded Cholesky."""
+    banded, rhs, first, last = _normal_equations(knots, s, np.ascontiguousarray(Q), DEGREE)
+    rhs = rhs[1:-1] - np.outer(first[1:-1], Q[0]) - np.outer(last[1:-1], Q[-1])
+    inner = solveh_banded(banded[:, 1:-1], rhs, check_finite=False)
+    return np.vstack([Q[0], inner, Q[-1]])
+
+
+@njit(cache=True)
+def _normal_equations(knots, s, Q, p):
+    """B^T B in upper banded form (p + 1, n), B^T Q (n, D), and B^T B's first and last
+    columns, for the design matrix B (N, n) of the degree-p B-spline basis on `knots` at
+    s: each row's p + 1 nonzero values by Cox-de Boor (The NURBS Book, A2.2)."""
+    n = knots.size - p - 1
+    banded, rhs = np.zeros((p + 1, n)), np.zeros((n, Q.shape[1]))
+    first, last = np.zeros(n), np.zeros(n)
+    values, left, right = np.empty(p + 1), np.empty(p + 1), np.empty(p + 1)
+    for k in range(s.size):
+        x = s[k]
+        span = min(max(np.searchsorted(knots, x, side="right") - 1, p), n - 1)
+        values[0] = 1.0
+        for j in range(1, p + 1):
+            left[j], right[j] = x - knots[span + 1 - j], knots[span + j] - x
+            saved = 0.0
+            for r in range(j):
+                temp = values[r] / (right[r + 1] + left[j - r])
+                values[r] = saved + right[r + 1] * temp
+                saved = left[j - r] * temp
+            values[j] = saved
+        for a in range(p + 1):
+            row = span - p + a
+            for b in range(a, p + 1):
+                col = span - p + b
+                product = values[a] * values[b]
+                banded[p + row - col, col] += product
+                if row == 0:
+                    first[col] += product
+                if col == n - 1:
+                    last[row] += product
+            for d in range(Q.shape[1]):
+                rhs[row, d] += values[a] * Q[k, d]
+    return banded, rhs, first, last
 
 
 def polyline_distance(points: np.ndarray, waypoints: np.ndarray) -> np.ndarray:
