@@ -56,6 +56,7 @@ class Record:
     refine_joints: int = 0  # joints whose deformation its joint-wise shrink scaled down
     refine_redrawn: bool = False  # its refinement took a new sphere-sampler path
     report_time_s: float = 0.0  # after planning: measuring the clearances (`Clearances`)
+    timing_time_s: float = float("nan")  # after planning: `timing.certified_timing`
 
 
 TUNING_CLASSES = ("bookshelf_small", "bookshelf_tall", "box", "table_pick", "table_under_pick")
@@ -200,7 +201,9 @@ def _timing(problem, result, record: dict):
     (`timing.certified_timing`); returns the plan whose path was timed."""
     from .timing import certified_timing
 
+    t0 = time.perf_counter()
     done = certified_timing(problem, result)
+    record["timing_time_s"] = time.perf_counter() - t0
     v, a, j = done.timed.peak_ratios()
     record.update(
         motion_time_s=done.timed.duration, peak_velocity=v, peak_acceleration=a, peak_jerk=j
@@ -305,6 +308,12 @@ def summary(records: Sequence[Record]) -> str:
     return "\n".join(lines)
 
 
+def _median_ms(seconds: Sequence[float]) -> str:
+    """The median of the finite values, in ms ("-" for none)."""
+    finite = [x for x in seconds if np.isfinite(x)]
+    return f"{np.median(finite) * 1e3:.0f}" if finite else "-"
+
+
 def _peaks(ok: Sequence[Record]) -> str:
     """The largest velocity, acceleration and jerk ratios to the limits over the timed
     successes (each at most 1 + the timing's tolerance)."""
@@ -335,6 +344,7 @@ OVERVIEW_COLUMNS = (
     "worst class median (ms)",
     "median without refinement (ms)",
     "median motion time (s)",
+    "median certified timing (ms)",
     f"past the limit by > {OVERRUN * 1e3:.0f} ms",
     "solved from sphere RRT / CHOMP / RRT-Connect seed",
 )
@@ -344,8 +354,9 @@ def overview(records: Sequence[Record]) -> str:
     """A markdown table per planner over the tuning classes (TUNING_CLASSES), the classes
     kept for checking (all others) and all of them: success, the planning-time
     percentiles over every planned problem, the slowest class median, the median with the
-    motion-time refinement's share taken out, the median motion time of the successes, and
-    the plans that ran past their time limit."""
+    motion-time refinement's share taken out, the median motion time of the successes and
+    the median time their certified timing took (after planning, not in its time), and the
+    plans that ran past their time limit."""
     lines = ["| " + " | ".join(OVERVIEW_COLUMNS) + " |", "|---" * len(OVERVIEW_COLUMNS) + "|"]
     labels = {
         "tuning": "tuning (" + ", ".join(TUNING_CLASSES) + ")",
@@ -382,6 +393,7 @@ def overview(records: Sequence[Record]) -> str:
                 f"{max(per_class):.0f}",
                 f"{np.median(t - refine):.0f}",
                 f"{np.median([r.motion_time_s for r in ok]):.2f}" if ok else "-",
+                _median_ms([r.timing_time_s for r in ok]),
                 str(late),
                 _seed_counts(ok),
             ]

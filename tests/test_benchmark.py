@@ -11,7 +11,7 @@ from rkhs_planner.problem import SCENES_DIR
 from rkhs_planner.sweep import main as sweep
 
 COUNTER = SCENES_DIR / "countertop"
-TIMING_FIELDS = {"planning_time_s", "refine_time_s", "report_time_s"}
+TIMING_FIELDS = {"planning_time_s", "refine_time_s", "report_time_s", "timing_time_s"}
 
 
 def test_benchmark_command_with_all_three_planners(tmp_path, capsys):
