@@ -338,15 +338,13 @@ class CollisionChecker:
                 return self._collision_report(t, k * VERDICT_STRIDE, p, 0, None)
             tested[::VERDICT_STRIDE] = True  # the same unclear pairs below: not tested again
         placements = robot.joint_placements(Q)  # for the motion bounds and the spheres
-        move = reach = None
+        # the vertices first: one that collides needs no local motion bound, and the
+        # spheres are measured below the global one, which is at least the local one
+        reach = segment_motion(Q, self.motion_weights)
         if reference is None or not reference.inheritable_by(self.model):
-            # the vertices first: one that collides needs no local motion bound, and the
-            # spheres are measured below the global one, which is at least the local one
-            reach = segment_motion(Q, self.motion_weights)
             bound = self.lower_bounds(Q, max(self.exact_below, reach.max(initial=0.0)), placements)
         else:
-            move = self.model.segment_motion(Q, placements)
-            bound = self._inherited_bounds(Q, move, reference, placements)
+            bound = self._inherited_bounds(Q, reach, reference, placements)
         queries = 0
         hits: list[tuple[int, int]] = []  # (state, pair) opening each run of colliding states
         last_hit, going = -2, -1  # the last colliding state, and its pair
@@ -379,17 +377,15 @@ class CollisionChecker:
                     break
         if hits:
             return self._collision_report(t, *hits[0], queries, bound, hits)
-        report_move = None
-        if move is None:
 
-            def local() -> np.ndarray:
-                return self.model.segment_motion(Q, placements)
+        def local() -> np.ndarray:
+            return self.model.segment_motion(Q, placements)
 
-            short = short_pairs(bound, reach)
-            move, report_move = reach, local  # the local bound in full is for the report
-            if short.size:  # the local bound where the global one leaves a pair short
-                move = reach.copy()
-                move[:, short] = self.model.segment_motion(Q, placements, short)
+        short = short_pairs(bound, reach)
+        move, report_move = reach, local  # the local bound in full is for the report
+        if short.size:  # the local bound where the global one leaves a pair short
+            move = reach.copy()
+            move[:, short] = self.model.segment_motion(Q, placements, short)
         cert = certify(self, t, Q, bound, move, deadline, max_splits, hulled, report_move)
         queries += cert.exact_queries
         if cert.timed_out:
@@ -473,8 +469,10 @@ class CollisionChecker:
         bounds pay where they spare exact queries: on a timed path, within a millimetre of
         its plan, a check took 0.8 of the time at the median of six sample problems; on a
         path a refinement or an optimizer step moved, nearly every state needed the
-        spheres again, and inheriting cost more than it spared.) `placements`: the joint
-        placements at Q."""
+        spheres again, and inheriting cost more than it spared.) `move`: the segments'
+        motion bounds (S - 1, P), the global ones (`certificate.segment_motion`: the local
+        ones in full took the same time, 0.961 of it per problem at the median on every
+        10th sample problem's timing); `placements`: the joint placements at Q."""
         near = max(self.exact_below, float(move.max(initial=0.0)))
         bound = inherited_bounds(
             reference.path_states, reference.vertex_bounds, Q, self.motion_weights, move

@@ -42,7 +42,7 @@ class SplinePath:
     waypoints = None  # toppra's protocol: not a waypoint path
 
     def __init__(self, spline: BSpline):
-        self.spline = spline
+        self.spline = spline  # scipy's B-spline it was built from
         breaks = np.unique(spline.t)
         k = spline.k
         taylor = np.stack([spline(breaks[:-1], nu=j) / math.factorial(j) for j in range(k + 1)])
