@@ -23,6 +23,10 @@ from .optimizer import KERNELS, PlannerOptions, chomp_options
 from .problem import DEFAULT_REQUEST, DEFAULT_SCENE
 
 PROGRESS_AFTER = 1.0  # s of planning before the first progress line on stderr
+# The warm-up loads numba's compiled kernels from their cache in well under a second; on a
+# machine that has none yet it compiles them, about a minute on two cores (56 s measured).
+LOADING = "loading the compiled kernels (a new machine compiles them once: about a minute)"
+LOADING_EVERY = 10.0  # s between the loading's progress lines
 _UMASK = os.umask(0)
 os.umask(_UMASK)
 
@@ -236,14 +240,17 @@ def _one_line_warning(message, category, *_args, **_kwargs) -> None:
 
 
 @contextmanager
-def _progress(quiet: bool):
-    """A line on stderr every second once planning has taken PROGRESS_AFTER seconds."""
+def _progress(quiet: bool, what: str = "planning", every: float | None = None):
+    """A line on stderr once `what` has taken PROGRESS_AFTER seconds, then every `every`
+    seconds (PROGRESS_AFTER's by default)."""
     done = threading.Event()
     start = time.perf_counter()
 
     def report():
-        while not done.wait(PROGRESS_AFTER):
-            print(f"rkhs-plan: planning ({time.perf_counter() - start:.0f} s) ...", file=sys.stderr)
+        wait = PROGRESS_AFTER
+        while not done.wait(wait):
+            print(f"rkhs-plan: {what} ({time.perf_counter() - start:.0f} s) ...", file=sys.stderr)
+            wait = PROGRESS_AFTER if every is None else every
 
     thread = None if quiet else threading.Thread(target=report, daemon=True)
     if thread is not None:
@@ -262,7 +269,8 @@ def _run(args: argparse.Namespace) -> int:
         options = planner_options(args)
         problem = load_problem(args.scene, args.request, finger=args.finger)
         method = "chomp" if args.planner == "chomp" else "single" if args.single else "multistart"
-        warm_up(problem.robot.finger)  # the process's one-time loading is not the plan's
+        with _progress(args.quiet, LOADING, every=LOADING_EVERY):
+            warm_up(problem.robot.finger)  # the process's one-time loading is not the plan's
         _ = problem.robot.hulls, problem.robot.motion_radii  # computed once per robot
         with _progress(args.quiet):
             result = plan(

@@ -2,6 +2,7 @@
 the file, outputs that are never half written, and inputs that are not silently changed."""
 
 import json
+import time
 
 import numpy as np
 import pytest
@@ -67,6 +68,21 @@ def test_ctrl_c_is_one_line_and_exit_130(monkeypatch, tmp_path, capsys):
 
     monkeypatch.setattr(cli, "plan", interrupted)
     assert _run(capsys, "--out", str(tmp_path / "t.json"))[::2] == (130, ["rkhs-plan: interrupted"])
+
+
+def test_a_long_warm_up_says_it_is_loading_unless_quiet(monkeypatch, tmp_path, capsys):
+    """A new machine compiles the kernels for about a minute before the first plan: the
+    command line says so instead of staying silent."""
+
+    def slow_warm_up(finger):
+        time.sleep(0.05)
+
+    monkeypatch.setattr(cli, "warm_up", slow_warm_up)
+    monkeypatch.setattr(cli, "PROGRESS_AFTER", 0.005)
+    _, _, err = _run(capsys, "--out", str(tmp_path / "t.json"))
+    assert any(line.startswith("rkhs-plan: loading the compiled kernels") for line in err)
+    _, _, err = _run(capsys, "--out", str(tmp_path / "t.json"), "--quiet")
+    assert not any(line.startswith("rkhs-plan: loading") for line in err)
 
 
 def test_long_plans_say_they_are_running_unless_quiet(monkeypatch, tmp_path, capsys):

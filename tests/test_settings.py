@@ -22,7 +22,7 @@ LEFT_IN_PLACE = {
     "timing.spline_fit": {"DEGREE"},
     "timing.timed": {"MAX_ORDER"},
     "benchmark": {"OVERRUN"},
-    "cli": {"PROGRESS_AFTER"},
+    "cli": {"PROGRESS_AFTER", "LOADING_EVERY"},
     "progress": {"NOT_A_TERMINAL_INTERVAL"},
     "plots": {"SAMPLES"},
 }
