@@ -439,9 +439,21 @@ FIT_MIN_INTERVALS = 8
 FIT_SMOOTH_GAIN = 16.0
 # rad: a fit this close is exact enough. Not measured: smooth paths reach it.
 FIT_FLOOR = 1e-8
-# relative: how far a peak ratio |v|/v_max, |a|/a_max, |j|/j_max may exceed 1 (between
-# check points). Larger accepts a larger overshoot. Not measured.
+# relative: how far a re-stretch of a timed motion whose output grid still sees a peak
+# ratio |v|/v_max, |a|/a_max or |j|/j_max above 1 goes beyond what that peak asks for.
+# Larger stretches more at once. Not measured.
 TIMING_LIMIT_TOL = 1e-4
+# relative: the time stretch beyond the one that brings the check grid's peaks to the
+# limits, so the output samples and their finite differences stay below the limits (a
+# controller such as libfranka's refuses a command past one). Measured with a grid 20 times
+# finer than the output and finite differences at 1 ms: without it, 113 of 138 timed sample
+# plans (every 3rd) peaked above a limit between samples (by up to 5.6e-7) and 8 in their
+# finite differences (7.6e-8), 10 on their own grid; with 1e-5, none; with 1e-4 none either,
+# and of 120 timed polylines with sharp corners (sample plans at 6 and 12 waypoints, every
+# 7th problem) none in their finite differences (79 peaked above between samples before,
+# up to 1.2e-3, 3 in their finite differences; now 4, up to 9.2e-4). 1e-4 leaves ten times
+# the headroom 1e-5 does, for 1e-4 of the motion time (0.15 ms on 1.5 s).
+TIMING_MARGIN = 1e-4
 # count: the check grid is at least this many times finer than the returned one. More
 # catches more peaks between output samples at a denser evaluation. Not measured.
 TIMING_CHECK_REFINE = 4

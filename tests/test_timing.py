@@ -55,11 +55,19 @@ def fine_grid(timed: TimedTrajectory):
 
 
 def assert_within_limits(timed: TimedTrajectory):
-    assert max(timed.peak_ratios()) <= 1.0 + LIMIT_TOL
+    """Every limit holds on the samples and for their finite differences, not within a
+    tolerance (a controller refuses a command past a limit); between samples, on a grid
+    ten times finer, within LIMIT_TOL."""
+    assert max(timed.peak_ratios()) <= 1.0
     _, _, _, v, a, j = fine_grid(timed)
     assert np.abs(v / timed.velocity_limit).max() <= 1.0 + LIMIT_TOL
     assert np.abs(a / timed.acceleration_limit).max() <= 1.0 + LIMIT_TOL
     assert np.abs(j / timed.jerk_limit).max() <= 1.0 + LIMIT_TOL
+    q, dt = timed.positions, timed.times[1] - timed.times[0]
+    for order, limit in enumerate(
+        (timed.velocity_limit, timed.acceleration_limit, timed.jerk_limit), start=1
+    ):
+        assert np.abs(np.diff(q, order, axis=0) / dt**order / limit).max() <= 1.0
     # near time-optimal: the velocity or acceleration limit is reached somewhere
     assert max(timed.peak_ratios()[:2]) > 0.99
 
@@ -195,9 +203,9 @@ def test_cli_writes_a_timed_trajectory(tmp_path, capsys, limits):
     t, q = np.array(d["t"]), np.array(d["q"])
     assert len(t) >= 100 and t[0] == 0.0 and np.all(np.diff(t) > 0)
     assert t[-1] == pytest.approx(d["motion_time_s"]) and q.shape == (len(t), 7)
-    assert max(d["peak_ratios"].values()) <= 1.0 + LIMIT_TOL
+    assert max(d["peak_ratios"].values()) <= 1.0
     dq = np.array(d["dq"])
-    assert np.all(np.abs(dq) <= limits[0] * (1.0 + LIMIT_TOL))
+    assert np.all(np.abs(dq) <= limits[0])
 
 
 @pytest.mark.parametrize("distance", [0.0, 3e-7, 1e-5, 9e-5])

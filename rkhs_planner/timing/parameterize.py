@@ -11,12 +11,14 @@
 4. What the averaging and TOPP-RA's discretization leave over the limits is removed by
    stretching time uniformly by the one factor k that brings every ratio |v|/v_max,
    |a|/a_max (these scale as 1/k and 1/k^2) and |j|/j_max (1/k^3) to at most 1 on a dense
-   check grid, which holds both sides of every jerk step.
+   check grid, which holds both sides of every jerk step, then by MARGIN more.
 
 All derivatives are exact (chain rule on the spline and the piecewise-polynomial scaling), not
-finite differences. Between check points everything is smooth, so the limits hold on the
-returned grid and any finer one within LIMIT_TOL (relative); the result is verified before it
-is returned.
+finite differences. The returned grid is verified (every ratio at most 1) before it is
+returned; MARGIN keeps the finite differences of its samples within the limits too. Between
+samples everything is smooth, but the exact curve of a sharp-cornered polyline can peak up
+to about 1e-3 above a limit between check points (see MARGIN): what a controller is sent,
+the samples, stays within.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import numpy as np
 from ..settings import JERK_WINDOWS as WINDOWS
 from ..settings import TIMING_CHECK_REFINE as CHECK_REFINE
 from ..settings import TIMING_LIMIT_TOL as LIMIT_TOL
+from ..settings import TIMING_MARGIN as MARGIN
 from ..settings import TINY_MOTION
 from ..settings import TOPPRA_MAX_ERROR as MAX_ERROR
 from ..settings import TOPPRA_MAX_GRIDPOINTS as MAX_GRIDPOINTS
@@ -259,6 +262,7 @@ def time_parameterize(
         if best is None or k * t[-1] < best[0] * best[1]:
             best = (k, t[-1], w, evaluate)
     k, end, w, evaluate = best
+    k *= 1.0 + MARGIN  # the peaks between check points and samples stay below the limits
     for _ in range(5):  # the output grid may still see a peak the check grid missed
         final = _stretched(evaluate, k)
         times = _uniform(k * end, dt)
@@ -267,7 +271,7 @@ def time_parameterize(
             times, q, v, a, j, s, vlim, alim, jlim, deviation, scaling.duration, w, k, final
         )
         ratios = timed.peak_ratios()
-        if max(ratios) <= 1.0 + LIMIT_TOL:
+        if max(ratios) <= 1.0:
             return timed
         v_r, a_r, j_r = ratios
         k *= max(v_r, a_r**0.5, j_r ** (1.0 / 3.0)) * (1.0 + LIMIT_TOL)

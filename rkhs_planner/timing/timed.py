@@ -78,7 +78,7 @@ class TimedTrajectory:
         return self.positions[-1]
 
     def peak_ratios(self) -> PeakRatios:
-        """The largest |v|/v_max, |a|/a_max, |j|/j_max on the grid (each <= 1 + LIMIT_TOL)."""
+        """The largest |v|/v_max, |a|/a_max, |j|/j_max on the grid (each at most 1)."""
         return PeakRatios(
             peak_ratio(self.velocities, self.velocity_limit),
             peak_ratio(self.accelerations, self.acceleration_limit),
