@@ -282,10 +282,6 @@ def summary(records: Sequence[Record]) -> str:
         ok = [r for r in planned if r.status == "success"]
         times = np.array([r.planning_time_s for r in planned]) * 1e3
 
-        def med(attr, scale=1.0, fmt="{:.2f}", ok=ok):
-            vals = [getattr(r, attr) for r in ok]
-            return fmt.format(scale * float(np.median(vals))) if vals else "-"
-
         rate = f"{len(ok)}/{len(planned)} ({100 * len(ok) / max(len(planned), 1):.0f}%)"
         cells = [
             klass,
@@ -294,24 +290,24 @@ def summary(records: Sequence[Record]) -> str:
             str(len(rs) - len(planned)),
             f"{np.median(times):.0f}" if times.size else "-",
             f"{np.percentile(times, 95):.0f}" if times.size else "-",
-            med("iterations", fmt="{:.0f}"),
-            med("seeds", fmt="{:.0f}"),
+            _median(ok, "iterations", fmt="{:.0f}"),
+            _median(ok, "seeds", fmt="{:.0f}"),
             _seed_counts(ok),
-            med("path_length"),
-            med("smoothness", fmt="{:.1f}"),
-            med("motion_time_s"),
+            _median(ok, "path_length"),
+            _median(ok, "smoothness", fmt="{:.1f}"),
+            _median(ok, "motion_time_s"),
             _peaks(ok),
-            med("min_clearance_m", 1e3, "{:.1f}"),
-            med("certified_clearance_m", 1e3, "{:.2f}"),
+            _median(ok, "min_clearance_m", 1e3, "{:.1f}"),
+            _median(ok, "certified_clearance_m", 1e3, "{:.2f}"),
         ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
-def _median_ms(seconds: Sequence[float]) -> str:
-    """The median of the finite values, in ms ("-" for none)."""
-    finite = [x for x in seconds if np.isfinite(x)]
-    return f"{np.median(finite) * 1e3:.0f}" if finite else "-"
+def _median(records: Sequence[Record], attr: str, scale: float = 1.0, fmt: str = "{:.2f}") -> str:
+    """The median of a field over the records, scaled and formatted ("-" for none)."""
+    vals = [getattr(r, attr) for r in records]
+    return fmt.format(scale * float(np.median(vals))) if vals else "-"
 
 
 def _peaks(ok: Sequence[Record]) -> str:
@@ -392,8 +388,8 @@ def overview(records: Sequence[Record]) -> str:
                 f"{t.max():.0f}",
                 f"{max(per_class):.0f}",
                 f"{np.median(t - refine):.0f}",
-                f"{np.median([r.motion_time_s for r in ok]):.2f}" if ok else "-",
-                _median_ms([r.timing_time_s for r in ok]),
+                _median(ok, "motion_time_s"),
+                _median(ok, "timing_time_s", 1e3, "{:.0f}"),
                 str(late),
                 _seed_counts(ok),
             ]
