@@ -59,6 +59,7 @@ def warm_up(finger: float = DEFAULT_FINGER) -> None:
     planning time and run past a short time limit (`rkhs-plan` calls this first). Plans
     are the same with or without it. Best effort: a counter-top problem these fingers
     cannot plan only leaves the loading to the first plan."""
+    from . import sampling  # noqa: F401  (the last resorts' RRT-Connect: OMPL, ~30 ms to import)
     from .sphere_rrt import sphere_rrt_connect
 
     try:
