@@ -24,6 +24,7 @@ from .settings import (
     RETREAT_CHAIN_STEP,
     RETREAT_CHAIN_TOL,
 )
+from .threads import one_blas_thread
 
 
 def reach(
@@ -136,6 +137,7 @@ def straight_path(
     return np.array(path)
 
 
+@one_blas_thread
 def plan_straight(
     problem_or_robot,
     scene=None,

@@ -79,6 +79,7 @@ from .settings import (
 )
 from .settings import SHRINK_FIRST_STEP as FIRST_STEP
 from .settings import SHRINK_RESOLUTION as RESOLUTION
+from .threads import one_blas_thread
 from .timing.reachability import path_velocities, rest_to_rest_duration
 from .trajectory import KernelTrajectory
 
@@ -551,6 +552,7 @@ def optimal_duration(
     return float("inf") if sd is None else rest_to_rest_duration(grid, sd)
 
 
+@one_blas_thread
 def shorten(
     problem,
     result: PlanResult,

@@ -26,6 +26,7 @@ from .result import PlanResult
 from .robot import Robot
 from .scene import Scene, SceneObject
 from .settings import GRASP_DEPTH
+from .threads import one_blas_thread
 from .timing import CertifiedTiming, certified_timing
 
 TCP = "panda_hand_tcp"  # the point between the finger pads
@@ -93,6 +94,7 @@ def top_grasp_pose(part: SceneObject, yaw: float, height: float = 0.0) -> pin.SE
     return pin.SE3(R, np.array([part.translation[0], part.translation[1], z]))
 
 
+@one_blas_thread
 def pick_and_place(
     scene: Scene,
     start: np.ndarray,

@@ -1,5 +1,6 @@
 """One BLAS thread while planning: `api.plan`, `multistart.plan_multistart`,
-`optimizer.plan`, the IK of a pose goal and `timing.certified_timing` run with it.
+`optimizer.plan`, the IK of a pose goal, `refine.shorten`, `cartesian.plan_straight`,
+`tasks.pick_and_place` and `timing.certified_timing` run with it.
 
 The planner's matrices are small (hundreds of states by a few hundred pairs). BLAS's
 second thread gains nothing on them, and on a core that another process holds it only

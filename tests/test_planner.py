@@ -351,6 +351,41 @@ def test_a_plan_runs_on_one_blas_thread_and_gives_the_callers_count_back():
     assert before == after == after_error == {2}
 
 
+def test_the_refinement_a_straight_motion_and_a_timing_run_on_one_blas_thread(monkeypatch):
+    """Called on their own, not inside `plan`: each certificate they ask for sees one BLAS
+    thread, and the caller's count is back after."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    from rkhs_planner.cartesian import plan_straight
+    from rkhs_planner.refine import shorten
+    from rkhs_planner.timing import certified_timing
+
+    def blas_threads() -> set[int]:
+        return {lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"}
+
+    problem = load_problem()
+    first = plan(problem, refine=False)
+    seen: list[set[int]] = []
+    check_path = CollisionChecker.check_path
+
+    def watched(self, *args, **kwargs):
+        seen.append(blas_threads())
+        return check_path(self, *args, **kwargs)
+
+    monkeypatch.setattr(CollisionChecker, "check_path", watched)
+    with threadpool_limits(limits=2, user_api="blas"):
+        for call in (
+            lambda: shorten(problem, first),
+            lambda: plan_straight(problem, distance=0.05, frame="panda_hand", axis=(0, 0, -1)),
+            lambda: certified_timing(problem, first),
+        ):
+            count = len(seen)
+            call()
+            assert len(seen) > count
+            assert blas_threads() == {2}
+    assert all(s == {1} for s in seen)
+
+
 def test_the_smoothness_history_is_the_metric_of_each_iterate():
     """The history is computed when read (`SmoothnessHistory`): entry k + 1 is the metric of
     the trajectory the k-th update made, as if measured then, and the JSON record has it."""
