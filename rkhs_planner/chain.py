@@ -31,10 +31,12 @@ def placements(Q, iq, parent, R0, p0, kind, axis):
     return R, p
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def place(q, iq, parent, R0, p0, kind, axis, R, p):
     """`placements` of one configuration q (nq,), written into R (nj, 3, 3), p (nj, 3);
-    no allocation (the sphere sampler places one state at a time, millions per search)."""
+    no allocation (the sphere sampler places one state at a time, millions per search).
+    Inlined where compiled code calls it: a compiled call passes each array argument with
+    an atomic reference count, about 40 ns an array."""
     for u in range(3):
         p[0, u] = 0.0
         for v in range(3):

@@ -204,7 +204,7 @@ def _closest(W, n, v, face, keep, point):
     return size
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _copy_rows(source, target, rows):
     """target[:rows] = source[:rows] for (k, 3) arrays, as a plain loop (cheaper to compile
     than a slice assignment)."""
@@ -212,7 +212,7 @@ def _copy_rows(source, target, rows):
         target[r, 0], target[r, 1], target[r, 2] = source[r, 0], source[r, 1], source[r, 2]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def pair_lower_bound(ka, pa, sa, Ra, ta, kb, pb, sb, Rb, tb, vertices, scratch, stop):
     """A lower bound on the distance between two placed convex shapes (m); at most 0 where
     they may touch (see the module). scratch (14, 3): the simplex and `_closest`'s; stop:
@@ -254,7 +254,10 @@ def lower_bounds(
     puts them, a robot geometry g on joint geometry_joint[g] at (geometry_R[g],
     geometry_p[g]) from it, a scene object o = g - n_robot at (scene_R[o], scene_p[o]);
     NaN where a shape is not one this module takes (coal answers). `chain_arrays`:
-    `Robot._chain`, for `chain.place`; `stop`: GJK's (`pair_lower_bound`)."""
+    `Robot._chain`, for `chain.place`; `stop`: GJK's (`pair_lower_bound`). The per-entry
+    helpers are inlined (a compiled call counts a reference to each array it passes);
+    GJK's support and simplex steps are not: inlined as well, they saved a little per
+    entry (within this machine's noise) for 23 s more of compiling on a fresh machine."""
     iq, parent, R0, p0, joint_kind, axis = chain_arrays
     n_robot, dof = geometry_joint.size, Q.shape[1]
     q = np.empty(dof + fixed.size)
@@ -287,7 +290,7 @@ def lower_bounds(
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _on_joint(R, p, joint, local_R, local_p, out_R, out_p):
     """out = the placement of joint `joint` (R[joint], p[joint]) times (local_R, local_p)."""
     for u in range(3):

@@ -459,79 +459,9 @@ def _state_free(q, *args):
 
 @njit(cache=True)
 def _free(q, work, *args):
-    return _clearance(q, work, *args) >= 0.0
-
-
-@njit(cache=True)
-def _clearance(
-    q, work, iq, parent, R0, p0, kind, axis, fixed, sj, sc, sr, bj, bc, br, rs, rn, R, tl, h,
-    code, la, lb, ia, ib, gs, qs, qg, allow_s, allow_g, relax, speed, lspeed, pspeed, wstep,
-):  # fmt: skip
-    """-1 where a sphere is inside an object (beyond what it is allowed near an end) or two
-    spheres of a self pair overlap, else 0; the work's last two arrays get the clearances
-    (m, >= 0; filled until the first overlap found): each link's least gap to an object,
-    and each self link pair's least gap. Sphere centres are placed only for links whose
-    ball reaches an object's box or another link's ball; the others' gaps are bounded by
-    their balls."""
-    q9, Rj, pj, C, L, have, link_gap, pair_gap = work
-    dof = q.size
-    q9[:dof] = q
-    q9[dof:] = fixed
-    chain.place(q9, iq, parent, R0, p0, kind, axis, Rj, pj)
-    for k in range(br.size):
-        chain.point(Rj, pj, bj[k], bc, k, L, k)
-        have[k] = False
-    ds, dg = 0.0, 0.0
-    for j in range(dof):
-        ds = max(ds, abs(q[j] - qs[j]))
-        dg = max(dg, abs(q[j] - qg[j]))
-    ws, wg = max(0.0, 1.0 - ds / relax), max(0.0, 1.0 - dg / relax)
-    for k in range(br.size):
-        link_gap[k] = np.inf
-        apart = br[k] * br[k] * _SURELY  # squared distances past it: the ball clears the box
-        far = np.inf  # the least squared distance to a box the ball surely clears
-        for o in range(R.shape[0]):
-            s = sdf._box_distance2(L, k, R, tl, h, o)
-            if s > apart:
-                far = min(far, s)
-                continue
-            ball = math.sqrt(s) - br[k]
-            if ball > 0.0:
-                link_gap[k] = min(link_gap[k], ball)
-                continue
-            _centres(Rj, pj, sj, sc, rs[k], rn[k], C, have, k)
-            for m in range(rs[k], rs[k] + rn[k]):
-                px, py, pz = sdf._local(C, m, R, tl, o)
-                q0, q1, q2 = sdf._face_gaps(px, py, pz, h, o, code[o])
-                d = sdf._signed(q0, q1, q2) - sr[m]
-                if d < min(ws * allow_s[m], wg * allow_g[m]):
-                    return -1.0
-                link_gap[k] = min(link_gap[k], d)
-        if far < np.inf:  # the root taken once: it and the subtraction keep the order
-            link_gap[k] = min(link_gap[k], math.sqrt(far) - br[k])
-        link_gap[k] = max(link_gap[k], 0.0)
-    for g in range(la.size):
-        ka, kb = la[g], lb[g]
-        dx, dy, dz = L[ka, 0] - L[kb, 0], L[ka, 1] - L[kb, 1], L[ka, 2] - L[kb, 2]
-        ball = math.sqrt(dx * dx + dy * dy + dz * dz) - br[ka] - br[kb]
-        pair_gap[g] = ball if ball > 0.0 else np.inf
-        if ball > 0.0:
-            continue
-        _centres(Rj, pj, sj, sc, rs[ka], rn[ka], C, have, ka)
-        _centres(Rj, pj, sj, sc, rs[kb], rn[kb], C, have, kb)
-        stop = gs[g + 1] if g + 1 < gs.size else ia.size
-        for n in range(gs[g], stop):
-            i, j = ia[n], ib[n]
-            dx, dy, dz = C[i, 0] - C[j, 0], C[i, 1] - C[j, 1], C[i, 2] - C[j, 2]
-            s = dx * dx + dy * dy + dz * dz
-            reach = sr[i] + sr[j] + pair_gap[g]
-            if s > reach * reach * _SURELY:  # farther apart than the least gap so far
-                continue
-            d = math.sqrt(s) - sr[i] - sr[j]
-            if d < 0.0:
-                return -1.0
-            pair_gap[g] = min(pair_gap[g], d)
-    return 0.0
+    """Whether the body spheres at q are clear of the scene and of each other: `_edge`
+    of the one state."""
+    return _edge(q, q, work, *args)
 
 
 # a squared distance beyond this factor of a squared reach is beyond the reach after any
@@ -554,48 +484,115 @@ def _edge_free(qa, qb, *args):
 
 
 @njit(cache=True)
-def _edge(qa, qb, work, *args):
+def _edge(
+    qa, qb, work, iq, parent, R0, p0, kind, axis, fixed, sj, sc, sr, bj, bc, br, rs, rn, R,
+    tl, h, code, la, lb, ia, ib, gs, qs, qg, allow_s, allow_g, relax, speed, lspeed, pspeed,
+    wstep,
+):  # fmt: skip
     """Every state from qa (excluded) to qb (included), no sphere centre moving more than
     `wstep` between two of them, is free; coarse states first (bit-reversed order). A
-    checked state's clearances (`_clearance`) also clear the states within them, which are
-    then skipped (conservative advancement: in open space a few checks cover an edge):
-    each link's gap to the scene against how far that link's sphere centres move per
-    state, each self link pair's against how far the joints between its links move them
-    apart (`certificate.pair_weights`: a joint that moves both links moves them as one)."""
-    speed, lspeed, pspeed, wstep = args[-4], args[-3], args[-2], args[-1]
-    link_gap, pair_gap = work[6], work[7]
+    checked state's clearances also clear the states within them, which are then skipped
+    (conservative advancement: in open space a few checks cover an edge): each link's gap
+    to the scene against how far that link's sphere centres move per state, each self link
+    pair's against how far the joints between its links move them apart
+    (`certificate.pair_weights`: a joint that moves both links moves them as one).
+
+    A state is blocked where a sphere is inside an object (beyond what it is allowed near
+    an end) or two spheres of a self pair overlap. Its clearances (m, >= 0): each link's
+    least gap to an object, each self link pair's least gap. Sphere centres are placed only
+    for links whose ball reaches an object's box or another link's ball; the others' gaps
+    are bounded by their balls. The state check is this loop's body, not a call: a compiled
+    call passes its three dozen arrays with a reference count each (about 1 us a call,
+    measured), as much as the check itself."""
+    q9, Rj, pj, C, L, have, link_gap, pair_gap = work
+    dof = qa.size
     reach = 0.0  # m: the most any sphere centre moves over the whole edge
-    for j in range(qa.size):
+    for j in range(dof):
         reach += abs(qb[j] - qa[j]) * speed[j]
     n = max(1, int(math.ceil(reach / wstep)))
     move = np.zeros(lspeed.shape[1])  # m per state, of each link's sphere centres
     for k in range(move.size):
-        for j in range(qa.size):
+        for j in range(dof):
             move[k] += abs(qb[j] - qa[j]) * lspeed[j, k]
         move[k] /= n
     apart = np.zeros(pspeed.shape[0])  # m per state, of each self link pair
     for g in range(apart.size):
-        for j in range(qa.size):
+        for j in range(dof):
             apart[g] += abs(qb[j] - qa[j]) * pspeed[g, j]
         apart[g] /= n
     levels = 0
     while (1 << levels) < n:
         levels += 1
-    q = np.empty(qa.size)
+    q = np.empty(dof)
     cleared = np.zeros(n + 1, dtype=np.bool_)
-    for k in range(1 << levels):
+    for step in range(1 << levels):
         i = 0
-        for b in range(levels):  # bit reversal of k: n, n/2, n/4 ... first
-            if k & (1 << b):
+        for b in range(levels):  # bit reversal of step: n, n/2, n/4 ... first
+            if step & (1 << b):
                 i |= 1 << (levels - 1 - b)
         i = (1 << levels) - i
         if i > n or cleared[i]:
             continue
         s = i / n
-        for j in range(qa.size):
+        for j in range(dof):
             q[j] = qa[j] + s * (qb[j] - qa[j])
-        if _clearance(q, work, *args) < 0.0:
-            return False
+        # the state check
+        q9[:dof] = q
+        q9[dof:] = fixed
+        chain.place(q9, iq, parent, R0, p0, kind, axis, Rj, pj)
+        for k in range(br.size):
+            chain.point(Rj, pj, bj[k], bc, k, L, k)
+            have[k] = False
+        ds, dg = 0.0, 0.0
+        for j in range(dof):
+            ds = max(ds, abs(q[j] - qs[j]))
+            dg = max(dg, abs(q[j] - qg[j]))
+        ws, wg = max(0.0, 1.0 - ds / relax), max(0.0, 1.0 - dg / relax)
+        for k in range(br.size):
+            link_gap[k] = np.inf
+            near = br[k] * br[k] * _SURELY  # squared distances past it: the ball clears the box
+            far = np.inf  # the least squared distance to a box the ball surely clears
+            for o in range(R.shape[0]):
+                d2 = sdf._box_distance2(L, k, R, tl, h, o)
+                if d2 > near:
+                    far = min(far, d2)
+                    continue
+                ball = math.sqrt(d2) - br[k]
+                if ball > 0.0:
+                    link_gap[k] = min(link_gap[k], ball)
+                    continue
+                _centres(Rj, pj, sj, sc, rs[k], rn[k], C, have, k)
+                for m in range(rs[k], rs[k] + rn[k]):
+                    px, py, pz = sdf._local(C, m, R, tl, o)
+                    q0, q1, q2 = sdf._face_gaps(px, py, pz, h, o, code[o])
+                    d = sdf._signed(q0, q1, q2) - sr[m]
+                    if d < min(ws * allow_s[m], wg * allow_g[m]):
+                        return False
+                    link_gap[k] = min(link_gap[k], d)
+            if far < np.inf:  # the root taken once: it and the subtraction keep the order
+                link_gap[k] = min(link_gap[k], math.sqrt(far) - br[k])
+            link_gap[k] = max(link_gap[k], 0.0)
+        for g in range(la.size):
+            ka, kb = la[g], lb[g]
+            dx, dy, dz = L[ka, 0] - L[kb, 0], L[ka, 1] - L[kb, 1], L[ka, 2] - L[kb, 2]
+            ball = math.sqrt(dx * dx + dy * dy + dz * dz) - br[ka] - br[kb]
+            pair_gap[g] = ball if ball > 0.0 else np.inf
+            if ball > 0.0:
+                continue
+            _centres(Rj, pj, sj, sc, rs[ka], rn[ka], C, have, ka)
+            _centres(Rj, pj, sj, sc, rs[kb], rn[kb], C, have, kb)
+            stop = gs[g + 1] if g + 1 < gs.size else ia.size
+            for e in range(gs[g], stop):
+                u, v = ia[e], ib[e]
+                dx, dy, dz = C[u, 0] - C[v, 0], C[u, 1] - C[v, 1], C[u, 2] - C[v, 2]
+                d2 = dx * dx + dy * dy + dz * dz
+                within = sr[u] + sr[v] + pair_gap[g]
+                if d2 > within * within * _SURELY:  # farther apart than the least gap so far
+                    continue
+                d = math.sqrt(d2) - sr[u] - sr[v]
+                if d < 0.0:
+                    return False
+                pair_gap[g] = min(pair_gap[g], d)
         room = float(n)  # states on either side that stay free, at most
         for k in range(move.size):
             if move[k] > 0.0:
@@ -627,11 +624,13 @@ def _nearest(columns, size, q, dist):
     return arg
 
 
-@njit(cache=True)
-def _extend(tree, columns, parents, sizes, side, target, step, dist, near, work, *args):
+@njit(cache=True, inline="always")
+def _extend(tree, columns, parents, sizes, side, target, step, dist, near, work, args):
     """Grow tree `side` from its nearest node towards target by at most `step` (from node
     `near` where the caller knows it to be the nearest; -1: scan for it): the new node's
-    index, or -1 when the edge is blocked; `reached` when it is the target."""
+    index, or -1 when the edge is blocked; `reached` when it is the target. Inlined in
+    `_search`, its one caller, with the model's arrays as one tuple `args`: a compiled
+    call would pass each of them with a reference count."""
     size = sizes[side]
     if near < 0:
         near = _nearest(columns[side], size, target, dist)
@@ -665,7 +664,7 @@ def _search(trees, columns, parents, sizes, link, turn, samples, step, lower, up
         b = 1 - a
         turn[0] = b
         target = lower + np.random.random(dof) * (upper - lower)  # noqa: NPY002
-        new, _ = _extend(trees, columns, parents, sizes, a, target, step, dist, -1, work, *args)
+        new, _ = _extend(trees, columns, parents, sizes, a, target, step, dist, -1, work, args)
         if new < 0:
             continue
         q = trees[a, new].copy()
@@ -674,7 +673,7 @@ def _search(trees, columns, parents, sizes, link, turn, samples, step, lower, up
             # after a step towards q, the new node is the nearest to q: every other node is
             # at least as far as the one it was grown from, which was `step` farther
             other, reached = _extend(trees, columns, parents, sizes, b, q, step, dist, other,
-                                     work, *args)  # fmt: skip
+                                     work, args)  # fmt: skip
             if other < 0:
                 break
             if reached:
