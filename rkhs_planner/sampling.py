@@ -328,4 +328,6 @@ def kernel_seed(
     times = np.repeat(t, dim)
     joints = np.tile(np.arange(dim), t.size)
     straight = KernelTrajectory.straight(problem.start, goal, kernel)
-    return project(straight, times, joints, V.reshape(-1))
+    # each via time holds each joint once, so the Gram matrix is definite: Cholesky where
+    # it is well conditioned (`solve_gram`), as it is at N_VIA evenly spaced times
+    return project(straight, times, joints, V.reshape(-1), definite=True)

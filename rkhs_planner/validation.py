@@ -123,6 +123,13 @@ def _failure(reason: str, states: int = 0, at: float | None = None) -> Validatio
     return ValidationReport(False, reason, states, 0, at)
 
 
+def _timed_out(
+    states: int, queries: int, reason: str = "time limit reached during the check"
+) -> ValidationReport:
+    """An undecided report: the deadline passed before the check could decide."""
+    return ValidationReport(False, reason, states, queries, timed_out=True)
+
+
 def _from_model(name: str, doc: str) -> property:
     return property(lambda self: getattr(self.model, name), doc=doc)
 
@@ -333,9 +340,11 @@ class CollisionChecker:
             # every VERDICT_STRIDE-th state first: a refused candidate mostly collides over a
             # run of states, and one of them refuses it at a fraction of the spheres' cost
             # (and of the placements': only those states' are needed to refuse it)
-            k, p = self._deepest_hit(Q[::VERDICT_STRIDE])
+            k, p = self._deepest_hit(Q[::VERDICT_STRIDE], deadline)
             if k is not None:
                 return self._collision_report(t, k * VERDICT_STRIDE, p, 0, None)
+            if is_past(deadline):
+                return _timed_out(len(Q), 0)
             tested[::VERDICT_STRIDE] = True  # the same unclear pairs below: not tested again
         placements = robot.joint_placements(Q)  # for the motion bounds and the spheres
         # the vertices first: one that collides needs no local motion bound, and the
@@ -355,6 +364,8 @@ class CollisionChecker:
             collect = 1
         row, pair = np.nonzero(bound[order] <= 0.0)  # hulls hold the meshes: apart if positive
         state = order[row]
+        if is_past(deadline):
+            return _timed_out(len(Q), queries)
         hull = self.hull_bounds(Q, state, pair)
         queries += state.size
         apart = hull > 0.0
@@ -364,6 +375,8 @@ class CollisionChecker:
             unclear = np.flatnonzero(bound[k] <= 0.0)  # pairs the hulls did not clear
             if not unclear.size or tested[k]:
                 continue
+            if is_past(deadline):
+                return _timed_out(len(Q), queries)
             self.place(Q[k])
             if k == last_hit + 1 and bound[k, going] <= 0.0 and self.pair_collides(going):
                 last_hit = k  # the run goes on (only its first state needs confirming)
@@ -382,6 +395,8 @@ class CollisionChecker:
             return self.model.segment_motion(Q, placements)
 
         short = short_pairs(bound, reach)
+        if is_past(deadline):
+            return _timed_out(len(Q), queries)
         move, report_move = reach, local  # the local bound in full is for the report
         if short.size:  # the local bound where the global one leaves a pair short
             move = reach.copy()
@@ -389,7 +404,7 @@ class CollisionChecker:
         cert = certify(self, t, Q, bound, move, deadline, max_splits, hulled, report_move)
         queries += cert.exact_queries
         if cert.timed_out:
-            return ValidationReport(False, cert.reason, len(Q), queries, timed_out=True)
+            return _timed_out(len(Q), queries, cert.reason)
         if not cert.ok:
             p = cert.collision_pair
             return ValidationReport(
@@ -423,9 +438,12 @@ class CollisionChecker:
             measured=measure,
         )
 
-    def _deepest_hit(self, Q: np.ndarray) -> tuple[int | None, int | None]:
+    def _deepest_hit(
+        self, Q: np.ndarray, deadline: float | None = None
+    ) -> tuple[int | None, int | None]:
         """A colliding (state, pair) among the states Q, tested from the deepest sphere
-        penetration up (the spheres, then the hulls, then the meshes), or (None, None)."""
+        penetration up (the spheres, then the hulls, then the meshes), or (None, None);
+        (None, None) also once `deadline` passes."""
         bound = self.lower_bounds(Q, self.exact_below)
         order = np.flatnonzero((bound <= 0.0).any(axis=1))
         order = order[np.argsort(bound[order].min(axis=1), kind="stable")]
@@ -436,6 +454,8 @@ class CollisionChecker:
             unclear = np.flatnonzero(bound[k] <= 0.0)
             if not unclear.size:
                 continue
+            if is_past(deadline):
+                break
             self.place(Q[k])
             hit = next((p for p in unclear.tolist() if self.pair_hits(p)), None)
             if hit is not None:

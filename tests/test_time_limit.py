@@ -111,3 +111,26 @@ def test_a_check_asked_for_past_its_deadline_is_undecided_at_once(mbm_dir):
     assert not decided.ok and not decided.timed_out  # the line crosses the cage
     late = checker.check(line, deadline=time.perf_counter() - 1e-3)
     assert not late.ok and late.timed_out and late.states == 0
+
+
+def test_a_deadline_that_passes_inside_a_check_stops_it_undecided(mbm_dir):
+    """A check begun before the deadline stops once it passes between its stages (the
+    screen of every 8th state, the spheres and hulls, the mesh tests state by state, the
+    certificate): undecided, not a verdict, whichever way the path would have gone."""
+    import time
+
+    from rkhs_planner.validation import CollisionChecker
+
+    problem = load_problem(*_hard(mbm_dir), finger=0.065)
+    checker = CollisionChecker(problem.robot, problem.scene)
+    certified = plan(problem).trajectory
+    for path in (certified, certified.straight(problem.start, problem.goal, certified.kernel)):
+        t, Q = checker.dense_grid(path)
+        for deepest_first in (False, True):
+            decided = checker.check_path(t, Q, problem.start, problem.goal,
+                                         deepest_first=deepest_first)  # fmt: skip
+            late = checker.check_path(t, Q, problem.start, problem.goal,
+                                      deadline=time.perf_counter() - 1e-3,
+                                      deepest_first=deepest_first)  # fmt: skip
+            assert not decided.timed_out
+            assert late.timed_out and not late.ok

@@ -141,6 +141,8 @@ class Schedule:
             if traj is None:  # LATER_ROUNDS
                 self._paused = True
                 return False
+            if self.planner.late():  # a seed made past the deadline is not started
+                break
             run = self.planner.start(traj, anchored=True, grazes=grazes[0] if grazes else 0.0)
             run = self.planner.tried_as_is(run)
             if self.attempt(kind, run, ms.run_iterations if final else ms.quantum):

@@ -24,20 +24,29 @@ _SURELY_INSIDE = 1e-9  # rad: rounding of the bound and of the evaluation, far a
 
 
 def project(
-    traj: KernelTrajectory, times: np.ndarray, joints: np.ndarray, targets: np.ndarray
+    traj: KernelTrajectory,
+    times: np.ndarray,
+    joints: np.ndarray,
+    targets: np.ndarray,
+    definite: bool = False,
 ) -> KernelTrajectory:
-    """Minimum-norm correction sum_c K(., t_c) e_{j_c} mu_c with xi_{j_c}(t_c) = target_c."""
-    return project_all(traj, times, joints, np.asarray(targets)[None])[0]
+    """Minimum-norm correction sum_c K(., t_c) e_{j_c} mu_c with xi_{j_c}(t_c) = target_c
+    (`definite`: see `correction_weights`)."""
+    return project_all(traj, times, joints, np.asarray(targets)[None], definite)[0]
 
 
 def project_all(
-    traj: KernelTrajectory, times: np.ndarray, joints: np.ndarray, targets: np.ndarray
+    traj: KernelTrajectory,
+    times: np.ndarray,
+    joints: np.ndarray,
+    targets: np.ndarray,
+    definite: bool = False,
 ) -> list[KernelTrajectory]:
     """`project` for each row of targets (n, c) at once: the constraints share one Gram
     matrix, so n corrections cost one factorization."""
     c = np.arange(times.size)
     out = []
-    for m in correction_weights(traj, times, joints, targets).T:
+    for m in correction_weights(traj, times, joints, targets, definite).T:
         coeffs = np.zeros((times.size, traj.dim))
         coeffs[c, joints] = m
         out.append(traj.added(times, coeffs))
