@@ -234,6 +234,7 @@ def _shrunk(
     options: RefineOptions,
     checker,
     deadline,
+    witnesses: list,
 ):
     """The uniform shrink of traj, whose proxy duration is `duration` (FIRST_STEP): (factor, proxy
     duration, trajectory, report, certificates spent, cut by the deadline); factor 1.0 and
@@ -265,7 +266,7 @@ def _shrunk(
                 break
             hi = factor  # no faster than the best: nearer the line may be
             continue
-        verdict = _judged(problem, traj, candidate, checker, deadline)
+        verdict = _judged(problem, traj, candidate, checker, deadline, witnesses)
         if verdict is None:
             cut = True
             break
@@ -283,23 +284,28 @@ def _shrinks(problem, traj: KernelTrajectory, duration: float, report, options, 
              deadline):  # fmt: skip
     """The joint-wise shrink of traj, then the uniform one of its result: (joint factors,
     factor, proxy duration, trajectory, report, certificates spent, cut by the deadline)."""
+    witnesses = []  # (time, pair) where candidates collided: `_judged`
     joint_factors, duration, traj, report, checks, cut = _joint_shrunk(
-        problem, traj, duration, report, options, checker, deadline
+        problem, traj, duration, report, options, checker, deadline, witnesses
     )
     if cut:
         return joint_factors, 1.0, duration, traj, report, checks, cut
     factor, duration, traj, report, more, cut = _shrunk(
-        problem, traj, duration, report, options, checker, deadline
+        problem, traj, duration, report, options, checker, deadline, witnesses
     )
     return joint_factors, factor, duration, traj, report, checks + more, cut
 
 
-def _judged(problem, traj: KernelTrajectory, candidate, checker, deadline):
+def _judged(problem, traj: KernelTrajectory, candidate, checker, deadline, witnesses: list):
     """The verdict on a candidate for traj's place; None where the deadline has passed
-    before or during it."""
+    before or during it. `witnesses`, (time, pair) where the shrinks' earlier candidates
+    collided, are tested first (`CollisionChecker.verdict`), and a refusal adds its own:
+    the same verdicts, a candidate running into a known obstacle refused sooner."""
     if is_past(deadline):
         return None
-    verdict = checker.verdict(candidate, problem.ends(traj), deadline)
+    verdict = checker.verdict(candidate, problem.ends(traj), deadline, witnesses=witnesses)
+    if not verdict.ok and verdict.collision_pair is not None:
+        witnesses.append((verdict.collision_time, verdict.collision_pair))
     return None if verdict.timed_out else verdict
 
 
@@ -311,6 +317,7 @@ def _joint_shrunk(
     options: RefineOptions,
     checker,
     deadline,
+    witnesses: list,
 ):
     """The joint-wise shrink of traj, whose proxy duration is `duration` (see the module):
     f_d -> r_d f_d (`KernelTrajectory.joint_scaled`). Each round
@@ -359,7 +366,7 @@ def _joint_shrunk(
         if found >= best[1] * (1.0 - options.min_gain):
             break
         candidate = meet_ends(traj.joint_scaled(r), traj.kernel.ends_inverse)
-        verdict = _judged(problem, traj, candidate, checker, deadline)
+        verdict = _judged(problem, traj, candidate, checker, deadline, witnesses)
         if verdict is None:
             cut = True
             break

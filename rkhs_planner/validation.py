@@ -10,7 +10,7 @@ meshes. The smallest clearance is exact when below `exact_below`.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -242,6 +242,7 @@ class CollisionChecker:
         max_splits: int = MAX_SPLITS,
         reference: ValidationReport | None = None,
         deepest_first: bool = False,
+        witnesses: Sequence[tuple[float, int]] = (),
     ) -> ValidationReport:
         """Validate a trajectory on [0, 1]: `check_path` of its dense grid, the polyline
         whose vertices are at most `max_step` rad apart (default: the robot's
@@ -260,7 +261,7 @@ class CollisionChecker:
             return _failure(str(exc))
         start, goal = ends if ends is not None else (trajectory.start, trajectory.goal)
         return self.check_path(
-            t, Q, start, goal, collect, deadline, max_splits, reference, deepest_first
+            t, Q, start, goal, collect, deadline, max_splits, reference, deepest_first, witnesses
         )
 
     def verdict(
@@ -269,16 +270,18 @@ class CollisionChecker:
         ends: tuple[np.ndarray, np.ndarray] | None = None,
         deadline: float | None = None,
         max_splits: int = REFINE_MAX_SPLITS,
+        witnesses: Sequence[tuple[float, int]] = (),
     ) -> ValidationReport:
         """`check` of a candidate that may simply be refused (a refinement's shrink, a path
         found by another planner tried as it is): only the verdict counts, so a collision
         is refused at the deepest state first, and a path the certificate cannot settle
         within `max_splits` bisections (it grazes an obstacle) is refused rather than
         settled at any cost (REFINE_MAX_SPLITS for a shrink, TRIAL_MAX_SPLITS for a
-        path tried as it is)."""
+        path tried as it is). `witnesses`, (time, pair) where like candidates collided,
+        are tested first (see `check_path`)."""
         return self.check(
             trajectory, deadline=deadline, ends=ends, max_splits=max_splits,
-            deepest_first=True,
+            deepest_first=True, witnesses=witnesses,
         )  # fmt: skip
 
     def check_path(
@@ -292,6 +295,7 @@ class CollisionChecker:
         max_splits: int = MAX_SPLITS,
         reference: ValidationReport | None = None,
         deepest_first: bool = False,
+        witnesses: Sequence[tuple[float, int]] = (),
     ) -> ValidationReport:
         """Validate the polyline through states Q (S, 7) at times t, linear in between: it
         meets start and goal, its vertices are within the limits (so is every state between
@@ -318,7 +322,10 @@ class CollisionChecker:
         `deepest_first` (for a caller that needs only the verdict): the states are tested
         from the deepest sphere penetration up, not in time order, and the first collision
         found is reported, which need not be the earliest. The verdict is the same; a
-        candidate that collides is refused sooner."""
+        candidate that collides is refused sooner. So it is with `witnesses`, (time, pair)
+        where earlier candidates collided, the latest first: the vertex nearest each time
+        is tested on that pair's meshes before anything else (a refinement's shrinks of one
+        plan mostly run into the same obstacle at about the same time)."""
         t, Q = np.asarray(t, dtype=float), np.asarray(Q, dtype=float)
         robot = self.robot
         if not np.all(np.isfinite(Q)):
@@ -335,6 +342,13 @@ class CollisionChecker:
                 len(Q),
                 float(t[k]),
             )
+        for when, p in reversed(witnesses):
+            k = min(int(np.searchsorted(t, when)), len(t) - 1)
+            if k and when - t[k - 1] < t[k] - when:
+                k -= 1
+            self.place(Q[k])
+            if self.pair_hits(p):
+                return self._collision_report(t, k, p, 0, None)
         tested = np.zeros(len(Q), bool)  # states already found clear on the meshes
         if deepest_first and len(Q) > 2 * VERDICT_STRIDE:
             # every VERDICT_STRIDE-th state first: a refused candidate mostly collides over a

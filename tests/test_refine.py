@@ -179,6 +179,24 @@ def test_the_new_way_drawn_ahead_in_the_background_is_the_one_drawn_in_place(mbm
     assert np.array_equal(in_place[0].trajectory.times, drawn_ahead[0].trajectory.times)
 
 
+def test_a_candidate_that_collides_where_an_earlier_one_did_is_refused_there(mbm_dir):
+    """The shrinks test where their earlier candidates collided first: the line under
+    table_under_pick 7's table top, refused by the full verdict, is refused again at that
+    witness, on the same pair, and the certified plan still passes with the witness given:
+    the witnesses change no verdict."""
+    problem = _problem(mbm_dir, "table_under_pick", 7)
+    first = plan(problem, refine=False)
+    checker = CollisionChecker(problem.robot, problem.scene)
+    line = first.trajectory.scaled(0.0)
+    refused = checker.verdict(line, problem.ends(line))
+    assert not refused.ok and refused.collision_pair is not None
+    witness = (refused.collision_time, refused.collision_pair)
+    again = checker.verdict(line, problem.ends(line), witnesses=[witness])
+    assert not again.ok and again.collision_pair == refused.collision_pair
+    kept = checker.verdict(first.trajectory, problem.ends(line), witnesses=[witness])
+    assert kept.ok and checker.verdict(first.trajectory, problem.ends(line)).ok
+
+
 def test_the_repair_shrinks_past_the_obstacle_that_stopped_the_shrink(mbm_dir):
     """table_pick 42's uniform shrink stops short of the line (at 0.9375) where an obstacle
     is in the way: the repair halves the deformation and optimizes the parts that then

@@ -15,13 +15,14 @@ TOLERANCE = 0.02  # s past the limit a plan may end (the issue's target)
 
 def _hard(mbm_dir):
     """cage/0013: no seed of its own clears it, and its plan takes the sphere sampler's
-    relaxed retries, 0.6-0.8 s in all here (cage/0006, the one before, plans in 0.14-0.5 s
-    since the iterations got cheaper: too close to the longer limit below)."""
+    relaxed retries: 0.18-0.22 s here, 0.14-0.15 s with the draws in the background
+    (faster since the sampler's state check became its edge loop's body, so the longer
+    limit below is 0.09 s, no longer 0.15)."""
     folder = mbm_dir / "cage"
     return folder / "scene0013.yaml", folder / "request0013.yaml"
 
 
-@pytest.mark.parametrize("limit", [0.05, 0.15])
+@pytest.mark.parametrize("limit", [0.05, 0.09])
 @pytest.mark.parametrize("background", [False, True])
 def test_a_hard_plan_stops_at_its_time_limit(mbm_dir, limit, background):
     """Also with the sphere sampler drawing in background threads, which the plan halts."""
