@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -306,16 +307,40 @@ def parse_object(entry, what: str, default_id: str) -> list[SceneObject]:
     return objects
 
 
+# The fields of MoveIt's PlanningScene message: any other key is a typo (a "wrold" would
+# otherwise leave the scene empty and every plan through its obstacles) or another format.
+SCENE_FIELDS = frozenset({
+    "name", "robot_state", "robot_model_name", "fixed_frame_transforms",
+    "allowed_collision_matrix", "link_padding", "link_scale", "object_colors", "world",
+    "is_diff",
+})  # fmt: skip
+WORLD_FIELDS = frozenset({"collision_objects", "octomap"})
+# The frames the planner's world is posed in: MoveIt's world and the Panda's base link,
+# which the robot model puts at the world's origin. Others come from fixed_frame_transforms.
+WORLD_FRAMES = ("", "world", "panda_link0")
+
+
 def parse_scene(spec, name: str = "") -> Scene:
-    """Build a Scene from a parsed MoveIt planning-scene mapping."""
+    """Build a Scene from a parsed MoveIt planning-scene mapping: its world's collision
+    objects of primitives, each posed in the world or in a frame that the scene's
+    fixed_frame_transforms place. Unknown fields, an octomap holding data and an object
+    in an unknown frame are refused with the reason."""
     if not isinstance(spec, dict):
         raise PlanningInputError(f"scene {name!r} is not a YAML mapping")
+    _known_fields(spec, SCENE_FIELDS, f"scene {name!r}")
     world = spec.get("world", {}) or {}
     if not isinstance(world, dict):
         raise PlanningInputError("scene 'world' must be a mapping")
+    _known_fields(world, WORLD_FIELDS, "scene 'world'")
+    if _octomap_data(world.get("octomap")):
+        raise PlanningInputError(
+            "scene 'world.octomap' holds data; octomaps are not supported (give the obstacles "
+            "as collision_objects of boxes, cylinders and spheres)"
+        )
     entries = world.get("collision_objects", []) or []
     if not isinstance(entries, list):
         raise PlanningInputError("scene 'world.collision_objects' must be a list")
+    frames = fixed_frames(spec.get("fixed_frame_transforms"))
     objects = []
     for n, entry in enumerate(entries):
         if isinstance(entry, dict) and str(entry.get("operation", "add")).lower() in (
@@ -323,8 +348,77 @@ def parse_scene(spec, name: str = "") -> Scene:
             "1",
         ):
             continue
-        objects.extend(parse_object(entry, f"collision object #{n}", f"object{n}"))
+        parts = parse_object(entry, f"collision object #{n}", f"object{n}")
+        header = entry.get("header") or {}
+        frame = str((header.get("frame_id") if isinstance(header, dict) else None) or "")
+        frame = frame.lstrip("/")
+        if frame not in frames:
+            raise PlanningInputError(
+                f"collision object {parts[0].name if parts else n!r} is posed in unknown frame "
+                f"{frame!r} (known: {', '.join(repr(f) for f in frames if f)})"
+            )
+        R, p = frames[frame]
+        objects.extend(
+            dataclasses.replace(o, rotation=R @ o.rotation, translation=R @ o.translation + p)
+            for o in parts
+        )
     return Scene(tuple(objects), name)
+
+
+def _known_fields(spec: dict, fields: frozenset, what: str) -> None:
+    unknown = sorted(str(k) for k in spec if str(k) not in fields)
+    if unknown:
+        raise PlanningInputError(
+            f"{what} has unknown field(s) {', '.join(map(repr, unknown))} (known: "
+            f"{', '.join(sorted(fields))})"
+        )
+
+
+def _octomap_data(octomap) -> bool:
+    """Whether a MoveIt octomap_msgs/OctomapWithPose mapping holds any data."""
+    if not octomap:
+        return False
+    inner = octomap.get("octomap", octomap) if isinstance(octomap, dict) else octomap
+    return bool(inner.get("data")) if isinstance(inner, dict) else True
+
+
+def fixed_frames(entries) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The world pose (rotation, translation) of every frame a scene's
+    fixed_frame_transforms name (geometry_msgs/TransformStamped: child_frame_id,
+    transform {translation, rotation x y z w}, in its header's frame, by default the
+    world), beside WORLD_FRAMES; the world's own frames must stay where they are."""
+    frames = {f: (np.eye(3), np.zeros(3)) for f in WORLD_FRAMES}
+    if entries is None:
+        return frames
+    if not isinstance(entries, list):
+        raise PlanningInputError("scene 'fixed_frame_transforms' must be a list")
+    for n, entry in enumerate(entries):
+        what = f"fixed_frame_transforms[{n}]"
+        if not isinstance(entry, dict) or not isinstance(entry.get("child_frame_id"), str):
+            raise PlanningInputError(f"{what} needs a child_frame_id")
+        header = entry.get("header") or {}
+        parent = str((header.get("frame_id") if isinstance(header, dict) else None) or "world")
+        parent, child = parent.lstrip("/"), entry["child_frame_id"].lstrip("/")
+        if parent not in frames:
+            raise PlanningInputError(f"{what} is given in unknown frame {parent!r}")
+        transform = entry.get("transform") or {}
+        if not isinstance(transform, dict):
+            raise PlanningInputError(f"{what}.transform must be a mapping")
+        R, p = _pose(
+            {"position": transform.get("translation", [0, 0, 0]),
+             "orientation": transform.get("rotation", [0, 0, 0, 1])},
+            f"{what}.transform",
+        )  # fmt: skip
+        R0, p0 = frames[parent]
+        R, p = R0 @ R, R0 @ p + p0
+        if child in WORLD_FRAMES:
+            if not (np.allclose(R, np.eye(3), atol=1e-9) and np.allclose(p, 0.0, atol=1e-9)):
+                raise PlanningInputError(
+                    f"{what} moves {child!r}, the planner's world frame: not supported"
+                )
+            continue
+        frames[child] = (R, p)
+    return frames
 
 
 def load_scene(path: str | Path) -> Scene:

@@ -1,3 +1,5 @@
+import re
+
 import coal
 import numpy as np
 import pytest
@@ -175,6 +177,19 @@ def test_dict_style_poses_are_read():
             " primitive_poses: [{position: [0, .nan, 0]}]}]}",
             "finite numbers",
         ),
+        ("wrold: {collision_objects: []}", "unknown field(s) 'wrold'"),
+        ("world: {collision_object: []}", "unknown field(s) 'collision_object'"),
+        ("world: {octomap: {octomap: {data: [1, 2]}}}", "octomaps are not supported"),
+        (
+            "world: {collision_objects: [{id: a, header: {frame_id: shelf}, primitives: [{type:"
+            " sphere, dimensions: [1]}], primitive_poses: [{position: [0, 0, 0]}]}]}",
+            "unknown frame 'shelf'",
+        ),
+        (
+            "fixed_frame_transforms: [{child_frame_id: world, transform: {translation: [1, 0,"
+            " 0], rotation: [0, 0, 0, 1]}}]",
+            "the planner's world frame",
+        ),
         ("world: [unclosed", "not valid YAML"),
         ("- just\n- a list\n", "not a YAML mapping"),
     ],
@@ -182,8 +197,43 @@ def test_dict_style_poses_are_read():
 def test_malformed_scenes_are_rejected_with_reason(tmp_path, text, message):
     path = tmp_path / "scene.yaml"
     path.write_text(text)
-    with pytest.raises(PlanningInputError, match=message.replace("(", r"\(")):
+    with pytest.raises(PlanningInputError, match=re.escape(message)):
         load_scene(path)
+
+
+def test_an_object_posed_in_a_fixed_frame_is_placed_through_its_transform():
+    """MoveIt's fixed_frame_transforms name frames an object may be posed in: a sphere at
+    (0.5, 0, 0) in a frame 1 m along x and turned 90 degrees about z is at (1, 0.5, 0); an
+    octomap without data and the world's own frames (with or without a slash) change
+    nothing."""
+    s = np.sqrt(0.5)
+    spec = {
+        "fixed_frame_transforms": [
+            {"child_frame_id": "world", "transform": {"translation": [0, 0, 0]}},
+            {
+                "header": {"frame_id": "/world"},
+                "child_frame_id": "shelf",
+                "transform": {"translation": [1, 0, 0], "rotation": [0, 0, s, s]},
+            },
+        ],
+        "world": {
+            "octomap": {"octomap": {"data": []}},
+            "collision_objects": [
+                {
+                    "id": frame or "none",
+                    "header": {"frame_id": frame},
+                    "primitives": [{"type": "sphere", "dimensions": [0.1]}],
+                    "primitive_poses": [{"position": [0.5, 0, 0]}],
+                }
+                for frame in ("shelf", "/world", "panda_link0", None)
+            ],
+        },
+    }
+    shelf, *world = parse_scene(spec).objects
+    assert np.allclose(shelf.translation, [1.0, 0.5, 0.0])
+    assert np.allclose(shelf.rotation, [[0, -1, 0], [1, 0, 0], [0, 0, 1]])
+    for obj in world:
+        assert np.allclose(obj.translation, [0.5, 0, 0]) and np.allclose(obj.rotation, np.eye(3))
 
 
 def test_missing_scene_file_is_a_clear_error(tmp_path):
