@@ -44,8 +44,9 @@ def load_problem(
         goal, spent = timed_pose_goal(robot, scene_, req.start, req.pose_goal)
         limit = time_left(limit, spent)
     return Problem(
-        robot, scene_, req.start, goal, name=req.name, time_limit=limit, pose_goal=req.pose_goal
-    )
+        robot, scene_, req.start, goal, name=req.name, time_limit=limit, pose_goal=req.pose_goal,
+        velocity_scaling=req.velocity_scaling, acceleration_scaling=req.acceleration_scaling,
+    )  # fmt: skip
 
 
 @cache
@@ -179,8 +180,10 @@ def plan_to_pose(
     name = getattr(problem_or_scene, "name", "")
     limit = time_left(getattr(problem_or_scene, "time_limit", None), spent)
     problem = Problem(
-        robot, scene, start, q, name=name, time_limit=limit, pose_goal=goal, goal_set=goal_set
-    )
+        robot, scene, start, q, name=name, time_limit=limit, pose_goal=goal, goal_set=goal_set,
+        velocity_scaling=getattr(problem_or_scene, "velocity_scaling", 1.0),
+        acceleration_scaling=getattr(problem_or_scene, "acceleration_scaling", 1.0),
+    )  # fmt: skip
     if plan_options.get("time_limit") is not None:
         plan_options["time_limit"] = time_left(plan_options["time_limit"], spent)
     return plan(problem, **plan_options)

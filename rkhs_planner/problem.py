@@ -30,6 +30,8 @@ class Request:
     finger: float | None = None  # the start state's panda_finger_joint1 (m), if given
     pose_goal: object = None  # a pose_goal.PoseGoal where the goal is a pose (goal is None)
     held: tuple = ()  # attached.HeldObject of start_state.attached_collision_objects
+    velocity_scaling: float = 1.0  # max_velocity_scaling_factor, in (0, 1]
+    acceleration_scaling: float = 1.0  # max_acceleration_scaling_factor, in (0, 1]
 
 
 @dataclass(frozen=True)
@@ -46,6 +48,10 @@ class Problem:
     # the goal may slide along the configurations that meet `pose_goal` (a goal set, as in
     # CHOMP's goal-set formulation): `goal` is then only where the optimizer starts
     goal_set: bool = False
+    # shares of the robot's velocity and acceleration limits a timed motion may use
+    # (MoveIt's max_velocity_scaling_factor and max_acceleration_scaling_factor)
+    velocity_scaling: float = 1.0
+    acceleration_scaling: float = 1.0
 
     def __post_init__(self):
         object.__setattr__(self, "start", self.robot.check_configuration(self.start, "start"))
@@ -54,6 +60,15 @@ class Problem:
             object.__setattr__(self, "time_limit", time_limit_seconds(self.time_limit))
         if self.goal_set and self.pose_goal is None:
             raise PlanningInputError("a goal set needs a pose goal")
+        for name in ("velocity_scaling", "acceleration_scaling"):
+            object.__setattr__(self, name, scaling_factor(getattr(self, name), name))
+
+    def timing_limits(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The velocity, acceleration and jerk limits this problem's motion is timed under:
+        the robot's (`Robot.timing_limits`), velocity and acceleration scaled by the
+        request's factors; the jerk limit is the robot's, as MoveIt's smoothing keeps it."""
+        v, a, j = self.robot.timing_limits()
+        return v * self.velocity_scaling, a * self.acceleration_scaling, j
 
     def ends(self, trajectory) -> tuple[np.ndarray, np.ndarray]:
         """The start and goal a trajectory must meet: the problem's; with a goal set the
@@ -110,7 +125,25 @@ def request_spec(problem: Problem, held=()) -> dict:
     }
     if problem.time_limit is not None:
         out["allowed_planning_time"] = float(problem.time_limit)
+    if problem.velocity_scaling != 1.0:
+        out["max_velocity_scaling_factor"] = float(problem.velocity_scaling)
+    if problem.acceleration_scaling != 1.0:
+        out["max_acceleration_scaling_factor"] = float(problem.acceleration_scaling)
     return out
+
+
+def scaling_factor(value, what: str) -> float:
+    """A share of a limit in (0, 1]; None and 0 mean 1, as in MoveIt's request."""
+    if value is None:
+        return 1.0
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
+        raise PlanningInputError(f"{what} must be a number in (0, 1], got {value!r}")
+    v = float(value)
+    if v == 0.0:
+        return 1.0
+    if not 0.0 < v <= 1.0:
+        raise PlanningInputError(f"{what} must be in (0, 1] (0 means 1), got {value!r}")
+    return v
 
 
 def time_limit_seconds(value) -> float:
@@ -157,10 +190,50 @@ def _joint_values(
     return q
 
 
+# The fields of MoveIt's MotionPlanRequest: any other key is a typo (an
+# "allowed_planing_time" would otherwise plan without its limit) or another format.
+REQUEST_FIELDS = frozenset({
+    "workspace_parameters", "start_state", "goal_constraints", "path_constraints",
+    "trajectory_constraints", "reference_trajectories", "pipeline_id", "planner_id",
+    "group_name", "num_planning_attempts", "allowed_planning_time",
+    "max_velocity_scaling_factor", "max_acceleration_scaling_factor",
+    "cartesian_speed_limited_link", "max_cartesian_speed",
+})  # fmt: skip
+# The Panda's MoveIt groups whose plans move its seven arm joints, the planned ones.
+ARM_GROUPS = ("panda_arm", "panda_manipulator")
+
+
 def parse_request(spec, robot: Robot, name: str = "") -> Request:
-    """Start (start_state.joint_state) and goal (goal_constraints[0].joint_constraints)."""
+    """Start (start_state.joint_state), goal (goal_constraints[0].joint_constraints, or
+    a pose goal), allowed_planning_time and the velocity and acceleration scaling factors.
+    Unknown fields, a group other than the arm's, and what the planner cannot honour (path
+    or trajectory constraints, a Cartesian speed limit) are refused with the reason rather
+    than ignored."""
     if not isinstance(spec, dict):
         raise PlanningInputError(f"request {name!r} is not a YAML mapping")
+    unknown = sorted(str(k) for k in spec if str(k) not in REQUEST_FIELDS)
+    if unknown:
+        raise PlanningInputError(
+            f"request {name!r} has unknown field(s) {', '.join(map(repr, unknown))} (known: "
+            f"{', '.join(sorted(REQUEST_FIELDS))})"
+        )
+    group = spec.get("group_name")
+    if group not in (None, "", *ARM_GROUPS):
+        raise PlanningInputError(
+            f"request plans group {group!r}; the planner moves the Panda's arm "
+            f"({' or '.join(ARM_GROUPS)})"
+        )
+    for field in ("path_constraints", "trajectory_constraints"):
+        if _has_constraints(spec.get(field)):
+            raise PlanningInputError(
+                f"request has {field}, which the planner does not support (it plans to the "
+                "goal constraints alone)"
+            )
+    if spec.get("max_cartesian_speed"):
+        raise PlanningInputError(
+            "request limits a link's Cartesian speed (max_cartesian_speed), which the timing "
+            "does not support"
+        )
     try:
         js = spec["start_state"]["joint_state"]
         fingers: dict[str, float] = {}
@@ -205,7 +278,23 @@ def parse_request(spec, robot: Robot, name: str = "") -> Request:
         start,
         "start_state.attached_collision_objects",
     )
-    return Request(start, goal, name, limit, finger, pose_goal, held)
+    scaling = (
+        scaling_factor(spec.get(f"max_{kind}_scaling_factor"), f"max_{kind}_scaling_factor")
+        for kind in ("velocity", "acceleration")
+    )
+    return Request(start, goal, name, limit, finger, pose_goal, held, *scaling)
+
+
+def _has_constraints(value) -> bool:
+    """Whether a moveit_msgs/Constraints mapping (or a list of them) constrains anything:
+    a name alone, or empty lists, do not."""
+    if not value:
+        return False
+    if isinstance(value, list):
+        return any(_has_constraints(v) for v in value)
+    if isinstance(value, dict):
+        return any(bool(v) for k, v in value.items() if k != "name")
+    return True
 
 
 def load_request(path: str | Path, robot: Robot) -> Request:

@@ -97,3 +97,65 @@ def test_cli_single_with_another_planner_says_so(tmp_path, capsys):
     assert (
         capsys.readouterr().err.strip() == "rkhs-plan: error: --single plans with rkhs, not chomp"
     )
+
+
+def _request_with(tmp_path, **fields):
+    req = yaml.safe_load(DEFAULT_REQUEST.read_text())
+    req.update(fields)
+    path = tmp_path / "request.yaml"
+    path.write_text(yaml.safe_dump(req))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ({"allowed_planing_time": 1.0}, "unknown field(s) 'allowed_planing_time'"),
+        ({"group_name": "hand"}, "plans group 'hand'"),
+        (
+            {"path_constraints": {"orientation_constraints": [{"link_name": "panda_hand"}]}},
+            "path_constraints, which the planner does not support",
+        ),
+        ({"max_cartesian_speed": 0.2}, "Cartesian speed"),
+        ({"max_velocity_scaling_factor": 1.5}, "must be in (0, 1]"),
+        ({"max_acceleration_scaling_factor": -0.1}, "must be in (0, 1]"),
+        ({"max_velocity_scaling_factor": "fast"}, "must be a number in (0, 1]"),
+    ],
+)
+def test_a_request_field_the_planner_would_ignore_is_refused(tmp_path, robot, fields, message):
+    """A typo, another group, or a constraint the planner cannot honour is refused with
+    the reason, not silently dropped; an empty path constraint and the factors' 0 (MoveIt's
+    'the default') are accepted."""
+    import re
+
+    with pytest.raises(PlanningInputError, match=re.escape(message)):
+        load_request(_request_with(tmp_path, **fields), robot)
+    fine = {"path_constraints": {"name": ""}, "max_velocity_scaling_factor": 0.0}
+    assert load_request(_request_with(tmp_path, **fine), robot).velocity_scaling == 1.0
+
+
+def test_the_requests_scaling_factors_slow_the_timed_motion(tmp_path):
+    """max_velocity_scaling_factor 0.5 and max_acceleration_scaling_factor 0.25: the
+    certified timing keeps every velocity within half the Panda's limits and every
+    acceleration within a quarter, takes longer than at full limits, and writes the limits
+    it used."""
+    from rkhs_planner.timing import certified_timing
+
+    slow = load_problem(
+        DEFAULT_SCENE,
+        _request_with(
+            tmp_path, max_velocity_scaling_factor=0.5, max_acceleration_scaling_factor=0.25
+        ),
+    )
+    full = load_problem()
+    assert (slow.velocity_scaling, slow.acceleration_scaling) == (0.5, 0.25)
+    result = plan(slow)
+    timed, fast = certified_timing(slow, result).timed, certified_timing(full, result).timed
+    robot = slow.robot
+    peak_v, peak_a = (np.abs(x).max(axis=0) for x in (timed.velocities, timed.accelerations))
+    assert np.all(peak_v <= 0.5 * robot.velocity_limit + 1e-9)
+    assert np.all(peak_a <= 0.25 * robot.acceleration_limit + 1e-9)
+    assert timed.duration > 1.5 * fast.duration
+    written = timed.to_dict()["limits"]
+    assert np.allclose(written["velocity"], 0.5 * robot.velocity_limit)
+    assert np.allclose(written["acceleration"], 0.25 * robot.acceleration_limit)

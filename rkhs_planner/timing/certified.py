@@ -31,7 +31,7 @@ class CertifiedTiming:
 
 @one_blas_thread
 def certified_timing(problem, result: PlanResult, checker=None) -> CertifiedTiming:
-    """Time a successful plan under its robot's limits (`Robot.timing_limits`) and certify
+    """Time a successful plan under its problem's limits (`Problem.timing_limits`) and certify
     what is written: the timed samples, as a polyline, by the same certificate as the plan.
     Where the timed path (within `max_deviation` of the planned one) is not certified, it
     is fitted closer, each of TIMED_DEVIATIONS in turn; RuntimeError if none is certified.
@@ -81,7 +81,7 @@ def _certified_timing(problem, result: PlanResult, checker, path=None) -> Certif
     ends = problem.ends(path)
     if isinstance(path, PolylineTrajectory):  # a sampling planner's path: its vertices
         path = path.coeffs
-    limits = problem.robot.timing_limits()
+    limits = problem.timing_limits()
     reason = ""
     for deviation in TIMED_DEVIATIONS:
         timed = time_parameterize(path, *limits, max_deviation=deviation)
