@@ -332,6 +332,8 @@ def parse_scene(spec, name: str = "") -> Scene:
     if not isinstance(world, dict):
         raise PlanningInputError("scene 'world' must be a mapping")
     _known_fields(world, WORLD_FIELDS, "scene 'world'")
+    _unit_links(spec.get("link_padding"), "padding", 0.0)
+    _unit_links(spec.get("link_scale"), "scale", 1.0)
     if _octomap_data(world.get("octomap")):
         raise PlanningInputError(
             "scene 'world.octomap' holds data; octomaps are not supported (give the obstacles "
@@ -372,6 +374,24 @@ def _known_fields(spec: dict, fields: frozenset, what: str) -> None:
             f"{what} has unknown field(s) {', '.join(map(repr, unknown))} (known: "
             f"{', '.join(sorted(fields))})"
         )
+
+
+def _unit_links(entries, field: str, neutral: float) -> None:
+    """Refuse a scene's link padding or scaling (moveit_msgs/LinkPadding, LinkScale) other
+    than `neutral`: the certificate measures the robot's meshes as they are, so a margin
+    asked for this way would silently not hold."""
+    for entry in entries or []:
+        value = entry.get(field, neutral) if isinstance(entry, dict) else entry
+        try:
+            same = float(value) == neutral
+        except (TypeError, ValueError):
+            same = False
+        if not same:
+            link = entry.get("link_name", "?") if isinstance(entry, dict) else "?"
+            raise PlanningInputError(
+                f"scene 'link_{field}' of {link!r} is {value!r}; link {field} is not "
+                f"supported (only {neutral:g})"
+            )
 
 
 def _octomap_data(octomap) -> bool:

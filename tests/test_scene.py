@@ -180,6 +180,8 @@ def test_dict_style_poses_are_read():
         ("wrold: {collision_objects: []}", "unknown field(s) 'wrold'"),
         ("world: {collision_object: []}", "unknown field(s) 'collision_object'"),
         ("world: {octomap: {octomap: {data: [1, 2]}}}", "octomaps are not supported"),
+        ("link_padding: [{link_name: panda_hand, padding: 0.01}]", "link padding is not"),
+        ("link_scale: [{link_name: panda_hand, scale: 1.1}]", "link scale is not"),
         (
             "world: {collision_objects: [{id: a, header: {frame_id: shelf}, primitives: [{type:"
             " sphere, dimensions: [1]}], primitive_poses: [{position: [0, 0, 0]}]}]}",
@@ -205,9 +207,11 @@ def test_an_object_posed_in_a_fixed_frame_is_placed_through_its_transform():
     """MoveIt's fixed_frame_transforms name frames an object may be posed in: a sphere at
     (0.5, 0, 0) in a frame 1 m along x and turned 90 degrees about z is at (1, 0.5, 0); an
     octomap without data and the world's own frames (with or without a slash) change
-    nothing."""
+    nothing, nor do a zero padding and a unit scale."""
     s = np.sqrt(0.5)
     spec = {
+        "link_padding": [{"link_name": "panda_hand", "padding": 0.0}],
+        "link_scale": [{"link_name": "panda_hand", "scale": 1.0}],
         "fixed_frame_transforms": [
             {"child_frame_id": "world", "transform": {"translation": [0, 0, 0]}},
             {
