@@ -261,7 +261,16 @@ def parse_request(spec, robot: Robot, name: str = "") -> Request:
             values = [c["position"] for c in constraints]
         except (KeyError, TypeError) as exc:
             raise PlanningInputError("each joint constraint needs joint_name and position") from exc
-        goal = _joint_values(names, values, "goal_constraints", robot, True)
+        goal_fingers: dict[str, float] = {}
+        goal = _joint_values(names, values, "goal_constraints", robot, True, goal_fingers)
+        moved = {k: v for k, v in goal_fingers.items() if abs(v - fingers.get(k, v)) > 1e-9}
+        if moved or len(set(goal_fingers.values())) > 1:
+            values = ", ".join(f"{k} = {v:g}" for k, v in goal_fingers.items())
+            raise PlanningInputError(
+                f"goal_constraints move the fingers ({values}); the planner holds both at the "
+                "start's opening"
+            )
+        fingers = {**goal_fingers, **fingers}  # a start without fingers takes the goal's
     limit = spec.get("allowed_planning_time")
     finger = fingers.get(FINGER_JOINTS[0], fingers.get(FINGER_JOINTS[1]))
     if len(set(fingers.values())) > 1:

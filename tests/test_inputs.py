@@ -159,3 +159,24 @@ def test_the_requests_scaling_factors_slow_the_timed_motion(tmp_path):
     written = timed.to_dict()["limits"]
     assert np.allclose(written["velocity"], 0.5 * robot.velocity_limit)
     assert np.allclose(written["acceleration"], 0.25 * robot.acceleration_limit)
+
+
+def test_a_goal_that_moves_the_fingers_is_refused(tmp_path, robot):
+    """The planner holds the fingers at the start's opening: a goal constraint that opens
+    them further is refused, one that names the same opening is accepted."""
+    req = yaml.safe_load(DEFAULT_REQUEST.read_text())
+    js = req["start_state"]["joint_state"]
+    opening = dict(zip(js["name"], js["position"], strict=True)).get("panda_finger_joint1", 0.04)
+    for value, fine in ((opening, True), (opening + 0.01, False)):
+        req["goal_constraints"][0]["joint_constraints"] = [
+            c
+            for c in req["goal_constraints"][0]["joint_constraints"]
+            if not c["joint_name"].startswith("panda_finger")
+        ] + [{"joint_name": "panda_finger_joint1", "position": value}]
+        path = tmp_path / "request.yaml"
+        path.write_text(yaml.safe_dump(req))
+        if fine:
+            assert load_request(path, robot).finger == pytest.approx(opening)
+        else:
+            with pytest.raises(PlanningInputError, match="move the fingers"):
+                load_request(path, robot)
