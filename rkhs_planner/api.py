@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from .attached import attach
-from .errors import PlanningInputError, PlanningWarning
-from .problem import DEFAULT_REQUEST, DEFAULT_SCENE, Problem, load_request
+from .errors import PlanningInputError, PlanningTimeLimit, PlanningWarning
+from .problem import DEFAULT_REQUEST, DEFAULT_SCENE, Problem, load_request, time_limit_seconds
 from .robot import DEFAULT_FINGER, load_panda
 from .scene import load_scene
 from .threads import one_blas_thread
@@ -22,12 +22,15 @@ def load_problem(
     scene: str | Path = DEFAULT_SCENE,
     request: str | Path = DEFAULT_REQUEST,
     finger: float | None = None,
+    time_limit: float | None = None,
 ) -> Problem:
     """A Problem from a MoveIt planning-scene file and a motion-plan-request file.
 
     The finger opening is the request's start state's (panda_finger_joint1/2), else the
     URDF default; a `finger` given here overrides it, with a PlanningWarning when the
-    request says otherwise."""
+    request says otherwise. The problem's time limit is the request's allowed_planning_time
+    or `time_limit` (s), whichever is shorter; a pose goal's IK counts in it (what the IK
+    leaves is the plan's), and PlanningTimeLimit says when the IK ran out of it."""
     req = load_request(request, load_panda(DEFAULT_FINGER))
     if finger is None:
         finger = DEFAULT_FINGER if req.finger is None else req.finger
@@ -39,9 +42,9 @@ def load_problem(
         )
     scene_ = load_scene(scene)
     robot = attach(load_panda(finger), req.held + _scene_held(scene, req.start))
-    goal, limit = req.goal, req.time_limit
+    goal, limit = req.goal, _shorter(req.time_limit, time_limit)
     if goal is None:  # a pose goal: the best of k collision-free IK solutions
-        goal, spent = timed_pose_goal(robot, scene_, req.start, req.pose_goal)
+        goal, spent = timed_pose_goal(robot, scene_, req.start, req.pose_goal, time_limit=limit)
         limit = time_left(limit, spent)
     return Problem(
         robot, scene_, req.start, goal, name=req.name, time_limit=limit, pose_goal=req.pose_goal,
@@ -76,11 +79,21 @@ def warm_up(finger: float = DEFAULT_FINGER) -> None:
         return
 
 
-def timed_pose_goal(robot, scene, start, goal, goal_set: bool = False) -> tuple[np.ndarray, float]:
-    """`pose_goal_configuration` and the seconds its IK took, which count as planning."""
+def timed_pose_goal(
+    robot, scene, start, goal, goal_set: bool = False, time_limit: float | None = None
+) -> tuple[np.ndarray, float]:
+    """`pose_goal_configuration` within `time_limit` (s; None: none) and the seconds its
+    IK took, which count as planning."""
     t0 = time.perf_counter()
-    q = pose_goal_configuration(robot, scene, start, goal, goal_set)
+    deadline = None if time_limit is None else t0 + time_limit
+    q = pose_goal_configuration(robot, scene, start, goal, goal_set, deadline)
     return q, time.perf_counter() - t0
+
+
+def _shorter(*limits: float | None) -> float | None:
+    """The shortest of the time limits given (None: none), checked as seconds."""
+    given = [time_limit_seconds(x) for x in limits if x is not None]
+    return min(given) if given else None
 
 
 def time_left(limit: float | None, spent: float) -> float | None:
@@ -106,21 +119,32 @@ def _scene_held(scene: str | Path, start: np.ndarray) -> tuple:
 
 
 @one_blas_thread
-def pose_goal_configuration(robot, scene, start, goal, goal_set: bool = False) -> np.ndarray:
+def pose_goal_configuration(
+    robot, scene, start, goal, goal_set: bool = False, deadline: float | None = None
+) -> np.ndarray:
     """The collision-free IK solution of a pose goal nearest the start (`ik_solutions`),
     or PlanningInputError when there is none (an unreachable or blocked pose). For a goal
     set (`goal_set`), where no solution is free, the nearest colliding one: the optimizer
-    slides the goal out of collision along the pose's self-motion."""
+    slides the goal out of collision along the pose's self-motion. The IK stops at
+    `deadline` (a time.perf_counter() value) with the best solution found by then, or
+    PlanningTimeLimit where there is none yet."""
+    from .optimizer.clock import is_past
     from .pose_goal import ik_solutions
     from .validation import CollisionChecker
 
     checker = CollisionChecker(robot, scene)
     start = robot.check_configuration(start, "start")
     found = ik_solutions(
-        robot, goal, start, free=lambda q: checker.state_is_free(q)[0], scene=scene
-    )
-    if not found and goal_set:
-        found = ik_solutions(robot, goal, start)
+        robot, goal, start, free=lambda q: checker.state_is_free(q)[0], scene=scene,
+        deadline=deadline,
+    )  # fmt: skip
+    if not found and goal_set and not is_past(deadline):
+        found = ik_solutions(robot, goal, start, deadline=deadline)
+    if not found and is_past(deadline):
+        raise PlanningTimeLimit(
+            f"time limit reached during the pose goal's IK: no collision-free solution of "
+            f"{goal.frame}'s pose found yet"
+        )
     if not found:
         raise PlanningInputError(
             f"pose goal of {goal.frame} is unreachable: no collision-free IK solution "
@@ -176,7 +200,8 @@ def plan_to_pose(
     R, p = placement(pose, "pose")
     goal = PoseGoal.at(frame, pin.SE3(R, p), position_tolerance, axis_tolerance)
     start = robot.check_configuration(start, "start")
-    q, spent = timed_pose_goal(robot, scene, start, goal, goal_set)
+    limit = _shorter(getattr(problem_or_scene, "time_limit", None), plan_options.get("time_limit"))
+    q, spent = timed_pose_goal(robot, scene, start, goal, goal_set, limit)
     name = getattr(problem_or_scene, "name", "")
     limit = time_left(getattr(problem_or_scene, "time_limit", None), spent)
     problem = Problem(

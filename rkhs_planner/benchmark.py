@@ -20,7 +20,7 @@ import numpy as np
 
 from .api import load_problem, plan, time_left
 from .api import warm_up as api_warm_up
-from .errors import PlanningInputError, PlanningWarning
+from .errors import PlanningInputError, PlanningTimeLimit, PlanningWarning
 from .multistart import RRT_TIME
 from .optimizer import chomp_options
 from .progress import progress
@@ -110,18 +110,24 @@ def _solve(name: str, problem, settings: dict):
     return result, seeds, kind, time.perf_counter() - start
 
 
-def as_pose_goal(problem, frame: str = "panda_hand", goal_set: bool = False):
+def as_pose_goal(
+    problem, frame: str = "panda_hand", goal_set: bool = False, time_limit: float | None = None
+):
     """The problem with its joint goal turned into that configuration's `frame` pose
     (1 mm, 0.01 rad), solved again by IK as a pose request is (`api.timed_pose_goal`),
     as cuRobo benchmarks MotionBenchMaker; and the IK's time, which counts as planning (the
-    problem's time limit is what the IK leaves of it, `api.time_left`)."""
+    problem's time limit, or `time_limit` if shorter, bounds the IK, and what the IK leaves
+    of it is the plan's, `api.time_left`)."""
     from dataclasses import replace
 
     from .api import timed_pose_goal
     from .pose_goal import PoseGoal
 
     goal = PoseGoal.at(frame, problem.robot.frame_pose(problem.goal, frame))
-    q, spent = timed_pose_goal(problem.robot, problem.scene, problem.start, goal, goal_set)
+    limits = [x for x in (problem.time_limit, time_limit) if x is not None]
+    q, spent = timed_pose_goal(
+        problem.robot, problem.scene, problem.start, goal, goal_set, min(limits, default=None)
+    )
     limit = time_left(problem.time_limit, spent)
     return replace(problem, goal=q, pose_goal=goal, goal_set=goal_set, time_limit=limit), spent
 
@@ -151,10 +157,18 @@ def run_task(task: tuple) -> Record:
     problem_name = Path(request).stem
     try:
         problem = load_problem(scene, request, finger=finger)
-        ik_time = 0.0
+        ik_time, limit = 0.0, settings.get("time_limit")
+        limits = [x for x in (limit, problem.time_limit) if x is not None]
         if settings.get("pose_goals"):
-            problem, ik_time = as_pose_goal(problem, goal_set=bool(settings.get("goal_sets")))
-            settings = dict(settings, time_limit=time_left(settings.get("time_limit"), ik_time))
+            t0 = time.perf_counter()
+            try:
+                problem, ik_time = as_pose_goal(problem, goal_set=bool(settings.get("goal_sets")),
+                                                time_limit=limit)  # fmt: skip
+            except PlanningTimeLimit as exc:
+                spent = time.perf_counter() - t0
+                return Record(klass, problem_name, name, "failed", str(exc), spent,
+                              time_limit_s=min(limits))  # fmt: skip
+            settings = dict(settings, time_limit=time_left(limit, ik_time))
         result, seeds, kind, report_time = _solve(name, problem, settings)
         result.planning_time += ik_time
     except PlanningInputError as exc:
@@ -163,7 +177,6 @@ def run_task(task: tuple) -> Record:
         folder = Path(settings["save_dir"])
         folder.mkdir(parents=True, exist_ok=True)
         result.save_json(folder / f"{klass}_{problem_name}_{name}.json")
-    limits = [x for x in (settings.get("time_limit"), problem.time_limit) if x is not None]
     record = dict(
         problem_class=klass,
         problem=problem_name,
@@ -176,7 +189,7 @@ def run_task(task: tuple) -> Record:
         seed=kind if result.success else "",
         min_clearance_m=result.min_clearance,
         certified_clearance_m=result.certified_clearance,
-        time_limit_s=min(limits) + ik_time if limits else float("inf"),  # as planning_time_s
+        time_limit_s=min(limits) if limits else float("inf"),  # IK and plan, as planning_time_s
         report_time_s=report_time,
     )
     record["refine_time_s"] = result.timings.get("refine", 0.0)

@@ -17,10 +17,12 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from .api import load_problem, plan, warm_up
-from .errors import PlanningInputError, PlanningWarning
+from .errors import PlanningInputError, PlanningTimeLimit, PlanningWarning
 from .multistart import MultiStartOptions
 from .optimizer import KERNELS, PlannerOptions, chomp_options
-from .problem import DEFAULT_REQUEST, DEFAULT_SCENE
+from .problem import DEFAULT_REQUEST, DEFAULT_SCENE, load_request
+from .robot import DEFAULT_FINGER, load_panda
+from .scene import load_scene
 
 PROGRESS_AFTER = 1.0  # s of planning before the first progress line on stderr
 # The warm-up loads numba's compiled kernels from their cache in well under a second; on a
@@ -267,10 +269,15 @@ def _run(args: argparse.Namespace) -> int:
     try:
         check_flags(args)
         options = planner_options(args)
-        problem = load_problem(args.scene, args.request, finger=args.finger)
-        method = "chomp" if args.planner == "chomp" else "single" if args.single else "multistart"
+        load_scene(args.scene)  # bad input is refused before the loading below
+        finger = args.finger
+        if finger is None:
+            finger = load_request(args.request, load_panda(DEFAULT_FINGER)).finger
         with _progress(args.quiet, LOADING, every=LOADING_EVERY):
-            warm_up(problem.robot.finger)  # the process's one-time loading is not the plan's
+            warm_up(DEFAULT_FINGER if finger is None else finger)  # not the plan's time
+        # a pose goal's IK counts in the time limit, and runs with the kernels loaded
+        problem = load_problem(args.scene, args.request, args.finger, args.time_limit)
+        method = "chomp" if args.planner == "chomp" else "single" if args.single else "multistart"
         _ = problem.robot.hulls, problem.robot.motion_radii  # computed once per robot
         with _progress(args.quiet):
             result = plan(
@@ -284,6 +291,9 @@ def _run(args: argparse.Namespace) -> int:
     except PlanningInputError as exc:
         print(f"rkhs-plan: error: {exc}", file=sys.stderr)
         return 2
+    except PlanningTimeLimit as exc:
+        print(f"rkhs-plan: planning failed: {exc}", file=sys.stderr)
+        return 1
     print(result.summary())
     out = args.out if result.success else _failed_path(args)
     try:

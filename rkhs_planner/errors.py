@@ -5,6 +5,11 @@ class PlanningInputError(ValueError):
     """A problem, scene, request or option that cannot be planned as given."""
 
 
+class PlanningTimeLimit(RuntimeError):
+    """The time limit ran out before there was anything to plan to (a pose goal's IK found
+    no collision-free solution in time): a failed plan, not bad input."""
+
+
 class PlanningWarning(UserWarning):
     """Input that is planned, but not quite as written (the CLI prints it as one line)."""
 

@@ -175,8 +175,10 @@ def ik_solutions(
             if q is not None and _new(q, solved):
                 solved.append(q)
         for q in nearest_first(solved):
+            if is_past(deadline):
+                break
             if free is not None and not free(q):
-                q = _repaired(robot, goal, q, scene, free) if scene is not None else None
+                q = _repaired(robot, goal, q, scene, free, deadline) if scene is not None else None
             if q is not None and _new(q, found):
                 found.append(q)
             if len(found) >= n_solutions:
@@ -241,15 +243,20 @@ def _solve(robot: Robot, goal: PoseGoal, q0: np.ndarray) -> np.ndarray | None:
     return q if p <= POSITION_TOL and r <= ROTATION_TOL else None
 
 
-def _repaired(robot: Robot, goal: PoseGoal, q: np.ndarray, scene, free) -> np.ndarray | None:
+def _repaired(
+    robot: Robot, goal: PoseGoal, q: np.ndarray, scene, free, deadline: float | None = None
+) -> np.ndarray | None:
     """Move a pose-meeting configuration along the null space of the frame's Jacobian (the
     7-DOF arm's self-motion, which keeps the pose) down the gradient of how deep its body
     spheres are within REPAIR_MARGIN of the scene, re-solving the pose after each step; the
-    first configuration that `free` (the exact meshes) accepts, else None."""
+    first configuration that `free` (the exact meshes) accepts, else None (also once
+    `deadline` passes)."""
     model, data = robot.model, robot.model.createData()
     fid = model.getFrameId(goal.frame)
     spheres = robot.spheres
     for _ in range(REPAIR_STEPS):
+        if is_past(deadline):
+            return None
         C = robot.sphere_centers(q[None])[0]
         d, grad, _ = scene.sphere_distances(C, spheres.radius, gradient_below=REPAIR_MARGIN)
         close = np.flatnonzero(d < REPAIR_MARGIN)

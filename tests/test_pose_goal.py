@@ -67,6 +67,26 @@ def test_a_pose_requests_time_limit_holds_for_the_ik_and_the_plan_together(tmp_p
     assert 0.0 < problem.time_limit < 5.0  # the IK took its share
 
 
+def test_a_pose_goals_ik_stops_at_the_time_limit_and_says_so(tmp_path, capsys):
+    """The IK counts in the time limit: given none of it, load_problem stops it at once
+    with PlanningTimeLimit (a failed plan, not bad input), and `rkhs-plan` reports a failed
+    plan (exit 1) in one line; a limit the IK fits in leaves the plan the rest."""
+    import time
+
+    from rkhs_planner.cli import main
+    from rkhs_planner.errors import PlanningTimeLimit
+
+    path, _ = _reachable(tmp_path)
+    t0 = time.perf_counter()
+    with pytest.raises(PlanningTimeLimit, match="during the pose goal's IK"):
+        load_problem(DEFAULT_SCENE, path, time_limit=1e-6)
+    assert time.perf_counter() - t0 < 0.5  # the scene and the robot load, no IK
+    code = main(["--request", str(path), "--time-limit", "1e-6", "--out", str(tmp_path / "o")])
+    assert code == 1 and "planning failed: time limit reached" in capsys.readouterr().err
+    problem = load_problem(DEFAULT_SCENE, path, time_limit=5.0)
+    assert 0.0 < problem.time_limit < 5.0
+
+
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
