@@ -351,9 +351,16 @@ def _timed(args, problem, result):
         raise TimingFailed(str(exc)) from exc
     v, a, j = done.timed.peak_ratios()
     clearance = done.certificate.certified_clearance * 1e3
+    scaled = (problem.velocity_scaling, problem.acceleration_scaling) != (1.0, 1.0)
+    limits = (
+        f" of the limits scaled by {problem.velocity_scaling:g} (v) and "
+        f"{problem.acceleration_scaling:g} (a)"
+        if scaled
+        else ""
+    )
     print(
-        f"motion time: {done.timed.duration:.3f} s (peak v {v:.3f}, a {a:.3f}, j {j:.3f}); "
-        f"timed samples certified, clearance {clearance:.2f} mm"
+        f"motion time: {done.timed.duration:.3f} s (peak v {v:.3f}, a {a:.3f}, j {j:.3f}"
+        f"{limits}); timed samples certified, clearance {clearance:.2f} mm"
     )
     return done
 
