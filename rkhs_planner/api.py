@@ -83,11 +83,18 @@ def timed_pose_goal(
     robot, scene, start, goal, goal_set: bool = False, time_limit: float | None = None
 ) -> tuple[np.ndarray, float]:
     """`pose_goal_configuration` within `time_limit` (s; None: none) and the seconds its
-    IK took, which count as planning."""
+    IK took, which count as planning; PlanningTimeLimit also where the IK found a solution
+    but left no time to plan to it (a plan would only pay its set-up past the limit)."""
     t0 = time.perf_counter()
     deadline = None if time_limit is None else t0 + time_limit
     q = pose_goal_configuration(robot, scene, start, goal, goal_set, deadline)
-    return q, time.perf_counter() - t0
+    spent = time.perf_counter() - t0
+    if time_limit is not None and spent >= time_limit:
+        raise PlanningTimeLimit(
+            f"time limit reached by the pose goal's IK ({spent * 1e3:.1f} ms of "
+            f"{time_limit * 1e3:.1f}): no time left to plan"
+        )
+    return q, spent
 
 
 def _shorter(*limits: float | None) -> float | None:
