@@ -42,7 +42,7 @@ def load_problem(
         )
     scene_ = load_scene(scene)
     robot = attach(load_panda(finger), req.held + _scene_held(scene, req.start))
-    goal, limit = req.goal, _shorter(req.time_limit, time_limit)
+    goal, limit = req.goal, shortest_limit(req.time_limit, time_limit)
     if goal is None:  # a pose goal: the best of k collision-free IK solutions
         goal, spent = timed_pose_goal(robot, scene_, req.start, req.pose_goal, time_limit=limit)
         limit = time_left(limit, spent)
@@ -97,7 +97,7 @@ def timed_pose_goal(
     return q, spent
 
 
-def _shorter(*limits: float | None) -> float | None:
+def shortest_limit(*limits: float | None) -> float | None:
     """The shortest of the time limits given (None: none), checked as seconds."""
     given = [time_limit_seconds(x) for x in limits if x is not None]
     return min(given) if given else None
@@ -207,8 +207,10 @@ def plan_to_pose(
     R, p = placement(pose, "pose")
     goal = PoseGoal.at(frame, pin.SE3(R, p), position_tolerance, axis_tolerance)
     start = robot.check_configuration(start, "start")
-    limit = _shorter(getattr(problem_or_scene, "time_limit", None), plan_options.get("time_limit"))
-    q, spent = timed_pose_goal(robot, scene, start, goal, goal_set, limit)
+    within = shortest_limit(
+        getattr(problem_or_scene, "time_limit", None), plan_options.get("time_limit")
+    )
+    q, spent = timed_pose_goal(robot, scene, start, goal, goal_set, within)
     name = getattr(problem_or_scene, "name", "")
     limit = time_left(getattr(problem_or_scene, "time_limit", None), spent)
     problem = Problem(

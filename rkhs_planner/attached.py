@@ -19,7 +19,7 @@ import pinocchio as pin
 from .body_spheres import BodySpheres
 from .errors import PlanningInputError
 from .robot import Robot
-from .scene import SceneObject, parse_object
+from .scene import SceneObject, frame_id, moved, parse_object
 from .settings import CELL_RANGE
 
 HELD_COLOR = np.array([0.95, 0.55, 0.15, 1.0])  # RGBA of a held object in the playback
@@ -150,10 +150,10 @@ def parse_attached(spec, robot: Robot, start: np.ndarray, what: str) -> tuple[He
             raise PlanningInputError(f"{label}: touch_links must be a list of link names")
         obj = entry["object"]
         parts = parse_object(obj, label, f"held{n}")
-        frame = ((obj.get("header") or {}).get("frame_id") or link).lstrip("/")
+        frame = frame_id(obj, link)
         if frame != link:
             to_link = _frame_pose(robot, start, link).inverse() * _frame_pose(robot, start, frame)
-            parts = [_moved(p, to_link) for p in parts]
+            parts = [moved(p, to_link) for p in parts]
         name = str(obj.get("id", f"held{n}"))
         out.append(HeldObject(name, link, tuple(parts), tuple(touch)))
     return tuple(out)
@@ -170,17 +170,10 @@ def _frame_pose(robot: Robot, q: np.ndarray, frame: str) -> pin.SE3:
     return robot.frame_pose(q, frame)
 
 
-def _moved(part: SceneObject, M: pin.SE3) -> SceneObject:
-    placed = M * pin.SE3(part.rotation, part.translation)
-    return dataclasses.replace(
-        part, rotation=np.array(placed.rotation), translation=np.array(placed.translation)
-    )
-
-
 def held_in_world(robot: Robot, q: np.ndarray, obj: HeldObject) -> list[SceneObject]:
     """The parts of a held object where configuration q holds them (to put it down)."""
     M = _frame_pose(robot, q, obj.link)
-    return [_moved(p, M) for p in obj.parts]
+    return [moved(p, M) for p in obj.parts]
 
 
 def held_from_scene(
@@ -189,4 +182,4 @@ def held_from_scene(
     """A scene object picked up by `link` at configuration q: its parts in the link frame."""
     M = _frame_pose(robot, q, link).inverse()
     name = parts[0].name.split("/")[0] if parts else "held"
-    return HeldObject(name, link, tuple(_moved(p, M) for p in parts), tuple(touch_links))
+    return HeldObject(name, link, tuple(moved(p, M) for p in parts), tuple(touch_links))

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .api import load_problem, plan, time_left
+from .api import load_problem, plan, shortest_limit, time_left
 from .api import warm_up as api_warm_up
 from .errors import PlanningInputError, PlanningTimeLimit, PlanningWarning
 from .multistart import RRT_TIME
@@ -124,10 +124,8 @@ def as_pose_goal(
     from .pose_goal import PoseGoal
 
     goal = PoseGoal.at(frame, problem.robot.frame_pose(problem.goal, frame))
-    limits = [x for x in (problem.time_limit, time_limit) if x is not None]
-    q, spent = timed_pose_goal(
-        problem.robot, problem.scene, problem.start, goal, goal_set, min(limits, default=None)
-    )
+    within = shortest_limit(problem.time_limit, time_limit)
+    q, spent = timed_pose_goal(problem.robot, problem.scene, problem.start, goal, goal_set, within)
     limit = time_left(problem.time_limit, spent)
     return replace(problem, goal=q, pose_goal=goal, goal_set=goal_set, time_limit=limit), spent
 
@@ -158,7 +156,7 @@ def run_task(task: tuple) -> Record:
     try:
         problem = load_problem(scene, request, finger=finger)
         ik_time, limit = 0.0, settings.get("time_limit")
-        limits = [x for x in (limit, problem.time_limit) if x is not None]
+        shortest = shortest_limit(limit, problem.time_limit)
         if settings.get("pose_goals"):
             t0 = time.perf_counter()
             try:
@@ -167,7 +165,7 @@ def run_task(task: tuple) -> Record:
             except PlanningTimeLimit as exc:
                 spent = time.perf_counter() - t0
                 return Record(klass, problem_name, name, "failed", str(exc), spent,
-                              time_limit_s=min(limits))  # fmt: skip
+                              time_limit_s=shortest)  # fmt: skip
             settings = dict(settings, time_limit=time_left(limit, ik_time))
         result, seeds, kind, report_time = _solve(name, problem, settings)
         result.planning_time += ik_time
@@ -189,7 +187,8 @@ def run_task(task: tuple) -> Record:
         seed=kind if result.success else "",
         min_clearance_m=result.min_clearance,
         certified_clearance_m=result.certified_clearance,
-        time_limit_s=min(limits) if limits else float("inf"),  # IK and plan, as planning_time_s
+        # the IK's and the plan's, as planning_time_s
+        time_limit_s=float("inf") if shortest is None else shortest,
         report_time_s=report_time,
     )
     record["refine_time_s"] = result.timings.get("refine", 0.0)

@@ -10,7 +10,7 @@ import numpy as np
 from .errors import PlanningInputError
 from .robot import FINGER_JOINTS, Robot
 from .scene import Scene
-from .yamlio import read_yaml
+from .yamlio import known_fields, read_yaml
 
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 SCENES_DIR = PACKAGE_ROOT / "scenes"
@@ -211,12 +211,7 @@ def parse_request(spec, robot: Robot, name: str = "") -> Request:
     than ignored."""
     if not isinstance(spec, dict):
         raise PlanningInputError(f"request {name!r} is not a YAML mapping")
-    unknown = sorted(str(k) for k in spec if str(k) not in REQUEST_FIELDS)
-    if unknown:
-        raise PlanningInputError(
-            f"request {name!r} has unknown field(s) {', '.join(map(repr, unknown))} (known: "
-            f"{', '.join(sorted(REQUEST_FIELDS))})"
-        )
+    known_fields(spec, REQUEST_FIELDS, f"request {name!r}")
     group = spec.get("group_name")
     if group not in (None, "", *ARM_GROUPS):
         raise PlanningInputError(

@@ -15,7 +15,7 @@ import pinocchio as pin
 
 from . import sdf
 from .errors import PlanningInputError
-from .yamlio import read_yaml
+from .yamlio import known_fields, read_yaml
 
 SUPPORTED = ("box", "cylinder", "sphere")
 
@@ -327,11 +327,11 @@ def parse_scene(spec, name: str = "") -> Scene:
     in an unknown frame are refused with the reason."""
     if not isinstance(spec, dict):
         raise PlanningInputError(f"scene {name!r} is not a YAML mapping")
-    _known_fields(spec, SCENE_FIELDS, f"scene {name!r}")
+    known_fields(spec, SCENE_FIELDS, f"scene {name!r}")
     world = spec.get("world", {}) or {}
     if not isinstance(world, dict):
         raise PlanningInputError("scene 'world' must be a mapping")
-    _known_fields(world, WORLD_FIELDS, "scene 'world'")
+    known_fields(world, WORLD_FIELDS, "scene 'world'")
     _unit_links(spec.get("link_padding"), "padding", 0.0)
     _unit_links(spec.get("link_scale"), "scale", 1.0)
     if _octomap_data(world.get("octomap")):
@@ -351,29 +351,14 @@ def parse_scene(spec, name: str = "") -> Scene:
         ):
             continue
         parts = parse_object(entry, f"collision object #{n}", f"object{n}")
-        header = entry.get("header") or {}
-        frame = str((header.get("frame_id") if isinstance(header, dict) else None) or "")
-        frame = frame.lstrip("/")
+        frame = frame_id(entry, "")
         if frame not in frames:
             raise PlanningInputError(
                 f"collision object {parts[0].name if parts else n!r} is posed in unknown frame "
                 f"{frame!r} (known: {', '.join(repr(f) for f in frames if f)})"
             )
-        R, p = frames[frame]
-        objects.extend(
-            dataclasses.replace(o, rotation=R @ o.rotation, translation=R @ o.translation + p)
-            for o in parts
-        )
+        objects.extend(moved(o, frames[frame]) for o in parts)
     return Scene(tuple(objects), name)
-
-
-def _known_fields(spec: dict, fields: frozenset, what: str) -> None:
-    unknown = sorted(str(k) for k in spec if str(k) not in fields)
-    if unknown:
-        raise PlanningInputError(
-            f"{what} has unknown field(s) {', '.join(map(repr, unknown))} (known: "
-            f"{', '.join(sorted(fields))})"
-        )
 
 
 def _unit_links(entries, field: str, neutral: float) -> None:
@@ -402,12 +387,28 @@ def _octomap_data(octomap) -> bool:
     return bool(inner.get("data")) if isinstance(inner, dict) else True
 
 
-def fixed_frames(entries) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """The world pose (rotation, translation) of every frame a scene's
-    fixed_frame_transforms name (geometry_msgs/TransformStamped: child_frame_id,
-    transform {translation, rotation x y z w}, in its header's frame, by default the
-    world), beside WORLD_FRAMES; the world's own frames must stay where they are."""
-    frames = {f: (np.eye(3), np.zeros(3)) for f in WORLD_FRAMES}
+def frame_id(entry: dict, default: str) -> str:
+    """The frame a MoveIt message mapping is given in (header.frame_id, without a leading
+    slash), `default` where it names none."""
+    header = entry.get("header") or {}
+    frame = header.get("frame_id") if isinstance(header, dict) else None
+    return str(frame or default).lstrip("/")
+
+
+def moved(part: SceneObject, M: pin.SE3) -> SceneObject:
+    """The part placed by M: its pose in M's frame made a pose in the frame M is given in."""
+    placed = M * pin.SE3(part.rotation, part.translation)
+    return dataclasses.replace(
+        part, rotation=np.array(placed.rotation), translation=np.array(placed.translation)
+    )
+
+
+def fixed_frames(entries) -> dict[str, pin.SE3]:
+    """The world pose of every frame a scene's fixed_frame_transforms name
+    (geometry_msgs/TransformStamped: child_frame_id, transform {translation, rotation x y
+    z w}, in its header's frame, by default the world), beside WORLD_FRAMES; the world's
+    own frames must stay where they are."""
+    frames = {f: pin.SE3.Identity() for f in WORLD_FRAMES}
     if entries is None:
         return frames
     if not isinstance(entries, list):
@@ -416,9 +417,7 @@ def fixed_frames(entries) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         what = f"fixed_frame_transforms[{n}]"
         if not isinstance(entry, dict) or not isinstance(entry.get("child_frame_id"), str):
             raise PlanningInputError(f"{what} needs a child_frame_id")
-        header = entry.get("header") or {}
-        parent = str((header.get("frame_id") if isinstance(header, dict) else None) or "world")
-        parent, child = parent.lstrip("/"), entry["child_frame_id"].lstrip("/")
+        parent, child = frame_id(entry, "world"), entry["child_frame_id"].lstrip("/")
         if parent not in frames:
             raise PlanningInputError(f"{what} is given in unknown frame {parent!r}")
         transform = entry.get("transform") or {}
@@ -429,15 +428,14 @@ def fixed_frames(entries) -> dict[str, tuple[np.ndarray, np.ndarray]]:
              "orientation": transform.get("rotation", [0, 0, 0, 1])},
             f"{what}.transform",
         )  # fmt: skip
-        R0, p0 = frames[parent]
-        R, p = R0 @ R, R0 @ p + p0
+        M = frames[parent] * pin.SE3(R, p)
         if child in WORLD_FRAMES:
-            if not (np.allclose(R, np.eye(3), atol=1e-9) and np.allclose(p, 0.0, atol=1e-9)):
+            if not M.isIdentity(1e-9):
                 raise PlanningInputError(
                     f"{what} moves {child!r}, the planner's world frame: not supported"
                 )
             continue
-        frames[child] = (R, p)
+        frames[child] = M
     return frames
 
 

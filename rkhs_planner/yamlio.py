@@ -14,6 +14,17 @@ from .settings import MAX_FILE_BYTES as MAX_BYTES
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
+def known_fields(spec: dict, fields: frozenset, what: str) -> None:
+    """PlanningInputError naming the keys of a parsed mapping outside `fields` (a typo or
+    another format, which would otherwise be ignored)."""
+    unknown = sorted(str(k) for k in spec if str(k) not in fields)
+    if unknown:
+        raise PlanningInputError(
+            f"{what} has unknown field(s) {', '.join(map(repr, unknown))} (known: "
+            f"{', '.join(sorted(fields))})"
+        )
+
+
 def read_yaml(path: str | Path, what: str):
     """Parse a YAML file; unreadable, oversized (MAX_BYTES) or malformed files raise
     PlanningInputError with one line that names the file and where it is malformed."""
